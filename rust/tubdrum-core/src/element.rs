@@ -1,0 +1,181 @@
+//! Elastic and damping elements: from the way a direction is given to the 3×3 tensor in tub axes.
+//!
+//! MODEL.md, "Element tensors". For axial constant k along the unit direction n:
+//! - `tensor` (default): K = k·n·nᵀ + k_lat·(I − n·nᵀ);
+//! - `paper`: K = diag(k·cos χ·cos φ, k·cos χ·|sin φ|, k·sin χ·cos φ) — the paper's projections,
+//!   kept to reproduce its figures (not a rotation of one tensor);
+//! - `components`: K = diag(k_x, k_y, k_z).
+//!
+//! The direction comes from an anchor point, n = (anchor − attach)/|anchor − attach|, or from the
+//! angles, n = (s·cos χ·cos φ, cos χ·sin φ, sin χ): χ the inclination to the horizontal, φ the
+//! rotation out of the XZ plane, s = ±1 the side the element leans to.
+
+use crate::error::{finite, finite3, non_negative, ErrorKind, Item, ModelError, Result};
+
+/// How an element's 3×3 tensor is formed from its axial constant and direction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Projection {
+    /// K = k·n·nᵀ + k_lat·(I − n·nᵀ): physically exact.
+    #[default]
+    Tensor,
+    /// The paper's diagonal projections (to reproduce its figures).
+    Paper,
+}
+
+/// Whether an element is elastic (spring) or dissipative (damper); decides the field names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ElementKind {
+    /// `[[spring]]`: `stiffness`, `lateral_stiffness`, N/m.
+    Spring,
+    /// `[[damper]]`: `damping`, `lateral_damping`, N·s/m.
+    Damper,
+}
+
+impl ElementKind {
+    /// Field name of the axial constant.
+    pub const fn axial_field(self) -> &'static str {
+        match self {
+            ElementKind::Spring => "stiffness",
+            ElementKind::Damper => "damping",
+        }
+    }
+    /// Field name of the lateral constant.
+    pub const fn lateral_field(self) -> &'static str {
+        match self {
+            ElementKind::Spring => "lateral_stiffness",
+            ElementKind::Damper => "lateral_damping",
+        }
+    }
+    /// The error item for entry `index` of this kind.
+    pub const fn item(self, index: u16) -> Item {
+        match self {
+            ElementKind::Spring => Item::Spring(index),
+            ElementKind::Damper => Item::Damper(index),
+        }
+    }
+}
+
+/// An element as written in a scenario: every way of giving the direction is optional, and
+/// validation checks that exactly one is used. Lengths in m, angles in degrees, constants in
+/// N/m (springs) or N·s/m (dampers).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ElementSpec {
+    /// Attachment point on the tub, m.
+    pub attach: [f64; 3],
+    /// Axial constant k (or h); absent when `components` is given.
+    pub axial: Option<f64>,
+    /// Lateral constant (tensor projection only), default 0.
+    pub lateral: Option<f64>,
+    /// Anchor point on the cabinet, m.
+    pub anchor: Option<[f64; 3]>,
+    /// χ, inclination to the horizontal, degrees.
+    pub angle_deg: Option<f64>,
+    /// s = ±1, the side the element leans to (default +1).
+    pub splay: Option<f64>,
+    /// φ, rotation out of the XZ plane, degrees (default 0).
+    pub rotation_deg: Option<f64>,
+    /// Diagonal tensor (k_x, k_y, k_z) given directly.
+    pub components: Option<[f64; 3]>,
+    /// Tensor or paper projection.
+    pub projection: Projection,
+}
+
+/// Unit direction of an element from its anchor or angles (None for `components`).
+///
+/// Returns (n, cos φ) where φ is the rotation out of the XZ plane (needed by the paper projection).
+fn direction(spec: &ElementSpec, item: Item) -> Result<Option<([f64; 3], f64, f64)>> {
+    if let Some(anchor) = spec.anchor {
+        let anchor = finite3(item, "anchor", anchor)?;
+        let d = [anchor[0] - spec.attach[0], anchor[1] - spec.attach[1], anchor[2] - spec.attach[2]];
+        let len = libm::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if !(len > 1e-12) || !len.is_finite() {
+            return Err(ModelError::new(item, "anchor", ErrorKind::ZeroLength, len));
+        }
+        let n = [d[0] / len, d[1] / len, d[2] / len];
+        // Paper angles recovered from n: cos χ = √(n_x² + n_y²), cos φ = |n_x| / cos χ.
+        let cos_chi = libm::sqrt(n[0] * n[0] + n[1] * n[1]);
+        let cos_phi = if cos_chi > 1e-15 { libm::fabs(n[0]) / cos_chi } else { 1.0 };
+        return Ok(Some((n, cos_phi, libm::fabs(n[2]))));
+    }
+    if spec.angle_deg.is_some() || spec.splay.is_some() || spec.rotation_deg.is_some() {
+        let chi_deg = match spec.angle_deg {
+            Some(a) => finite(item, "angle_deg", a)?,
+            None => return Err(ModelError::new(item, "angle_deg", ErrorKind::Missing, f64::NAN)),
+        };
+        let s = finite(item, "splay", spec.splay.unwrap_or(1.0))?;
+        if s != 1.0 && s != -1.0 {
+            return Err(ModelError::new(item, "splay", ErrorKind::BadSplay, s));
+        }
+        let phi_deg = finite(item, "rotation_deg", spec.rotation_deg.unwrap_or(0.0))?;
+        let chi = chi_deg.to_radians();
+        let phi = phi_deg.to_radians();
+        let (sc, cc) = (libm::sin(chi), libm::cos(chi));
+        let (sp, cp) = (libm::sin(phi), libm::cos(phi));
+        return Ok(Some(([s * cc * cp, cc * sp, sc], cp, sc)));
+    }
+    Ok(None)
+}
+
+/// Validates an element and returns its 3×3 tensor in tub axes (row-major), N/m or N·s/m.
+///
+/// Errors name the field: non-finite numbers, negative constants, zero-length anchor direction,
+/// more than one (or no) way of giving the direction, `splay` other than ±1, and fields that do
+/// not belong with the chosen form.
+pub fn element_tensor(spec: &ElementSpec, kind: ElementKind, index: u16) -> Result<[[f64; 3]; 3]> {
+    let item = kind.item(index);
+    finite3(item, "attach", spec.attach)?;
+    let uses_angles = spec.angle_deg.is_some() || spec.splay.is_some() || spec.rotation_deg.is_some();
+    let ways = spec.anchor.is_some() as u8 + uses_angles as u8 + spec.components.is_some() as u8;
+    if ways > 1 {
+        let field = if spec.components.is_some() { "components" } else { "anchor" };
+        return Err(ModelError::new(item, field, ErrorKind::AmbiguousDirection, f64::NAN));
+    }
+    if ways == 0 {
+        return Err(ModelError::new(item, "direction", ErrorKind::MissingDirection, f64::NAN));
+    }
+    if let Some(comp) = spec.components {
+        if spec.axial.is_some() {
+            return Err(ModelError::new(item, kind.axial_field(), ErrorKind::NotAllowedHere, f64::NAN));
+        }
+        if spec.lateral.is_some() {
+            return Err(ModelError::new(item, kind.lateral_field(), ErrorKind::NotAllowedHere, f64::NAN));
+        }
+        for v in comp {
+            non_negative(item, "components", v)?;
+        }
+        return Ok([[comp[0], 0.0, 0.0], [0.0, comp[1], 0.0], [0.0, 0.0, comp[2]]]);
+    }
+    let k = match spec.axial {
+        Some(k) => non_negative(item, kind.axial_field(), k)?,
+        None => return Err(ModelError::new(item, kind.axial_field(), ErrorKind::Missing, f64::NAN)),
+    };
+    let k_lat = non_negative(item, kind.lateral_field(), spec.lateral.unwrap_or(0.0))?;
+    let (n, cos_phi, sin_chi_abs) = match direction(spec, item)? {
+        Some(d) => d,
+        None => return Err(ModelError::new(item, "direction", ErrorKind::MissingDirection, f64::NAN)),
+    };
+    match spec.projection {
+        Projection::Tensor => {
+            let mut t = [[0.0; 3]; 3];
+            for (i, row) in t.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    let nn = n[i] * n[j];
+                    let eye = if i == j { 1.0 } else { 0.0 };
+                    *v = k * nn + k_lat * (eye - nn);
+                }
+            }
+            Ok(t)
+        }
+        Projection::Paper => {
+            if spec.lateral.is_some_and(|l| l != 0.0) {
+                return Err(ModelError::new(item, kind.lateral_field(), ErrorKind::NotAllowedHere, k_lat));
+            }
+            // diag(k·cos χ·cos φ, k·cos χ·|sin φ|, k·sin χ·cos φ), with |n_x| = cos χ·cos φ,
+            // |n_y| = cos χ·|sin φ|, as the paper projects (absolute values keep K ≥ 0).
+            let kx = k * libm::fabs(n[0]);
+            let ky = k * libm::fabs(n[1]);
+            let kz = k * sin_chi_abs * libm::fabs(cos_phi);
+            Ok([[kx, 0.0, 0.0], [0.0, ky, 0.0], [0.0, 0.0, kz]])
+        }
+    }
+}

@@ -1,0 +1,314 @@
+//! The validated machine: tub, drum, unbalances, springs, dampers and probes, in fixed-capacity
+//! storage (no heap), built by [`MachineBuilder`].
+//!
+//! Validation works on the `f64` input specs and then converts to the computing type `T`, so an
+//! `f32` firmware model is validated exactly like the host's `f64` one.
+
+use crate::element::{element_tensor, ElementKind, ElementSpec};
+use crate::error::{finite, finite3, non_negative, positive, ErrorKind, Item, ModelError, Result};
+use crate::{c, Mat3, Real, Vec3};
+
+/// Most `[[spring]]` entries the core holds.
+pub const MAX_SPRINGS: usize = 16;
+/// Most `[[damper]]` entries the core holds.
+pub const MAX_DAMPERS: usize = 16;
+/// Most `[[unbalance]]` entries the core holds.
+pub const MAX_UNBALANCES: usize = 8;
+/// Most `[[probe]]` entries the core holds.
+pub const MAX_PROBES: usize = 16;
+
+/// `[tub]`: mass m₁ (kg) and inertia tensor J₁ about the tub's centre of mass (kg·m²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TubSpec {
+    /// m₁ > 0, kg.
+    pub mass: f64,
+    /// J₁, symmetric positive definite, obeying the triangle inequalities, kg·m².
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// `[drum]`: the loaded, balanced drum, axisymmetric about its spin axis (parallel to Y).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrumSpec {
+    /// m₂ ≥ 0, kg.
+    pub mass: f64,
+    /// J_a ≥ 0, transverse inertia about the drum's centre of mass, kg·m².
+    pub transverse_inertia: f64,
+    /// J_p ≥ 0, polar inertia about the spin axis, kg·m².
+    pub polar_inertia: f64,
+    /// (x_D, z_D): where the spin axis crosses the XZ plane, m.
+    pub axis: [f64; 2],
+    /// y_D: axial position of the drum's centre of mass, m.
+    pub center: f64,
+    /// Drum radius, m (descriptive; bounds the unbalance radius when given).
+    pub radius: Option<f64>,
+}
+
+/// `[[unbalance]]`: U = m·r (kg·m) at axial position y (m) with phase φ (degrees).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct UnbalanceSpec {
+    /// U = m·r, kg·m; or give `mass` and `radius`.
+    pub amount: Option<f64>,
+    /// Unbalance mass, kg (with `radius`).
+    pub mass: Option<f64>,
+    /// Unbalance radius, m (with `mass`).
+    pub radius: Option<f64>,
+    /// y of the unbalance plane, m; default: the drum's centre y_D.
+    pub axial: Option<f64>,
+    /// φ, degrees.
+    pub phase_deg: f64,
+}
+
+/// A validated unbalance: amount U (kg·m), plane y (m), phase φ (rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unbalance<T> {
+    /// U = m·r, kg·m.
+    pub amount: T,
+    /// yₖ, m.
+    pub axial: T,
+    /// φₖ, rad.
+    pub phase: T,
+}
+
+/// A validated element: attachment point rᵢ (m) and 3×3 tensor Kᵢ or Hᵢ in tub axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Element<T: Real> {
+    /// rᵢ, m.
+    pub attach: Vec3<T>,
+    /// Kᵢ (N/m) or Hᵢ (N·s/m).
+    pub tensor: Mat3<T>,
+}
+
+/// The validated machine in computing precision `T`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Machine<T: Real> {
+    /// m₁, kg.
+    pub tub_mass: T,
+    /// J₁ about O, kg·m².
+    pub tub_inertia: Mat3<T>,
+    /// m₂, kg.
+    pub drum_mass: T,
+    /// J_a, kg·m².
+    pub drum_transverse_inertia: T,
+    /// J_p, kg·m².
+    pub drum_polar_inertia: T,
+    /// d = (x_D, y_D, z_D): the drum's centre of mass, m.
+    pub drum_center: Vec3<T>,
+    unbalances: [Unbalance<T>; MAX_UNBALANCES],
+    n_unbalances: usize,
+    springs: [Element<T>; MAX_SPRINGS],
+    n_springs: usize,
+    dampers: [Element<T>; MAX_DAMPERS],
+    n_dampers: usize,
+    probes: [Vec3<T>; MAX_PROBES],
+    n_probes: usize,
+}
+
+impl<T: Real> Machine<T> {
+    /// The unbalances, in file order.
+    pub fn unbalances(&self) -> &[Unbalance<T>] {
+        self.unbalances.get(..self.n_unbalances).unwrap_or(&[])
+    }
+    /// The springs (elastic elements), in file order.
+    pub fn springs(&self) -> &[Element<T>] {
+        self.springs.get(..self.n_springs).unwrap_or(&[])
+    }
+    /// The dampers, in file order.
+    pub fn dampers(&self) -> &[Element<T>] {
+        self.dampers.get(..self.n_dampers).unwrap_or(&[])
+    }
+    /// The probe points, m, in file order.
+    pub fn probes(&self) -> &[Vec3<T>] {
+        self.probes.get(..self.n_probes).unwrap_or(&[])
+    }
+    /// The support elements in the order results use: springs first, then dampers, file order.
+    pub fn supports(&self) -> impl Iterator<Item = (ElementKind, &Element<T>)> {
+        self.springs()
+            .iter()
+            .map(|e| (ElementKind::Spring, e))
+            .chain(self.dampers().iter().map(|e| (ElementKind::Damper, e)))
+    }
+    /// Total mass m₁ + m₂, kg.
+    pub fn total_mass(&self) -> T {
+        self.tub_mass + self.drum_mass
+    }
+    /// Replaces every unbalance by one entry: used by influence-coefficient calculations.
+    pub fn with_single_unbalance(&self, u: Unbalance<T>) -> Self {
+        let mut m = *self;
+        m.unbalances[0] = u;
+        m.n_unbalances = 1;
+        m
+    }
+    /// The same machine with no unbalance.
+    pub fn without_unbalance(&self) -> Self {
+        let mut m = *self;
+        m.n_unbalances = 0;
+        m
+    }
+}
+
+/// Validates the inertia tensor: finite, symmetric, positive definite, triangle inequalities.
+pub fn validate_inertia(item: Item, field: &'static str, j: &[[f64; 3]; 3]) -> Result<()> {
+    let mut scale: f64 = 0.0;
+    for row in j {
+        for &v in row {
+            finite(item, field, v)?;
+            scale = scale.max(libm::fabs(v));
+        }
+    }
+    let tol = 1e-12 * scale.max(f64::MIN_POSITIVE);
+    for i in 0..3 {
+        for k in 0..3 {
+            let (a, b) = (j[i][k], j[k][i]);
+            if libm::fabs(a - b) > tol {
+                return Err(ModelError::new(item, field, ErrorKind::NotSymmetric, a - b));
+            }
+        }
+    }
+    let m = nalgebra::Matrix3::from_fn(|r, s| j[r][s]);
+    let eig = nalgebra::SymmetricEigen::try_new(m, 1e-15, 200)
+        .ok_or(ModelError::new(item, field, ErrorKind::NotPositiveDefinite, f64::NAN))?;
+    let p = eig.eigenvalues;
+    for &v in p.iter() {
+        if !(v > 0.0) {
+            return Err(ModelError::new(item, field, ErrorKind::NotPositiveDefinite, v));
+        }
+    }
+    let slack = 1e-9 * (p[0] + p[1] + p[2]);
+    for i in 0..3 {
+        let (a, b, cc) = (p[i], p[(i + 1) % 3], p[(i + 2) % 3]);
+        if a > b + cc + slack {
+            return Err(ModelError::new(item, field, ErrorKind::TriangleInequality, a - (b + cc)));
+        }
+    }
+    Ok(())
+}
+
+/// Builds a validated [`Machine`] entry by entry. Every method validates what it is given and
+/// names the field at fault; nothing panics.
+#[derive(Clone, Debug)]
+pub struct MachineBuilder<T: Real> {
+    machine: Machine<T>,
+    drum_radius: Option<f64>,
+    drum_center_y: f64,
+}
+
+fn to_vec3<T: Real>(v: [f64; 3]) -> Vec3<T> {
+    Vec3::new(c(v[0]), c(v[1]), c(v[2]))
+}
+
+impl<T: Real> MachineBuilder<T> {
+    /// Starts a machine from its tub and drum.
+    pub fn new(tub: &TubSpec, drum: &DrumSpec) -> Result<Self> {
+        positive(Item::Tub, "mass", tub.mass)?;
+        validate_inertia(Item::Tub, "inertia", &tub.inertia)?;
+        non_negative(Item::Drum, "mass", drum.mass)?;
+        non_negative(Item::Drum, "inertia.transverse", drum.transverse_inertia)?;
+        non_negative(Item::Drum, "inertia.polar", drum.polar_inertia)?;
+        finite(Item::Drum, "axis", drum.axis[0])?;
+        finite(Item::Drum, "axis", drum.axis[1])?;
+        finite(Item::Drum, "center", drum.center)?;
+        if let Some(r) = drum.radius {
+            positive(Item::Drum, "radius", r)?;
+        }
+        let zero_elem = Element { attach: Vec3::zeros(), tensor: Mat3::zeros() };
+        let zero_unb = Unbalance { amount: T::zero(), axial: T::zero(), phase: T::zero() };
+        let machine = Machine {
+            tub_mass: c(tub.mass),
+            tub_inertia: Mat3::from_fn(|r, s| c(tub.inertia[r][s])),
+            drum_mass: c(drum.mass),
+            drum_transverse_inertia: c(drum.transverse_inertia),
+            drum_polar_inertia: c(drum.polar_inertia),
+            drum_center: Vec3::new(c(drum.axis[0]), c(drum.center), c(drum.axis[1])),
+            unbalances: [zero_unb; MAX_UNBALANCES],
+            n_unbalances: 0,
+            springs: [zero_elem; MAX_SPRINGS],
+            n_springs: 0,
+            dampers: [zero_elem; MAX_DAMPERS],
+            n_dampers: 0,
+            probes: [Vec3::zeros(); MAX_PROBES],
+            n_probes: 0,
+        };
+        Ok(MachineBuilder { machine, drum_radius: drum.radius, drum_center_y: drum.center })
+    }
+
+    /// Adds an unbalance; `amount`, or `mass` and `radius` (exactly one of the two forms).
+    pub fn add_unbalance(&mut self, u: &UnbalanceSpec) -> Result<&mut Self> {
+        let i = self.machine.n_unbalances;
+        let item = Item::Unbalance(i as u16);
+        if i >= MAX_UNBALANCES {
+            return Err(ModelError::new(item, "amount", ErrorKind::TooMany(MAX_UNBALANCES), f64::NAN));
+        }
+        let amount = match (u.amount, u.mass, u.radius) {
+            (Some(a), None, None) => non_negative(item, "amount", a)?,
+            (None, Some(m), Some(r)) => {
+                let m = non_negative(item, "mass", m)?;
+                let r = non_negative(item, "radius", r)?;
+                if let Some(rd) = self.drum_radius {
+                    if r > rd {
+                        return Err(ModelError::new(item, "radius", ErrorKind::OutOfRange, r));
+                    }
+                }
+                m * r
+            }
+            (None, Some(_), None) => return Err(ModelError::new(item, "radius", ErrorKind::Missing, f64::NAN)),
+            (None, None, Some(_)) => return Err(ModelError::new(item, "mass", ErrorKind::Missing, f64::NAN)),
+            (None, None, None) => return Err(ModelError::new(item, "amount", ErrorKind::Missing, f64::NAN)),
+            (Some(_), _, _) => return Err(ModelError::new(item, "amount", ErrorKind::NotAllowedHere, f64::NAN)),
+        };
+        let axial = finite(item, "axial", u.axial.unwrap_or(self.drum_center_y))?;
+        let phase = finite(item, "phase_deg", u.phase_deg)?.to_radians();
+        if let Some(slot) = self.machine.unbalances.get_mut(i) {
+            *slot = Unbalance { amount: c(amount), axial: c(axial), phase: c(phase) };
+        }
+        self.machine.n_unbalances += 1;
+        Ok(self)
+    }
+
+    /// Adds a spring (`kind = Spring`) or a damper (`kind = Damper`).
+    pub fn add_element(&mut self, spec: &ElementSpec, kind: ElementKind) -> Result<&mut Self> {
+        let (list, n, cap) = match kind {
+            ElementKind::Spring => (&mut self.machine.springs[..], &mut self.machine.n_springs, MAX_SPRINGS),
+            ElementKind::Damper => (&mut self.machine.dampers[..], &mut self.machine.n_dampers, MAX_DAMPERS),
+        };
+        let item = kind.item(*n as u16);
+        if *n >= cap {
+            return Err(ModelError::new(item, "attach", ErrorKind::TooMany(cap), f64::NAN));
+        }
+        let t = element_tensor(spec, kind, *n as u16)?;
+        if let Some(slot) = list.get_mut(*n) {
+            *slot = Element { attach: to_vec3(spec.attach), tensor: Mat3::from_fn(|r, s| c(t[r][s])) };
+        }
+        *n += 1;
+        Ok(self)
+    }
+
+    /// Adds a spring.
+    pub fn add_spring(&mut self, spec: &ElementSpec) -> Result<&mut Self> {
+        self.add_element(spec, ElementKind::Spring)
+    }
+
+    /// Adds a damper.
+    pub fn add_damper(&mut self, spec: &ElementSpec) -> Result<&mut Self> {
+        self.add_element(spec, ElementKind::Damper)
+    }
+
+    /// Adds a probe point (m, tub axes).
+    pub fn add_probe(&mut self, point: [f64; 3]) -> Result<&mut Self> {
+        let i = self.machine.n_probes;
+        let item = Item::Probe(i as u16);
+        if i >= MAX_PROBES {
+            return Err(ModelError::new(item, "point", ErrorKind::TooMany(MAX_PROBES), f64::NAN));
+        }
+        finite3(item, "point", point)?;
+        if let Some(slot) = self.machine.probes.get_mut(i) {
+            *slot = to_vec3(point);
+        }
+        self.machine.n_probes += 1;
+        Ok(self)
+    }
+
+    /// The machine built so far.
+    pub fn build(&self) -> Machine<T> {
+        self.machine
+    }
+}
