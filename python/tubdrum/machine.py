@@ -1,0 +1,260 @@
+"""The :class:`Machine`: a validated tub–drum machine and the entry point of every analysis.
+
+The heavy lifting is in Rust (``tubdrum._core``); this class only converts arguments and wraps
+the returned arrays into results objects. All quantities are SI: rad/s, m, rad, N, kg.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import _core
+from .errors import ArgumentError, ScenarioError
+
+
+@dataclass(frozen=True)
+class Matrices:
+    """System matrices of M q̈ + (G + D) q̇ + A q = Q at one speed (SI units, (6, 6) float64).
+
+    ``A`` includes ``accel * K_ω̇`` when an acceleration was given.
+    """
+
+    M: np.ndarray
+    G: np.ndarray
+    D: np.ndarray
+    A: np.ndarray
+
+
+class Machine:
+    """A validated machine. Build it with :func:`load`, :meth:`from_dict` or :func:`reference_machine`.
+
+    >>> import tubdrum
+    >>> m = tubdrum.reference_machine()
+    >>> m.matrices().M.shape
+    (6, 6)
+    """
+
+    __slots__ = ("_native", "_info")
+
+    def __init__(self, native: "_core.Machine"):
+        self._native = native
+        self._info = native.info()
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "Machine":
+        """Builds a machine from nested dicts in the scenario schema (raises :class:`ScenarioError`)."""
+        if not isinstance(d, Mapping):
+            raise ScenarioError(f"expected a dict (the scenario's top-level table), got {type(d).__name__}")
+        return cls(_core.Machine.from_dict(dict(d)))
+
+    @classmethod
+    def from_toml(cls, text: str) -> "Machine":
+        """Builds a machine from TOML text."""
+        if not isinstance(text, str):
+            raise ScenarioError(f"expected TOML text (str), got {type(text).__name__}")
+        return cls(_core.Machine.from_toml(text))
+
+    def to_dict(self) -> dict:
+        """The scenario as nested dicts; ``Machine.from_dict(m.to_dict())`` is the same machine."""
+        return self._native.to_dict()
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text; ``Machine.from_toml(m.to_toml())`` is the same machine."""
+        return self._native.to_toml()
+
+    def with_changes(self, changes: Mapping[str, Any]) -> "Machine":
+        """A modified copy. Keys are paths such as ``"drum.center"``, ``"spring[0].rotation_deg"``,
+        ``"spring[*].stiffness"`` (every entry alike), ``"tub.inertia"``.
+
+        >>> m = reference_machine().with_changes({"drum.center": 0.09})
+        >>> m.to_dict()["drum"]["center"]
+        0.09
+        """
+        if not isinstance(changes, Mapping):
+            raise ArgumentError(f"changes: expected a dict of path -> value, got {type(changes).__name__}")
+        items = []
+        for k, v in changes.items():
+            if not isinstance(k, str):
+                raise ArgumentError(f"changes: paths must be strings, got {k!r}")
+            items.append((k, v.tolist() if isinstance(v, np.ndarray) else v))
+        return Machine(self._native.with_changes(items))
+
+    # ----------------------------------------------------------------- description
+    @property
+    def name(self) -> str:
+        """The scenario's ``name`` (or ``"unnamed machine"``)."""
+        return self._info["name"] or "unnamed machine"
+
+    @property
+    def probes(self) -> dict[str, np.ndarray]:
+        """Probe name -> point (3,), m."""
+        return {n: np.array(p, dtype=float) for n, p in self._info["probes"]}
+
+    @property
+    def support_names(self) -> list[str]:
+        """Names of the support elements in result order: springs first, then dampers."""
+        return list(self._info["spring_names"]) + list(self._info["damper_names"])
+
+    @property
+    def n_springs(self) -> int:
+        """Number of ``[[spring]]`` entries."""
+        return len(self._info["spring_names"])
+
+    @property
+    def speed_range(self) -> tuple[float, float]:
+        """``[operation] speed_rpm`` in rad/s."""
+        lo, hi = self._info["speed_rpm"]
+        return (lo * np.pi / 30.0, hi * np.pi / 30.0)
+
+    @property
+    def speed_range_rpm(self) -> tuple[float, float]:
+        """``[operation] speed_rpm``, rpm."""
+        lo, hi = self._info["speed_rpm"]
+        return (float(lo), float(hi))
+
+    @property
+    def total_mass(self) -> float:
+        """m₁ + m₂, kg."""
+        return float(self._info["total_mass"])
+
+    @property
+    def center_of_mass(self) -> np.ndarray:
+        """System centre of mass m₂·d/(m₁+m₂), m (tub axes, origin at the tub's centre of mass)."""
+        return np.array(self._info["center_of_mass"])
+
+    @property
+    def uses_paper_projection(self) -> bool:
+        """True when any element uses the paper's projections (results say so)."""
+        return bool(self._info["paper_projection"])
+
+    def point(self, point) -> np.ndarray:
+        """Resolves a probe name or an [x, y, z] point (m) to a (3,) array."""
+        if isinstance(point, str):
+            probes = self.probes
+            if point not in probes:
+                raise ArgumentError(f"point: no probe named {point!r}; the machine's probes are {sorted(probes)}")
+            return probes[point]
+        p = np.asarray(point, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ArgumentError(f"point: expected a probe name or [x, y, z] in m (finite), got {point!r}")
+        return p
+
+    def __repr__(self) -> str:
+        return f"<tubdrum.Machine {self.name!r}: {self.total_mass:.1f} kg, {len(self.support_names)} supports>"
+
+    # ----------------------------------------------------------------- matrices
+    def matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
+        """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²)."""
+        d = self._native.matrices(_scalar("speed", speed), _scalar("accel", accel))
+        return Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"])
+
+    def forcing(self, speed: float) -> np.ndarray:
+        """Complex forcing amplitude F (6,) at constant ``speed`` (rad/s): Q(t) = Re(F e^{iωt})."""
+        return self._native.forcing(_scalar("speed", speed))
+
+    def forcing_at(self, theta: float, speed: float, accel: float = 0.0) -> np.ndarray:
+        """Generalized force Q(t) (6,) at drum angle ``theta`` (rad), ``speed`` (rad/s), ``accel`` (rad/s²),
+        including the drive reaction −J_p·ω̇ on β."""
+        return self._native.forcing_at(_scalar("theta", theta), _scalar("speed", speed), _scalar("accel", accel))
+
+    # ----------------------------------------------------------------- analyses
+    def undamped_modes(self):
+        """Undamped modes at rest (A φ = λ M φ): :class:`tubdrum.modal.UndampedModes`."""
+        from .modal import UndampedModes
+
+        return UndampedModes._from_native(self, self._native.undamped_modes())
+
+    # Each analysis lives in its own module (modal, harmonic, sweep, transient, audit); the
+    # methods below only delegate, so the module's function carries the signature and docs.
+    def modes(self, speed, *args, **kwargs):
+        """Damped gyroscopic modes at ``speed`` (rad/s): see :func:`tubdrum.modal.gyroscopic_modes`."""
+        from .modal import gyroscopic_modes
+
+        return gyroscopic_modes(self, speed, *args, **kwargs)
+
+    def campbell(self, speeds, *args, **kwargs):
+        """Campbell diagram over ``speeds`` (rad/s): see :func:`tubdrum.modal.campbell`."""
+        from .modal import campbell
+
+        return campbell(self, speeds, *args, **kwargs)
+
+    def connectivity(self, *args, **kwargs):
+        """The paper's connectivity measures: see :func:`tubdrum.modal.connectivity`."""
+        from .modal import connectivity
+
+        return connectivity(self, *args, **kwargs)
+
+    def unbalance_response(self, speeds, *args, **kwargs):
+        """Steady-state unbalance response over ``speeds`` (rad/s): see :func:`tubdrum.harmonic.unbalance_response`."""
+        from .harmonic import unbalance_response
+
+        return unbalance_response(self, speeds, *args, **kwargs)
+
+    def sweep(self, changes, speeds, *args, **kwargs):
+        """Grid of variants × speeds, reduced on the fly: see :func:`tubdrum.sweep.sweep`."""
+        from .sweep import sweep
+
+        return sweep(self, changes, speeds, *args, **kwargs)
+
+    def monte_carlo(self, samples, distributions, speeds, *args, **kwargs):
+        """Sampled variants × speeds, reduced on the fly: see :func:`tubdrum.sweep.monte_carlo`."""
+        from .sweep import monte_carlo
+
+        return monte_carlo(self, samples, distributions, speeds, *args, **kwargs)
+
+    def simulate(self, profile, t_end, *args, **kwargs):
+        """Time integration from rest under a speed profile: see :func:`tubdrum.transient.simulate`."""
+        from .transient import simulate
+
+        return simulate(self, profile, t_end, *args, **kwargs)
+
+    def audit(self, *args, **kwargs):
+        """The paper's layout requirements checked on this machine: see :func:`tubdrum.audit.audit`."""
+        from .audit import audit
+
+        return audit(self, *args, **kwargs)
+
+
+def _scalar(name: str, v) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{name}: expected a number, got {v!r}") from None
+    if not np.isfinite(x):
+        raise ArgumentError(f"{name}: must be a finite number, got {x}")
+    return x
+
+
+def load(path: str | os.PathLike) -> Machine:
+    """Loads a scenario file (TOML). Raises :class:`ScenarioError` naming the bad field."""
+    p = os.fspath(path)
+    try:
+        with open(p, "rb") as f:
+            raw = f.read()
+    except OSError as e:
+        raise ScenarioError(f"cannot read scenario file {p!r}: {e.strerror or e}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{p}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    try:
+        return Machine.from_toml(text)
+    except ScenarioError as e:
+        raise ScenarioError(f"{p}: {e}") from None
+
+
+def reference_machine() -> Machine:
+    """The reference front loader (paper Table 1 + assumed geometry), shipped with the package."""
+    text = resources.files("tubdrum").joinpath("machines/reference.toml").read_text(encoding="utf-8")
+    return Machine.from_toml(text)
+
+
+def reference_path() -> str:
+    """Path of the shipped ``reference.toml``."""
+    return str(resources.files("tubdrum").joinpath("machines/reference.toml"))

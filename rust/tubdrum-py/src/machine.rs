@@ -1,0 +1,140 @@
+//! The `Machine` handle: scenario loading, round-trip, changes, matrices, forcing, undamped modes.
+
+use crate::convert::{cvec6, mat6, table_to_dict, to_value, vec6};
+use crate::run;
+use numpy::ndarray::Array1;
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::sync::Arc;
+
+/// A validated machine (immutable; safe to share between threads).
+#[pyclass(name = "Machine", module = "tubdrum._core", frozen)]
+pub struct PyMachine {
+    /// The host machine.
+    pub inner: Arc<tubdrum::Machine>,
+}
+
+impl PyMachine {
+    fn wrap(m: tubdrum::Machine) -> Self {
+        PyMachine { inner: Arc::new(m) }
+    }
+}
+
+fn table_from_py(d: &Bound<'_, PyAny>) -> Result<toml::Table, tubdrum::Error> {
+    match to_value(d, "", 0)? {
+        toml::Value::Table(t) => Ok(t),
+        _ => Err(tubdrum::Error::scenario("", "expected a dict (the scenario's top-level table)")),
+    }
+}
+
+#[pymethods]
+impl PyMachine {
+    /// Parses scenario TOML text.
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, text: String) -> PyResult<Self> {
+        run(py, move || tubdrum::Machine::from_toml_str(&text)).map(Self::wrap)
+    }
+
+    /// Builds from a nested dict in the scenario schema.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let table = table_from_py(d).map_err(|e| crate::to_py_err(py, e))?;
+        run(py, move || tubdrum::Machine::new(tubdrum::Scenario::from_table(table)?)).map(Self::wrap)
+    }
+
+    /// The scenario as a nested dict (round-trips exactly through `from_dict`).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        table_to_dict(py, &self.inner.scenario.source)
+    }
+
+    /// The scenario as TOML text (round-trips exactly through `from_toml`).
+    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
+        let m = self.inner.clone();
+        run(py, move || m.scenario.to_toml_string())
+    }
+
+    /// A modified copy: `changes` is a list of (path, value) pairs.
+    fn with_changes(&self, py: Python<'_>, changes: Vec<(String, Bound<'_, PyAny>)>) -> PyResult<Self> {
+        let mut list = Vec::with_capacity(changes.len());
+        for (p, v) in &changes {
+            list.push((p.clone(), to_value(v, p, 0).map_err(|e| crate::to_py_err(py, e))?));
+        }
+        let m = self.inner.clone();
+        run(py, move || m.with_changes(&list)).map(Self::wrap)
+    }
+
+    /// M, G, D, A (A includes accel·K_ω̇) at `speed` (rad/s) and `accel` (rad/s²).
+    #[pyo3(signature = (speed=0.0, accel=0.0))]
+    fn matrices<'py>(&self, py: Python<'py>, speed: f64, accel: f64) -> PyResult<Bound<'py, PyDict>> {
+        let m = self.inner.clone();
+        let mat = run(py, move || m.matrices(speed, accel))?;
+        let d = PyDict::new(py);
+        d.set_item("M", mat6(py, &mat.mass))?;
+        d.set_item("G", mat6(py, &mat.gyroscopic))?;
+        d.set_item("D", mat6(py, &mat.damping))?;
+        d.set_item("A", mat6(py, &mat.stiffness))?;
+        Ok(d)
+    }
+
+    /// Complex forcing amplitude F(ω) (6,): Q(t) = Re(F·e^{iωt}).
+    fn forcing<'py>(&self, py: Python<'py>, speed: f64) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.inner.clone();
+        let f = run(py, move || m.forcing(speed))?;
+        Ok(cvec6(py, &f).into_any())
+    }
+
+    /// Generalized force Q(t) (6,) at drum angle θ (rad), speed ω (rad/s), acceleration ω̇ (rad/s²).
+    fn forcing_at<'py>(&self, py: Python<'py>, theta: f64, speed: f64, accel: f64) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.inner.clone();
+        let q = run(py, move || m.forcing_at(theta, speed, accel))?;
+        Ok(vec6(py, &q).into_any())
+    }
+
+    /// Undamped modes at rest: dict with eigenvalues, frequencies_hz, shapes (6, 6), rigid_body.
+    fn undamped_modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let m = self.inner.clone();
+        let um = run(py, move || m.undamped_modes())?;
+        let d = PyDict::new(py);
+        d.set_item("eigenvalues", vec6(py, &um.eigenvalues))?;
+        d.set_item("frequencies_hz", vec6(py, &um.frequencies_hz))?;
+        d.set_item("shapes", mat6(py, &um.shapes))?;
+        d.set_item("rigid_body", Array1::from_iter(um.rigid_body.iter().copied()).into_pyarray(py))?;
+        Ok(d)
+    }
+
+    /// Names and derived data: name, support names, probes, speed range, profile, masses, centre of mass.
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let m = &self.inner;
+        let s = &m.scenario;
+        let d = PyDict::new(py);
+        d.set_item("name", s.name.clone())?;
+        d.set_item("spring_names", s.springs.iter().map(|e| e.name.clone()).collect::<Vec<_>>())?;
+        d.set_item("damper_names", s.dampers.iter().map(|e| e.name.clone()).collect::<Vec<_>>())?;
+        let probes = PyList::empty(py);
+        for p in &s.probes {
+            probes.append((p.name.clone(), p.point.to_vec()))?;
+        }
+        d.set_item("probes", probes)?;
+        d.set_item("speed_rpm", s.operation.speed_rpm.to_vec())?;
+        d.set_item("profile", s.operation.profile.clone())?;
+        d.set_item("tub_mass", m.model.tub_mass)?;
+        d.set_item("drum_mass", m.model.drum_mass)?;
+        d.set_item("total_mass", m.model.total_mass())?;
+        d.set_item("center_of_mass", m.center_of_mass().to_vec())?;
+        d.set_item("drum_center", vec![m.model.drum_center.x, m.model.drum_center.y, m.model.drum_center.z])?;
+        d.set_item("paper_projection", s.uses_paper_projection())?;
+        let unb = PyList::empty(py);
+        for u in m.model.unbalances() {
+            unb.append((u.amount, u.axial, u.phase))?;
+        }
+        d.set_item("unbalances", unb)?;
+        Ok(d)
+    }
+}
+
+/// Registers the class.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyMachine>()?;
+    Ok(())
+}

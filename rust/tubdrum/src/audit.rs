@@ -1,0 +1,1 @@
+//! Design audit: suspension geometry, the paper's layout rules, layout optimisation.

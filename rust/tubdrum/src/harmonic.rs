@@ -1,0 +1,1 @@
+//! Unbalance response: steady state at coordinates, points and supports; batched sweeps.

@@ -1,0 +1,116 @@
+//! A scenario tied to its validated core model: the object every analysis takes.
+
+use crate::error::{Error, Result};
+use crate::scenario::Scenario;
+use tubdrum_core::modal::UndampedModes;
+use tubdrum_core::{CVec6, Mat6};
+
+/// The system matrices at one speed and acceleration (MODEL.md): all SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Matrices {
+    /// M, kg / kg·m / kg·m².
+    pub mass: Mat6<f64>,
+    /// G(ω), N·m·s.
+    pub gyroscopic: Mat6<f64>,
+    /// D, N·s/m etc.
+    pub damping: Mat6<f64>,
+    /// A + ω̇·K_ω̇, N/m etc.
+    pub stiffness: Mat6<f64>,
+}
+
+/// A validated machine: the scenario (names, source) and the `f64` core model.
+#[derive(Clone, Debug)]
+pub struct Machine {
+    /// The parsed scenario.
+    pub scenario: Scenario,
+    /// The validated core model.
+    pub model: tubdrum_core::Machine<f64>,
+}
+
+fn check_finite(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::argument(name, format!("must be a finite number (got {v})")))
+    }
+}
+
+impl Machine {
+    /// Builds from a parsed scenario.
+    pub fn new(scenario: Scenario) -> Result<Self> {
+        let model = scenario.build_model::<f64>()?;
+        Ok(Machine { scenario, model })
+    }
+
+    /// Parses TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        Self::new(Scenario::from_toml_str(text)?)
+    }
+
+    /// The reference machine.
+    pub fn reference() -> Result<Self> {
+        Self::from_toml_str(crate::REFERENCE_TOML)
+    }
+
+    /// A modified copy (see [`Scenario::with_changes`]).
+    pub fn with_changes(&self, changes: &[(String, toml::Value)]) -> Result<Self> {
+        Self::new(self.scenario.with_changes(changes)?)
+    }
+
+    /// M, G(ω), D and A + ω̇·K_ω̇ at speed ω (rad/s) and acceleration ω̇ (rad/s²).
+    pub fn matrices(&self, speed: f64, accel: f64) -> Result<Matrices> {
+        let speed = check_finite("speed", speed)?;
+        let accel = check_finite("accel", accel)?;
+        let m = &self.model;
+        Ok(Matrices {
+            mass: m.mass_matrix(),
+            gyroscopic: m.gyroscopic(speed),
+            damping: m.damping_matrix(),
+            stiffness: m.stiffness_matrix() + m.k_omegadot() * accel,
+        })
+    }
+
+    /// Steady-state forcing amplitude F(ω): Q(t) = Re(F·e^{iωt}), N and N·m.
+    pub fn forcing(&self, speed: f64) -> Result<CVec6<f64>> {
+        let speed = check_finite("speed", speed)?;
+        Ok(self.model.forcing_amplitude(speed))
+    }
+
+    /// Generalized force Q(t) at drum angle θ (rad), speed ω (rad/s), acceleration ω̇ (rad/s²), N and N·m.
+    pub fn forcing_at(&self, theta: f64, speed: f64, accel: f64) -> Result<tubdrum_core::Vec6<f64>> {
+        let theta = check_finite("theta", theta)?;
+        let speed = check_finite("speed", speed)?;
+        let accel = check_finite("accel", accel)?;
+        Ok(self.model.forcing(theta, speed, accel))
+    }
+
+    /// Undamped modes at rest (A·φ = λ·M·φ).
+    pub fn undamped_modes(&self) -> Result<UndampedModes<f64>> {
+        Ok(tubdrum_core::modal::undamped_modes(&self.model.mass_matrix(), &self.model.stiffness_matrix())?)
+    }
+
+    /// Names of the support elements in result order: springs first, then dampers, file order.
+    pub fn support_names(&self) -> Vec<String> {
+        self.scenario.springs.iter().chain(&self.scenario.dampers).map(|e| e.name.clone()).collect()
+    }
+
+    /// Probe names and points.
+    pub fn probes(&self) -> &[crate::scenario::Probe] {
+        &self.scenario.probes
+    }
+
+    /// The point of a probe by name.
+    pub fn probe_point(&self, name: &str) -> Result<[f64; 3]> {
+        self.scenario.probes.iter().find(|p| p.name == name).map(|p| p.point).ok_or_else(|| {
+            let names: Vec<&str> = self.scenario.probes.iter().map(|p| p.name.as_str()).collect();
+            Error::argument("output", format!("no probe named {name:?}; the machine's probes are {names:?} (or \"q\")"))
+        })
+    }
+
+    /// System centre of mass (m₂·d)/(m₁ + m₂), m.
+    pub fn center_of_mass(&self) -> [f64; 3] {
+        let m = &self.model;
+        let c = m.drum_center * (m.drum_mass / m.total_mass());
+        [c.x, c.y, c.z]
+    }
+}

@@ -1,0 +1,1 @@
+//! Modal analysis: gyroscopic modes, Campbell diagram, critical speeds, connectivity.

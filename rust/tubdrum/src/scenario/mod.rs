@@ -1,0 +1,341 @@
+//! Scenario files: the TOML schema of INTERFACE.md, parsed into validated core specs.
+//!
+//! A [`Scenario`] keeps its source table verbatim (so `to_toml`/`to_dict` round-trip exactly) next
+//! to the parsed specs. Errors name the TOML path (`spring[1].stiffness`), say what is allowed,
+//! and suggest the nearest known key for a misspelt one.
+
+mod path;
+pub mod reader;
+
+pub use path::{parse_path, set_path, PathSeg};
+
+use crate::error::{Error, Result};
+use reader::{number, type_name, Tbl};
+use toml::{Table, Value};
+use tubdrum_core::element::{ElementKind, ElementSpec, Projection};
+use tubdrum_core::model::{DrumSpec, TubSpec, UnbalanceSpec};
+
+const TOP_KEYS: &[&str] = &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation"];
+const TUB_KEYS: &[&str] = &["mass", "inertia"];
+const DRUM_KEYS: &[&str] = &["mass", "inertia", "axis", "center", "length", "radius"];
+const DRUM_INERTIA_KEYS: &[&str] = &["transverse", "polar"];
+const UNBALANCE_KEYS: &[&str] = &["amount", "mass", "radius", "axial", "phase_deg", "name"];
+const SPRING_KEYS: &[&str] = &[
+    "name", "attach", "stiffness", "lateral_stiffness", "anchor", "angle_deg", "splay", "rotation_deg", "components",
+    "projection",
+];
+const DAMPER_KEYS: &[&str] = &[
+    "name", "attach", "damping", "lateral_damping", "anchor", "angle_deg", "splay", "rotation_deg", "components",
+    "projection",
+];
+const PROBE_KEYS: &[&str] = &["name", "point"];
+const OPERATION_KEYS: &[&str] = &["speed_rpm", "profile"];
+
+/// Default speed range when `[operation] speed_rpm` is absent, rpm.
+pub const DEFAULT_SPEED_RPM: [f64; 2] = [0.0, 1200.0];
+
+/// A named spring or damper as given in the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedElement {
+    /// `name`, or `spring[i]` / `damper[i]` when absent.
+    pub name: String,
+    /// The element's spec (validated by the core).
+    pub spec: ElementSpec,
+}
+
+/// A named probe point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Probe {
+    /// `name`, or `probe[i]` when absent.
+    pub name: String,
+    /// Point on the tub, m.
+    pub point: [f64; 3],
+}
+
+/// `[operation]`: the default speed range and an optional spin profile.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Operation {
+    /// [min, max], rpm.
+    pub speed_rpm: [f64; 2],
+    /// Piecewise-linear profile: (t in s, speed in rpm), t strictly increasing.
+    pub profile: Vec<(f64, f64)>,
+}
+
+/// A parsed scenario: the source table and its specs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// The source table, verbatim.
+    pub source: Table,
+    /// `name`.
+    pub name: Option<String>,
+    /// `[tub]`.
+    pub tub: TubSpec,
+    /// `[drum]`.
+    pub drum: DrumSpec,
+    /// `[drum] length`, m.
+    pub drum_length: Option<f64>,
+    /// `[[unbalance]]`.
+    pub unbalances: Vec<UnbalanceSpec>,
+    /// `[[spring]]`.
+    pub springs: Vec<NamedElement>,
+    /// `[[damper]]`.
+    pub dampers: Vec<NamedElement>,
+    /// `[[probe]]`.
+    pub probes: Vec<Probe>,
+    /// `[operation]`.
+    pub operation: Operation,
+}
+
+fn inertia(v: &Value, path: &str) -> Result<[[f64; 3]; 3]> {
+    let rows = match v {
+        Value::Array(a) => a,
+        v => {
+            return Err(Error::scenario(
+                path,
+                format!("expected [Jxx, Jyy, Jzz] or a 3x3 list of lists, got {}", type_name(v)),
+            ))
+        }
+    };
+    if rows.iter().all(|r| !matches!(r, Value::Array(_))) {
+        let d = reader::numbers::<3>(v, path).map_err(|_| {
+            Error::scenario(path, format!("expected [Jxx, Jyy, Jzz] (3 numbers) or a 3x3 list of lists, got {} entries", rows.len()))
+        })?;
+        return Ok([[d[0], 0.0, 0.0], [0.0, d[1], 0.0], [0.0, 0.0, d[2]]]);
+    }
+    if rows.len() != 3 {
+        return Err(Error::scenario(
+            path,
+            format!("expected a 3x3 list of lists (or [Jxx, Jyy, Jzz]), got {} rows", rows.len()),
+        ));
+    }
+    let mut out = [[0.0; 3]; 3];
+    for (i, r) in rows.iter().enumerate() {
+        out[i] = reader::numbers::<3>(r, &format!("{path}[{i}]"))
+            .map_err(|e| Error::scenario(format!("{path}[{i}]"), format!("each row of the 3x3 inertia must be 3 numbers ({e})")))?;
+    }
+    Ok(out)
+}
+
+fn element(t: &Table, kind: ElementKind, index: usize) -> Result<NamedElement> {
+    let (list, keys) = match kind {
+        ElementKind::Spring => ("spring", SPRING_KEYS),
+        ElementKind::Damper => ("damper", DAMPER_KEYS),
+    };
+    let r = Tbl::open(t, format!("{list}[{index}]"), keys)?;
+    let projection = match r.string_opt("projection")? {
+        None | Some("tensor") => Projection::Tensor,
+        Some("paper") => Projection::Paper,
+        Some(other) => {
+            return Err(Error::scenario(
+                r.at("projection"),
+                format!("unknown projection {other:?}; allowed: \"tensor\" (default) or \"paper\""),
+            ))
+        }
+    };
+    let spec = ElementSpec {
+        attach: r.numbers::<3>("attach", "the attachment point [x, y, z] on the tub, m")?,
+        axial: r.number_opt(kind.axial_field())?,
+        lateral: r.number_opt(kind.lateral_field())?,
+        anchor: r.numbers_opt::<3>("anchor")?,
+        angle_deg: r.number_opt("angle_deg")?,
+        splay: r.number_opt("splay")?,
+        rotation_deg: r.number_opt("rotation_deg")?,
+        components: r.numbers_opt::<3>("components")?,
+        projection,
+    };
+    let name = r.string_opt("name")?.map(str::to_string).unwrap_or_else(|| format!("{list}[{index}]"));
+    // Validate now so that the error carries this entry's path.
+    tubdrum_core::element::element_tensor(&spec, kind, index as u16)?;
+    Ok(NamedElement { name, spec })
+}
+
+impl Scenario {
+    /// Parses TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let table: Table = text.parse::<Table>().map_err(|e| {
+            let msg = e.to_string();
+            Error::scenario("", format!("not valid TOML: {}", msg.trim()))
+        })?;
+        Self::from_table(table)
+    }
+
+    /// Parses an already-parsed table (the same schema as a file; used for Python dicts).
+    pub fn from_table(table: Table) -> Result<Self> {
+        let top = Tbl::open(&table, "", TOP_KEYS)?;
+        let name = top.string_opt("name")?.map(str::to_string);
+
+        let tub_t = top
+            .table_opt("tub")?
+            .ok_or_else(|| Error::scenario("tub", "missing table [tub]; required: mass (kg) and inertia (kg m^2)"))?;
+        let tr = Tbl::open(tub_t, "tub", TUB_KEYS)?;
+        let tub = TubSpec {
+            mass: tr.number("mass", "the tub's mass m1 > 0, kg")?,
+            inertia: inertia(
+                tr.get("inertia").ok_or_else(|| {
+                    Error::scenario("tub.inertia", "missing; required: [Jxx, Jyy, Jzz] or a 3x3 list, kg m^2")
+                })?,
+                "tub.inertia",
+            )?,
+        };
+
+        let drum_t = top
+            .table_opt("drum")?
+            .ok_or_else(|| Error::scenario("drum", "missing table [drum]; required: mass (kg), inertia = {transverse, polar}"))?;
+        let dr = Tbl::open(drum_t, "drum", DRUM_KEYS)?;
+        let (transverse, polar) = match dr.table_opt("inertia")? {
+            None => (0.0, 0.0),
+            Some(it) => {
+                let ir = Tbl::open(it, "drum.inertia", DRUM_INERTIA_KEYS)?;
+                (ir.number_opt("transverse")?.unwrap_or(0.0), ir.number_opt("polar")?.unwrap_or(0.0))
+            }
+        };
+        let drum = DrumSpec {
+            mass: dr.number("mass", "the loaded drum's mass m2 >= 0, kg")?,
+            transverse_inertia: transverse,
+            polar_inertia: polar,
+            axis: dr.numbers_opt::<2>("axis")?.unwrap_or([0.0, 0.0]),
+            center: dr.number_opt("center")?.unwrap_or(0.0),
+            radius: dr.number_opt("radius")?,
+        };
+        let drum_length = dr.number_opt("length")?;
+        if let Some(l) = drum_length {
+            if !(l.is_finite() && l > 0.0) {
+                return Err(Error::scenario("drum.length", format!("must be a finite number > 0 (got {l})")));
+            }
+        }
+
+        let mut unbalances = Vec::new();
+        for (i, t) in top.tables("unbalance")?.into_iter().enumerate() {
+            let r = Tbl::open(t, format!("unbalance[{i}]"), UNBALANCE_KEYS)?;
+            r.string_opt("name")?;
+            unbalances.push(UnbalanceSpec {
+                amount: r.number_opt("amount")?,
+                mass: r.number_opt("mass")?,
+                radius: r.number_opt("radius")?,
+                axial: r.number_opt("axial")?,
+                phase_deg: r.number_opt("phase_deg")?.unwrap_or(0.0),
+            });
+        }
+        let springs = top
+            .tables("spring")?
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| element(t, ElementKind::Spring, i))
+            .collect::<Result<Vec<_>>>()?;
+        let dampers = top
+            .tables("damper")?
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| element(t, ElementKind::Damper, i))
+            .collect::<Result<Vec<_>>>()?;
+        let mut probes = Vec::new();
+        for (i, t) in top.tables("probe")?.into_iter().enumerate() {
+            let r = Tbl::open(t, format!("probe[{i}]"), PROBE_KEYS)?;
+            let name = r.string_opt("name")?.map(str::to_string).unwrap_or_else(|| format!("probe[{i}]"));
+            if probes.iter().any(|p: &Probe| p.name == name) {
+                return Err(Error::scenario(r.at("name"), format!("duplicate probe name {name:?}; names must be unique")));
+            }
+            probes.push(Probe { name, point: r.numbers::<3>("point", "the point [x, y, z] on the tub, m")? });
+        }
+
+        let operation = match top.table_opt("operation")? {
+            None => Operation { speed_rpm: DEFAULT_SPEED_RPM, profile: Vec::new() },
+            Some(ot) => {
+                let r = Tbl::open(ot, "operation", OPERATION_KEYS)?;
+                let speed_rpm = r.numbers_opt::<2>("speed_rpm")?.unwrap_or(DEFAULT_SPEED_RPM);
+                if !(speed_rpm.iter().all(|s| s.is_finite() && *s >= 0.0) && speed_rpm[0] < speed_rpm[1]) {
+                    return Err(Error::scenario(
+                        "operation.speed_rpm",
+                        format!("must be [min, max] with 0 <= min < max, finite (got {speed_rpm:?})"),
+                    ));
+                }
+                let mut profile = Vec::new();
+                if let Some(v) = r.get("profile") {
+                    let rows = match v {
+                        Value::Array(a) if !a.is_empty() => a,
+                        v => {
+                            return Err(Error::scenario(
+                                "operation.profile",
+                                format!("expected a non-empty list of [t_s, rpm] pairs, got {}", type_name(v)),
+                            ))
+                        }
+                    };
+                    for (i, row) in rows.iter().enumerate() {
+                        let p = format!("operation.profile[{i}]");
+                        let [t, n] = reader::numbers::<2>(row, &p)?;
+                        if !(t.is_finite() && n.is_finite() && t >= 0.0 && n >= 0.0) {
+                            return Err(Error::scenario(p, format!("t and rpm must be finite and >= 0 (got [{t}, {n}])")));
+                        }
+                        if let Some(&(t0, _)) = profile.last() {
+                            if t <= t0 {
+                                return Err(Error::scenario(p, format!("times must increase strictly (got {t} after {t0})")));
+                            }
+                        }
+                        profile.push((t, n));
+                    }
+                }
+                Operation { speed_rpm, profile }
+            }
+        };
+
+        let scenario = Scenario {
+            source: table,
+            name,
+            tub,
+            drum,
+            drum_length,
+            unbalances,
+            springs,
+            dampers,
+            probes,
+            operation,
+        };
+        // Full validation through the core, so that every error surfaces at load time.
+        scenario.build_model::<f64>()?;
+        Ok(scenario)
+    }
+
+    /// Builds the validated core model in precision `T`.
+    pub fn build_model<T: tubdrum_core::Real>(&self) -> Result<tubdrum_core::Machine<T>> {
+        let mut b = tubdrum_core::MachineBuilder::<T>::new(&self.tub, &self.drum)?;
+        for u in &self.unbalances {
+            b.add_unbalance(u)?;
+        }
+        for s in &self.springs {
+            b.add_spring(&s.spec)?;
+        }
+        for d in &self.dampers {
+            b.add_damper(&d.spec)?;
+        }
+        for p in &self.probes {
+            b.add_probe(p.point)?;
+        }
+        Ok(b.build())
+    }
+
+    /// The source as TOML text (parses back to an identical scenario).
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string(&self.source).map_err(|e| Error::Numerical(format!("cannot write TOML: {e}")))
+    }
+
+    /// A copy with values replaced at the given paths (`drum.center`, `spring[0].rotation_deg`,
+    /// `spring[*].stiffness` for every entry alike), validated like a file.
+    pub fn with_changes(&self, changes: &[(String, Value)]) -> Result<Self> {
+        let mut table = self.source.clone();
+        for (p, v) in changes {
+            let segs = parse_path(p)?;
+            set_path(&mut table, &segs, v, p)?;
+        }
+        Self::from_table(table)
+    }
+
+    /// `true` when any element uses the paper projection (results should say so).
+    pub fn uses_paper_projection(&self) -> bool {
+        self.springs.iter().chain(&self.dampers).any(|e| e.spec.projection == Projection::Paper)
+    }
+}
+
+/// A scalar number at `path` of a value tree (for checks and sweeps).
+pub fn number_at(v: &Value, path: &str) -> Result<f64> {
+    number(v, path)
+}

@@ -1,0 +1,113 @@
+//! Change paths: `drum.center`, `spring[0].rotation_deg`, `spring[*].stiffness`, `tub.inertia[1]`.
+
+use crate::error::{Error, Result};
+use toml::{Table, Value};
+
+/// One segment of a change path.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PathSeg {
+    /// A table key.
+    Key(String),
+    /// A list index.
+    Index(usize),
+    /// Every entry of a list (`[*]`).
+    All,
+}
+
+/// Parses `a.b[2].c[*]` into segments.
+pub fn parse_path(path: &str) -> Result<Vec<PathSeg>> {
+    let bad = |why: &str| {
+        Error::argument(
+            "path",
+            format!("{path:?}: {why}; expected dotted keys with optional [index] or [*], e.g. \"spring[0].rotation_deg\""),
+        )
+    };
+    if path.is_empty() {
+        return Err(bad("empty path"));
+    }
+    let mut segs = Vec::new();
+    for part in path.split('.') {
+        let (key, mut rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        if key.is_empty() || !key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(bad("bad key"));
+        }
+        segs.push(PathSeg::Key(key.to_string()));
+        while !rest.is_empty() {
+            let close = rest.find(']').ok_or_else(|| bad("unclosed ["))?;
+            let inner = &rest[1..close];
+            if inner == "*" {
+                segs.push(PathSeg::All);
+            } else {
+                segs.push(PathSeg::Index(inner.parse::<usize>().map_err(|_| bad("index must be a number or *"))?));
+            }
+            rest = &rest[close + 1..];
+            if !rest.is_empty() && !rest.starts_with('[') {
+                return Err(bad("unexpected text after ]"));
+            }
+        }
+    }
+    Ok(segs)
+}
+
+fn set_in_value(target: &mut Value, segs: &[PathSeg], v: &Value, full: &str, at: &str) -> Result<()> {
+    match segs.split_first() {
+        None => {
+            *target = v.clone();
+            Ok(())
+        }
+        Some((PathSeg::Key(k), rest)) => match target {
+            Value::Table(t) => set_in_table(t, k, rest, v, full, at),
+            _ => Err(Error::scenario(at, format!("cannot set {full:?}: {at} is not a table"))),
+        },
+        Some((PathSeg::Index(i), rest)) => match target {
+            Value::Array(a) => {
+                let n = a.len();
+                let item = a.get_mut(*i).ok_or_else(|| {
+                    Error::scenario(format!("{at}[{i}]"), format!("index out of range: the list has {n} entries"))
+                })?;
+                set_in_value(item, rest, v, full, &format!("{at}[{i}]"))
+            }
+            _ => Err(Error::scenario(at, format!("cannot index {at}: it is not a list"))),
+        },
+        Some((PathSeg::All, rest)) => match target {
+            Value::Array(a) => {
+                for (i, item) in a.iter_mut().enumerate() {
+                    set_in_value(item, rest, v, full, &format!("{at}[{i}]"))?;
+                }
+                Ok(())
+            }
+            _ => Err(Error::scenario(at, format!("cannot use [*] on {at}: it is not a list"))),
+        },
+    }
+}
+
+fn set_in_table(t: &mut Table, key: &str, rest: &[PathSeg], v: &Value, full: &str, at: &str) -> Result<()> {
+    let here = super::reader::join(at, key);
+    if rest.is_empty() {
+        t.insert(key.to_string(), v.clone());
+        return Ok(());
+    }
+    if !t.contains_key(key) {
+        match rest.first() {
+            Some(PathSeg::Key(_)) => {
+                t.insert(key.to_string(), Value::Table(Table::new()));
+            }
+            _ => return Err(Error::scenario(here, format!("cannot set {full:?}: {key} is absent"))),
+        }
+    }
+    match t.get_mut(key) {
+        Some(child) => set_in_value(child, rest, v, full, &here),
+        None => Err(Error::scenario(here, "absent")),
+    }
+}
+
+/// Sets `v` at `segs` inside `table` (creating intermediate tables, never list entries).
+pub fn set_path(table: &mut Table, segs: &[PathSeg], v: &Value, full: &str) -> Result<()> {
+    match segs.split_first() {
+        Some((PathSeg::Key(k), rest)) => set_in_table(table, k, rest, v, full, ""),
+        _ => Err(Error::argument("path", format!("{full:?} must start with a key"))),
+    }
+}

@@ -1,0 +1,1 @@
+//! Time integration: speed profiles, integrators, run-ups.
