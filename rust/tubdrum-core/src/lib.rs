@@ -25,6 +25,8 @@ pub mod error;
 pub mod harmonic;
 pub mod modal;
 pub mod model;
+pub mod profile;
+pub mod stepper;
 
 pub use error::{ErrorKind, Item, ModelError};
 pub use model::{Machine, MachineBuilder};

@@ -10,6 +10,7 @@ pub mod harmonic;
 pub mod machine;
 pub mod modal;
 pub mod scenario;
+pub mod sweep;
 pub mod transient;
 
 pub use error::{Error, Result};

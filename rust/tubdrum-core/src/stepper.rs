@@ -1,0 +1,1 @@
+//! Fixed-step structural-dynamics time stepping (no heap, caller's buffers).

@@ -1,0 +1,1 @@
+//! Batched sweeps over variants × speeds with on-the-fly reductions.
