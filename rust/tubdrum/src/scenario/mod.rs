@@ -7,7 +7,7 @@
 mod path;
 pub mod reader;
 
-pub use path::{parse_path, set_path, PathSeg};
+pub use path::{applies, parse_path, set_path, PathSeg};
 
 use crate::error::{Error, Result};
 use reader::{number, type_name, Tbl};

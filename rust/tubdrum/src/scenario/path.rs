@@ -74,13 +74,44 @@ fn set_in_value(target: &mut Value, segs: &[PathSeg], v: &Value, full: &str, at:
         },
         Some((PathSeg::All, rest)) => match target {
             Value::Array(a) => {
+                let mut applied = 0;
                 for (i, item) in a.iter_mut().enumerate() {
+                    if let (Some(PathSeg::Key(k)), Value::Table(t)) = (rest.first(), &*item) {
+                        if rest.len() == 1 && !applies(t, k) {
+                            continue;
+                        }
+                    }
                     set_in_value(item, rest, v, full, &format!("{at}[{i}]"))?;
+                    applied += 1;
+                }
+                if applied == 0 && !a.is_empty() {
+                    return Err(Error::scenario(
+                        format!("{at}[*]"),
+                        format!("{full:?} applies to no entry (none is given in a form that has this field)"),
+                    ));
                 }
                 Ok(())
             }
             _ => Err(Error::scenario(at, format!("cannot use [*] on {at}: it is not a list"))),
         },
+    }
+}
+
+/// Whether `[*].key` applies to an element entry given in the form of `t`: angle fields only to
+/// entries given by angles, `anchor` only to anchored ones, `components` only to component ones,
+/// axial and lateral constants and `projection` to every entry not given by components. Other keys
+/// apply to every entry. So `spring[*].rotation_deg` rotates every angled spring and leaves a
+/// door bellows given by `components` alone.
+pub fn applies(t: &Table, key: &str) -> bool {
+    let by_angles = ["angle_deg", "splay", "rotation_deg"].iter().any(|k| t.contains_key(*k));
+    let by_anchor = t.contains_key("anchor");
+    let by_components = t.contains_key("components");
+    match key {
+        "angle_deg" | "splay" | "rotation_deg" => by_angles || !(by_anchor || by_components),
+        "anchor" => by_anchor || !(by_angles || by_components),
+        "components" => by_components || !(by_angles || by_anchor),
+        "stiffness" | "damping" | "lateral_stiffness" | "lateral_damping" | "projection" => !by_components,
+        _ => true,
     }
 }
 
