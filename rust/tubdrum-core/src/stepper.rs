@@ -1,1 +1,213 @@
 //! Fixed-step structural-dynamics time stepping (no heap, caller's buffers).
+//!
+//! Integrates MODEL.md's equations of motion under a speed [`Profile`]:
+//!
+//! M q̈ + C(t) q̇ + K(t) q = Q(t),  C(t) = G(ω(t)) + D,  K(t) = A + ω̇(t)·K_ω̇,
+//! Q(t) = [`Machine::forcing`](θ(t), ω(t), ω̇(t))  (N, N·m; q in m and rad)
+//!
+//! with the generalized-α method of Chung & Hulbert (1993), forces averaged between the step ends
+//! (so it stays second order with time-varying C, K, Q):
+//!
+//! - d₁ = d₀ + h·v₀ + h²·((½ − β)·a₀ + β·a₁),  v₁ = v₀ + h·((1 − γ)·a₀ + γ·a₁)
+//! - (1 − α_m)·M·a₁ + α_m·M·a₀ + (1 − α_f)·r(t₁; d₁, v₁) + α_f·r(t₀; d₀, v₀) = 0,
+//!   r(t; d, v) = C(t)·v + K(t)·d − Q(t)
+//!
+//! so each step solves one 6×6 system S·a₁ = b with S = (1 − α_m)·M + (1 − α_f)·(γ·h·C₁ + β·h²·K₁).
+//! S depends on t only through ω and ω̇; its LU factorization is kept and reused while they do not
+//! change (a constant-speed run factors once).
+//!
+//! - [`Scheme::newmark_average`]: α_m = α_f = 0, β = ¼, γ = ½ (trapezoidal rule): second order,
+//!   unconditionally stable, no numerical damping; for a linear undamped unforced system it
+//!   conserves E = ½·q̇ᵀMq̇ + ½·qᵀAq to round-off (G is skew and does no work).
+//! - [`Scheme::generalized_alpha`]\(ρ∞): α_m = (2ρ∞ − 1)/(ρ∞ + 1), α_f = ρ∞/(ρ∞ + 1),
+//!   γ = ½ − α_m + α_f, β = ¼·(1 − α_m + α_f)²: second order, unconditionally stable, spectral
+//!   radius ρ∞ at h·ω → ∞ (damps the unresolved high modes; ρ∞ = 1 has none).
+//!
+//! The global error of both is O(h²) (measured in `rust/tubdrum/tests/transient.rs`).
+
+use crate::error::{ErrorKind, Item, ModelError, Result};
+use crate::model::Machine;
+use crate::profile::Profile;
+use crate::{c, Mat6, Real, Vec6};
+use nalgebra::{LU, U6};
+
+/// Parameters of the generalized-α family (Newmark average acceleration is α_m = α_f = 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scheme<T> {
+    /// α_m: weight of a₀ in the inertia term.
+    pub alpha_m: T,
+    /// α_f: weight of the step start in the force terms.
+    pub alpha_f: T,
+    /// Newmark β.
+    pub beta: T,
+    /// Newmark γ.
+    pub gamma: T,
+}
+
+impl<T: Real> Scheme<T> {
+    /// Newmark average acceleration (trapezoidal rule): β = ¼, γ = ½.
+    pub fn newmark_average() -> Self {
+        Scheme { alpha_m: T::zero(), alpha_f: T::zero(), beta: c(0.25), gamma: c(0.5) }
+    }
+
+    /// Generalized-α with high-frequency spectral radius ρ∞ ∈ [0, 1] (Chung & Hulbert 1993).
+    pub fn generalized_alpha(rho_inf: f64) -> Result<Self> {
+        if !rho_inf.is_finite() {
+            return Err(ModelError::new(Item::Argument, "rho_inf", ErrorKind::NonFinite, rho_inf));
+        }
+        if !(0.0..=1.0).contains(&rho_inf) {
+            return Err(ModelError::new(Item::Argument, "rho_inf", ErrorKind::OutOfRange, rho_inf));
+        }
+        let am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
+        let af = rho_inf / (rho_inf + 1.0);
+        let g = 0.5 - am + af;
+        let b = 0.25 * (1.0 - am + af) * (1.0 - am + af);
+        Ok(Scheme { alpha_m: c(am), alpha_f: c(af), beta: c(b), gamma: c(g) })
+    }
+}
+
+/// The state at one instant: time (s), q (m, rad), q̇ (m/s, rad/s) and the scheme's acceleration
+/// variable a (m/s², rad/s²; the true q̈ for Newmark, an O(h²)-close algorithmic value for α ≠ 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State<T: Real> {
+    /// t, s.
+    pub t: T,
+    /// q.
+    pub q: Vec6<T>,
+    /// q̇.
+    pub qdot: Vec6<T>,
+    /// a (≈ q̈).
+    pub qddot: Vec6<T>,
+}
+
+/// A fixed-step integrator of one machine under one profile. Holds references, allocates nothing.
+#[derive(Clone, Debug)]
+pub struct Stepper<'a, T: Real> {
+    machine: &'a Machine<T>,
+    profile: &'a Profile<T>,
+    scheme: Scheme<T>,
+    h: T,
+    mass: Mat6<T>,
+    stiffness: Mat6<T>,
+    damping: Mat6<T>,
+    cache: Option<(T, T, LU<T, U6, U6>)>,
+}
+
+fn singular(field: &'static str) -> ModelError {
+    ModelError::new(Item::System, field, ErrorKind::Singular, f64::NAN)
+}
+
+impl<'a, T: Real> Stepper<'a, T> {
+    /// A stepper with step h (s, finite and > 0).
+    pub fn new(machine: &'a Machine<T>, profile: &'a Profile<T>, scheme: Scheme<T>, h: T) -> Result<Self> {
+        if !h.is_finite() {
+            return Err(ModelError::new(Item::Argument, "step", ErrorKind::NonFinite, f64::NAN));
+        }
+        if !(h > T::zero()) {
+            return Err(ModelError::new(Item::Argument, "step", ErrorKind::NonPositive, f64::NAN));
+        }
+        Ok(Stepper {
+            machine,
+            profile,
+            scheme,
+            h,
+            mass: machine.mass_matrix(),
+            stiffness: machine.stiffness_matrix(),
+            damping: machine.damping_matrix(),
+            cache: None,
+        })
+    }
+
+    /// The step, s.
+    pub fn step_size(&self) -> T {
+        self.h
+    }
+
+    /// C(t) = G(ω) + D and K(t) = A + ω̇·K_ω̇ at speed ω and acceleration ω̇.
+    fn c_k(&self, omega: T, omegadot: T) -> (Mat6<T>, Mat6<T>) {
+        let cm = self.damping + self.machine.gyroscopic(omega);
+        let km = self.stiffness + self.machine.k_omegadot() * omegadot;
+        (cm, km)
+    }
+
+    /// r(t; q, q̇) = C(t)·q̇ + K(t)·q − Q(t).
+    fn residual(&self, t: T, q: &Vec6<T>, qdot: &Vec6<T>) -> Vec6<T> {
+        let s = self.profile.state(t);
+        let (cm, km) = self.c_k(s.omega, s.omegadot);
+        cm * qdot + km * q - self.machine.forcing(s.theta, s.omega, s.omegadot)
+    }
+
+    /// The state at t₀ with q, q̇ given and q̈ from the equations of motion: M·q̈ = −r(t₀; q, q̇).
+    pub fn initial_state(&self, t0: T, q: Vec6<T>, qdot: Vec6<T>) -> Result<State<T>> {
+        let r = self.residual(t0, &q, &qdot);
+        let a = LU::new(self.mass).solve(&(-r)).ok_or(singular("mass_matrix"))?;
+        Ok(State { t: t0, q, qdot, qddot: a })
+    }
+
+    /// Advances `s` by one step h.
+    pub fn step(&mut self, s: &mut State<T>) -> Result<()> {
+        let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
+        let h = self.h;
+        let one = T::one();
+        let t1 = s.t + h;
+        let sp = self.profile.state(t1);
+        let (c1, k1) = self.c_k(sp.omega, sp.omegadot);
+        let q1 = self.machine.forcing(sp.theta, sp.omega, sp.omegadot);
+        // predictors: d₁ = d̃ + βh²·a₁, v₁ = ṽ + γh·a₁
+        let dt = s.q + s.qdot * h + s.qddot * (h * h * (c::<T>(0.5) - beta));
+        let vt = s.qdot + s.qddot * (h * (one - gamma));
+        let mut b = -(self.mass * s.qddot) * am - (c1 * vt + k1 * dt - q1) * (one - af);
+        if af != T::zero() {
+            b -= self.residual(s.t, &s.q, &s.qdot) * af;
+        }
+        let reuse = matches!(&self.cache, Some((w, wd, _)) if *w == sp.omega && *wd == sp.omegadot);
+        if !reuse {
+            let sm = self.mass * (one - am) + (c1 * (gamma * h) + k1 * (beta * h * h)) * (one - af);
+            self.cache = Some((sp.omega, sp.omegadot, LU::new(sm)));
+        }
+        let a1 = match &self.cache {
+            Some((_, _, lu)) => lu.solve(&b).ok_or(singular("effective_matrix"))?,
+            None => return Err(singular("effective_matrix")),
+        };
+        s.q = dt + a1 * (beta * h * h);
+        s.qdot = vt + a1 * (gamma * h);
+        s.qddot = a1;
+        s.t = t1;
+        for v in s.q.iter().chain(s.qdot.iter()) {
+            if !v.is_finite() {
+                return Err(ModelError::new(Item::System, "state", ErrorKind::NonFinite, f64::NAN));
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances `s` by `out.len()` steps, storing the state after each step in `out` (the caller's buffer).
+    pub fn run(&mut self, s: &mut State<T>, out: &mut [State<T>]) -> Result<()> {
+        for slot in out.iter_mut() {
+            self.step(s)?;
+            *slot = *s;
+        }
+        Ok(())
+    }
+
+    /// T + V = ½·q̇ᵀ·M·q̇ + ½·qᵀ·A·q, J.
+    pub fn energy(&self, s: &State<T>) -> T {
+        let half = c::<T>(0.5);
+        (s.qdot.dot(&(self.mass * s.qdot)) + s.q.dot(&(self.stiffness * s.q))) * half
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn generalized_alpha_parameters() {
+        let s = Scheme::<f64>::generalized_alpha(1.0).unwrap();
+        assert!((s.alpha_m - 0.5).abs() < 1e-15 && (s.alpha_f - 0.5).abs() < 1e-15);
+        assert!((s.gamma - 0.5).abs() < 1e-15 && (s.beta - 0.25).abs() < 1e-15);
+        assert!(Scheme::<f64>::generalized_alpha(1.5).is_err());
+        assert!(Scheme::<f64>::generalized_alpha(f64::NAN).is_err());
+    }
+}
