@@ -1,5 +1,6 @@
-"""The ``tubdrum`` command.
+"""The ``tubdrum`` command: every analysis from a scenario file, readable text or ``--json``.
 
+Speeds are given and shown in rpm unless ``--hz`` or ``--rad-s`` is set; amplitudes in mm.
 Exit codes: 0 success; 2 usage error or bad scenario (the message names the field); 1 otherwise.
 """
 
@@ -7,14 +8,35 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from . import errors
 
-EPILOG_DEMO = "example:\n  tubdrum demo            # the reference machine, summary and report in ./tubdrum-demo/"
-EPILOG_CHECK = "example:\n  tubdrum check machines/reference.toml --json"
+RAW = argparse.RawDescriptionHelpFormatter
+
+
+# ----------------------------------------------------------------------------- helpers
+class Units:
+    """Speed units chosen on the command line (computation is always rad/s)."""
+
+    def __init__(self, args):
+        self.name = "hz" if getattr(args, "hz", False) else "rad_s" if getattr(args, "rad_s", False) else "rpm"
+        self.label = {"rpm": "rpm", "hz": "Hz", "rad_s": "rad/s"}[self.name]
+        self.factor = {"rpm": math.pi / 30.0, "hz": 2.0 * math.pi, "rad_s": 1.0}[self.name]  # unit -> rad/s
+
+    def to_rad_s(self, v):
+        return np.asarray(v, dtype=float) * self.factor
+
+    def from_rad_s(self, w):
+        return np.asarray(w, dtype=float) / self.factor
+
+    def key(self, base):
+        return f"{base}_{self.name}"
 
 
 def _machine(path):
@@ -23,17 +45,79 @@ def _machine(path):
     return reference_machine() if path in (None, "reference") else load(path)
 
 
-def _fmt_matrix(a: np.ndarray, name: str) -> str:
-    rows = [f"{name} ="]
-    for r in a:
-        rows.append("  [" + " ".join(f"{v:11.4g}" for v in r) + " ]")
-    return "\n".join(rows)
+def _speeds(args, m, units: Units, n_default=1201):
+    """Speeds in rad/s from ``--speeds START:STOP[:N]`` (in the chosen unit) or the file's range."""
+    spec = getattr(args, "speeds", None)
+    if spec:
+        parts = spec.split(":")
+        try:
+            if len(parts) not in (2, 3):
+                raise ValueError
+            lo, hi = float(parts[0]), float(parts[1])
+            n = int(parts[2]) if len(parts) == 3 else n_default
+        except ValueError:
+            raise errors.ArgumentError(f"--speeds: expected START:STOP[:N] in {units.label}, got {spec!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi and 2 <= n <= 10_000_000):
+            raise errors.ArgumentError(f"--speeds: need 0 <= START < STOP (finite) and 2 <= N <= 1e7, got {spec!r}")
+        return np.linspace(units.to_rad_s(lo), units.to_rad_s(hi), n)
+    lo, hi = m.speed_range
+    lo = max(lo, hi * 1e-3)  # a zero speed has no unbalance force; start just above it
+    return np.linspace(lo, hi, n_default)
 
 
+def _point_arg(m, spec):
+    if spec is None:
+        return None
+    if spec in m.probes:
+        return spec
+    try:
+        xyz = [float(v) for v in spec.split(",")]
+    except ValueError:
+        xyz = []
+    if len(xyz) != 3:
+        raise errors.ArgumentError(f"--point: expected a probe name {sorted(m.probes)} or x,y,z in m, got {spec!r}")
+    return xyz
+
+
+def _emit_json(obj):
+    def default(o):
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        if isinstance(o, (np.floating, np.integer)):
+            return o.item()
+        if isinstance(o, np.bool_):
+            return bool(o)
+        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+    print(json.dumps(obj, indent=2, default=default, allow_nan=False))
+
+
+def _write_csv(directory, name, header, columns):
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    arr = np.column_stack([np.asarray(c) for c in columns])
+    path = d / f"{name}.csv"
+    np.savetxt(path, arr, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    return path
+
+
+def _save_plot(fig, directory, name, svg):
+    from .plotting import pyplot, save
+
+    p = save(fig, Path(directory) / name, svg=svg)
+    pyplot().close(fig)
+    return p
+
+
+def _mm(v):
+    return 1e3 * np.asarray(v)
+
+
+# ----------------------------------------------------------------------------- commands
 def _check_summary(m) -> dict:
     mat = m.matrices()
     um = m.undamped_modes()
-    return {
+    out = {
         "name": m.name,
         "total_mass_kg": m.total_mass,
         "center_of_mass_m": m.center_of_mass.tolist(),
@@ -43,69 +127,422 @@ def _check_summary(m) -> dict:
         "paper_projection": m.uses_paper_projection,
         "natural_frequencies_hz": um.frequencies_hz.tolist(),
         "rigid_body_modes": um.rigid_body.tolist(),
-        "matrices_si": {"M": mat.M.tolist(), "D": mat.D.tolist(), "A": mat.A.tolist()},
+        "matrices_si": {"M": mat.M.tolist(), "G_per_rad_s": m.matrices(speed=1.0).G.tolist(),
+                        "D": mat.D.tolist(), "A": mat.A.tolist()},
     }
+    try:
+        au = m.audit()
+        out["stiffness_center_m"] = np.asarray(au.stiffness_center).tolist()
+    except errors.TubdrumError:
+        pass
+    return out
 
 
 def cmd_check(args) -> int:
     m = _machine(args.file)
     s = _check_summary(m)
     if args.json:
-        print(json.dumps(s, indent=2))
+        _emit_json(s)
         return 0
     print(f"{m.name}: valid")
     print(f"  total mass        {m.total_mass:.2f} kg")
     c = m.center_of_mass * 1e3
     print(f"  centre of mass    ({c[0]:.1f}, {c[1]:.1f}, {c[2]:.1f}) mm from the tub's centre of mass")
+    if "stiffness_center_m" in s:
+        k = np.array(s["stiffness_center_m"]) * 1e3
+        print(f"  stiffness centre  ({k[0]:.1f}, {k[1]:.1f}, {k[2]:.1f}) mm")
     print(f"  supports          {', '.join(m.support_names)}")
     for k, p in m.probes.items():
         print(f"  probe             {k}: ({p[0] * 1e3:.0f}, {p[1] * 1e3:.0f}, {p[2] * 1e3:.0f}) mm")
     lo, hi = m.speed_range_rpm
     print(f"  speed range       {lo:.0f}–{hi:.0f} rpm")
+    f = ", ".join(f"{v:.3f}" for v in s["natural_frequencies_hz"])
+    print(f"  natural freqs     {f} Hz (undamped, at rest)")
     if m.uses_paper_projection:
         print("  note: some elements use the paper's projections (projection = \"paper\")")
     return 0
 
 
-def cmd_demo(args) -> int:
-    m = _machine(None)
-    s = _check_summary(m)
-    if args.json:
-        print(json.dumps(s, indent=2))
-        return 0
-    mat = m.matrices()
+def cmd_modes(args) -> int:
+    m = _machine(args.file)
+    units = Units(args)
     um = m.undamped_modes()
-    print(f"tubdrum demo — {m.name}")
-    print(f"  total mass {m.total_mass:.1f} kg, {len(m.support_names)} supports, speed range "
-          f"{m.speed_range_rpm[0]:.0f}–{m.speed_range_rpm[1]:.0f} rpm\n")
-    print("System matrices (SI: kg, kg m, kg m^2; N/m, N, N m; N s/m, ...), q = [x, y, z, α, β, γ]")
-    print(_fmt_matrix(mat.M, "M"))
-    print(_fmt_matrix(mat.A, "A"))
-    print(_fmt_matrix(mat.D, "D"))
-    print("\nUndamped natural frequencies (A φ = λ M φ):")
-    print(um.table())
+    speed = None if args.speed is None else float(units.to_rad_s(args.speed))
+    cm = m.modes(speed) if speed is not None else None
+    if args.json:
+        out = {"name": m.name, "undamped": {"frequencies_hz": um.frequencies_hz, "rigid_body": um.rigid_body,
+                                             "dominant": um.dominant_coordinates(), "shapes": um.shapes}}
+        if cm is not None:
+            out["at_speed"] = {units.key("speed"): args.speed, "frequencies_hz": cm.frequencies_hz,
+                               "damping_ratios": cm.damping_ratios, "whirl": list(cm.whirl),
+                               "eigenvalues_re_per_s": np.real(cm.eigenvalues), "eigenvalues_im_rad_s": np.imag(cm.eigenvalues)}
+        _emit_json(out)
+    else:
+        print(f"{m.name}\n\nUndamped modes at rest (A φ = λ M φ):")
+        print(um.table())
+        if cm is not None:
+            print(f"\nDamped gyroscopic modes at {args.speed:g} {units.label}:")
+            print(cm.table())
+    if args.csv:
+        _write_csv(args.csv, "undamped_modes", ["mode", "frequency_hz"], [np.arange(1, len(um.frequencies_hz) + 1), um.frequencies_hz])
+    if args.plot:
+        target = cm if cm is not None else um
+        if hasattr(target, "plot"):
+            _save_plot(target.plot(), args.plot, "modes", args.svg)
     return 0
 
 
+def cmd_campbell(args) -> int:
+    m = _machine(args.file)
+    units = Units(args)
+    speeds = _speeds(args, m, units, n_default=401)
+    harmonics = tuple(int(h) for h in args.harmonics.split(",")) if args.harmonics else (1,)
+    cb = m.campbell(speeds, harmonics=harmonics)
+    crit = _critical_rows(cb, units)
+    if args.json:
+        _emit_json({"name": m.name, units.key("speeds"): units.from_rad_s(cb.speeds), "frequencies_hz": cb.frequencies_hz,
+                    "critical_speeds": crit})
+    else:
+        print(f"{m.name}\nCampbell diagram over {units.from_rad_s(speeds[0]):.0f}–{units.from_rad_s(speeds[-1]):.0f} {units.label}, "
+              f"{len(speeds)} speeds, harmonics {harmonics}\n")
+        print(f"Critical speeds ({len(crit)}):")
+        for r in crit:
+            print(f"  {r[units.key('speed')]:9.2f} {units.label}  mode {r['mode']:<2} {r.get('whirl', ''):<8} ζ = {r.get('damping_ratio', float('nan')):.3f}"
+                  + (f"  ({r['harmonic']}x)" if r.get("harmonic", 1) != 1 else ""))
+    if args.csv:
+        _write_csv(args.csv, "campbell", [units.key("speed")] + [f"branch{k}_hz" for k in range(cb.frequencies_hz.shape[1])],
+                   [units.from_rad_s(cb.speeds)] + [cb.frequencies_hz[:, k] for k in range(cb.frequencies_hz.shape[1])])
+    if args.plot:
+        _save_plot(cb.plot(), args.plot, "campbell", args.svg)
+    return 0
+
+
+def _critical_rows(cb, units):
+    rows = []
+    details = getattr(cb, "critical", None)
+    if details is not None:
+        for c in details:
+            rows.append({units.key("speed"): float(units.from_rad_s(c.speed)), "speed_rad_s": float(c.speed),
+                         "mode": int(c.mode), "whirl": str(c.whirl), "damping_ratio": float(c.damping_ratio),
+                         "harmonic": int(getattr(c, "harmonic", 1))})
+    else:
+        for w in np.asarray(cb.critical_speeds):
+            rows.append({units.key("speed"): float(units.from_rad_s(w)), "speed_rad_s": float(w), "mode": -1})
+    return rows
+
+
+def cmd_frf(args) -> int:
+    m = _machine(args.file)
+    units = Units(args)
+    speeds = _speeds(args, m, units)
+    r = m.unbalance_response(speeds)
+    point = _point_arg(m, args.point)
+    points = [point] if point is not None else (list(m.probes) or [[0.0, 0.0, 0.0]])
+    scale, amp_label = (2.0, "peak-to-peak") if args.ptp else (1.0, "0-peak")
+    out = {"name": m.name, "amplitude": amp_label, "points": []}
+    if not args.json:
+        print(f"{m.name}\nSteady-state unbalance response, {units.from_rad_s(speeds[0]):.0f}–{units.from_rad_s(speeds[-1]):.0f} {units.label} "
+              f"({len(speeds)} speeds), {amp_label} amplitudes\n")
+    for p in points:
+        amp = np.abs(r.at(p)) * scale
+        name = p if isinstance(p, str) else "({:g}, {:g}, {:g}) m".format(*p)
+        row = {"point": name}
+        if not args.json:
+            print(f"  {name}:")
+        for j, ax in enumerate("xyz"):
+            k = int(np.argmax(amp[:, j]))
+            row[f"peak_{ax}_mm"] = float(amp[k, j] * 1e3)
+            row[f"peak_{ax}_" + units.key("speed")] = float(units.from_rad_s(speeds[k]))
+            row[f"top_speed_{ax}_mm"] = float(amp[-1, j] * 1e3)
+            if not args.json:
+                print(f"    {ax}: peak {amp[k, j] * 1e3:8.3f} mm at {units.from_rad_s(speeds[k]):7.1f} {units.label};"
+                      f"  {amp[-1, j] * 1e3:7.3f} mm at {units.from_rad_s(speeds[-1]):.0f} {units.label}")
+        out["points"].append(row)
+        if args.csv:
+            safe = "".join(ch if ch.isalnum() else "_" for ch in name)
+            _write_csv(args.csv, f"response_{safe}", [units.key("speed")] + [f"{a}_{amp_label}_mm" for a in "xyz"],
+                       [units.from_rad_s(speeds)] + [amp[:, j] * 1e3 for j in range(3)])
+    forces = np.abs(r.support_forces)  # (k, n, 3)
+    fmag = np.sqrt((forces**2).sum(axis=2))
+    out["support_force_peaks_n"] = {n: float(fmag[:, i].max()) for i, n in enumerate(m.support_names)}
+    if not args.json:
+        print("\n  support forces (peak of |F|, N):")
+        for i, n in enumerate(m.support_names):
+            print(f"    {n:<16} {fmag[:, i].max():9.1f} N")
+    else:
+        _emit_json(out)
+    if args.plot:
+        _save_plot(r.plot(points[0]) if points else r.plot(), args.plot, "response", args.svg)
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from .transient import Profile
+
+    m = _machine(args.file)
+    units = Units(args)
+    if args.ramp:
+        try:
+            dur, top = (float(v) for v in args.ramp.split(":"))
+        except ValueError:
+            raise errors.ArgumentError(f"--ramp: expected SECONDS:SPEED, got {args.ramp!r}") from None
+        profile = Profile.ramp(dur, float(units.to_rad_s(top)))
+        t_end = args.t_end or dur
+    else:
+        profile = Profile.from_machine(m)
+        t_end = args.t_end or profile.duration
+    point = _point_arg(m, args.point) or (next(iter(m.probes)) if m.probes else [0.0, 0.0, 0.0])
+    tr = m.simulate(profile, t_end, method=args.method)
+    env = tr.envelope(point)
+    k = int(np.argmax(env.amplitude))
+    out = {"name": m.name, "method": tr.method, "t_end_s": float(t_end), "samples": int(len(tr.t)),
+           "point": point if isinstance(point, str) else list(point),
+           "peak_amplitude_mm": float(env.amplitude[k] * 1e3),
+           "peak_at_" + units.key("speed"): float(units.from_rad_s(env.speed[k]))}
+    if args.json:
+        _emit_json(out)
+    else:
+        print(f"{m.name}\nTime integration from rest to t = {t_end:g} s ({tr.method}, {len(tr.t)} samples)")
+        print(f"  largest excursion at {out['point']}: {out['peak_amplitude_mm']:.3f} mm at "
+              f"{out['peak_at_' + units.key('speed')]:.1f} {units.label}")
+    if args.csv:
+        q = tr.at(point)
+        _write_csv(args.csv, "simulation", ["t_s", units.key("speed"), "x_mm", "y_mm", "z_mm"],
+                   [tr.t, units.from_rad_s(tr.speed)] + [q[:, j] * 1e3 for j in range(3)])
+    if args.plot:
+        _save_plot(tr.plot(point), args.plot, "simulation", args.svg)
+    return 0
+
+
+def cmd_audit(args) -> int:
+    m = _machine(args.file)
+    au = m.audit()
+    if args.json:
+        _emit_json(au.to_json())
+    else:
+        print(au.summary())
+    if args.plot:
+        _save_plot(au.plot(), args.plot, "audit", args.svg)
+    return 0 if all(r.passed for r in au.rules) or not args.strict else 1
+
+
+def _parse_range(spec, what):
+    if "=" not in spec:
+        raise errors.ArgumentError(f"{what}: expected PATH=LO:HI, got {spec!r}")
+    path, rng = spec.split("=", 1)
+    try:
+        lo, hi = (float(v) for v in rng.split(":"))
+    except ValueError:
+        raise errors.ArgumentError(f"{what}: expected PATH=LO:HI with numbers, got {spec!r}") from None
+    return path.strip(), (lo, hi)
+
+
+def cmd_optimize(args) -> int:
+    from .optimize import optimize
+
+    m = _machine(args.file)
+    if not args.vary:
+        raise errors.ArgumentError("--vary: give at least one PATH=LO:HI, e.g. --vary 'spring[*].angle_deg=60:85'")
+    vary = dict(_parse_range(v, "--vary") for v in args.vary)
+    res = optimize(m, vary=vary, objective=args.objective, seed=args.seed, maxiter=args.maxiter)
+    if args.json:
+        _emit_json(res.to_json())
+    else:
+        print(res.summary())
+    if args.output:
+        Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.output).write_text(res.machine.to_toml())
+        if not args.json:
+            print(f"\noptimised machine written to {args.output}")
+    if args.plot:
+        _save_plot(res.plot(), args.plot, "optimize", args.svg)
+    return 0
+
+
+def _parse_dist(spec):
+    if "=" not in spec:
+        raise errors.ArgumentError(f"--vary: expected PATH=DIST(ARGS), e.g. 'unbalance[0].amount=uniform(0,0.3)', got {spec!r}")
+    path, dist = spec.split("=", 1)
+    dist = dist.strip()
+    if "(" not in dist or not dist.endswith(")"):
+        raise errors.ArgumentError(f"--vary: distribution must look like name(a,b), got {dist!r}")
+    name, argstr = dist[:-1].split("(", 1)
+    try:
+        vals = [float(v) for v in argstr.split(",") if v.strip()]
+    except ValueError:
+        raise errors.ArgumentError(f"--vary: distribution arguments must be numbers, got {dist!r}") from None
+    if name.strip() == "choice":
+        return path.strip(), ("choice", vals)
+    return path.strip(), (name.strip(), *vals)
+
+
+def cmd_montecarlo(args) -> int:
+    m = _machine(args.file)
+    units = Units(args)
+    if not args.vary:
+        raise errors.ArgumentError("--vary: give at least one PATH=DIST, e.g. --vary 'unbalance[0].amount=uniform(0,0.3)'")
+    dists = dict(_parse_dist(v) for v in args.vary)
+    speeds = _speeds(args, m, units, n_default=301)
+    client = None
+    if args.scheduler:
+        from dask.distributed import Client
+
+        client = Client(args.scheduler)
+    mc = m.monte_carlo(args.samples, dists, speeds, output=args.output or (next(iter(m.probes)) if m.probes else "q"),
+                       reduce="max", seed=args.seed, client=client)
+    vals = np.asarray(mc.values)
+    pct = {p: np.percentile(vals, p, axis=0) for p in (5, 50, 95, 99)}
+    out = {"name": m.name, "samples": args.samples, "seed": args.seed,
+           "percentiles_mm": {str(p): _mm(v).tolist() for p, v in pct.items()}}
+    if args.limit_mm is not None:
+        out["limit_mm"] = args.limit_mm
+        out["exceed_probability"] = np.asarray(mc.exceed_probability(args.limit_mm * 1e-3)).tolist()
+    if args.json:
+        _emit_json(out)
+    else:
+        print(f"{m.name}\nMonte Carlo: {args.samples} samples, seed {args.seed}, peak 0-peak amplitude over the speed range")
+        cols = "xyz" if vals.shape[1] == 3 else ["x", "y", "z", "α", "β", "γ"]
+        print("  percentile " + "".join(f"{c:>10}" for c in cols) + "   (mm or mrad)")
+        for p, v in pct.items():
+            print(f"  {p:>9}% " + "".join(f"{x:10.3f}" for x in _mm(v)))
+        if args.limit_mm is not None:
+            pr = out["exceed_probability"]
+            print(f"  P(amplitude > {args.limit_mm:g} mm): " + ", ".join(f"{c} {x:.4f}" for c, x in zip(cols, np.atleast_1d(pr))))
+    return 0
+
+
+def cmd_paper(args) -> int:
+    from .paper import run_studies
+
+    m = None if args.file in (None, "reference") else _machine(args.file)
+    outdir = Path(args.output)
+    written = run_studies(outdir, machine=m)
+    if args.json:
+        _emit_json({"output_dir": str(outdir), "files": [str(p) for p in written]})
+    else:
+        print(f"paper studies written to {outdir}/ ({len(written)} files)")
+        for p in written:
+            print(f"  {p}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report import write_report
+
+    m = _machine(args.file)
+    path = write_report(m, args.output, force=args.force, progress=not args.quiet and sys.stderr.isatty(), svg=args.svg)
+    if args.json:
+        _emit_json({"report_html": str(path)})
+    else:
+        print(f"report written to {path}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .report import demo_summary, write_report
+
+    m = _machine(None)
+    summary = demo_summary(m)
+    outdir = Path(args.output)
+    path = write_report(m, outdir, force=True, progress=not args.quiet and sys.stderr.isatty(), svg=False)
+    summary["report_html"] = str(path)
+    if args.json:
+        _emit_json(summary)
+        return 0
+    print(summary["text"])
+    print(f"\nreport: {path}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
+    import tubdrum
+
     p = argparse.ArgumentParser(
         prog="tubdrum",
-        description="Vibration of horizontal-axis drum machines: modes, critical speeds, unbalance response, run-ups, layout audit.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Vibration of horizontal-axis drum machines (washing machines, washer-extractors, centrifuges):\n"
+                    "natural and gyroscopic modes, Campbell diagrams and critical speeds, unbalance response at any\n"
+                    "point and every support, run-ups through resonance, the paper's layout audit and studies.",
+        epilog="examples:\n  tubdrum demo\n  tubdrum check my_machine.toml\n  tubdrum frf my_machine.toml --speeds 0:1400:701 --json\n\n"
+               "Use 'reference' as FILE for the shipped reference machine.",
+        formatter_class=RAW,
     )
-    p.add_argument("--version", action="version", version=f"tubdrum {__import__('tubdrum').__version__}")
+    p.add_argument("--version", action="version", version=f"tubdrum {tubdrum.__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--json", action="store_true", help="machine-readable output (units in the keys)")
     common.add_argument("--quiet", "-q", action="store_true", help="no progress bars")
+    speed_units = argparse.ArgumentParser(add_help=False)
+    g = speed_units.add_mutually_exclusive_group()
+    g.add_argument("--hz", action="store_true", help="speeds in Hz (default rpm)")
+    g.add_argument("--rad-s", action="store_true", help="speeds in rad/s (default rpm)")
+    outputs = argparse.ArgumentParser(add_help=False)
+    outputs.add_argument("--csv", metavar="DIR", help="write the arrays as CSV files into DIR")
+    outputs.add_argument("--plot", metavar="DIR", help="save the plot(s) as PNG into DIR")
+    outputs.add_argument("--svg", action="store_true", help="also save SVG next to each PNG")
+    speeds = argparse.ArgumentParser(add_help=False)
+    speeds.add_argument("--speeds", metavar="START:STOP[:N]",
+                        help="speed grid in the chosen unit (default: the file's [operation] speed_rpm)")
 
-    d = sub.add_parser("demo", parents=[common], help="the reference machine: summary and report",
-                       epilog=EPILOG_DEMO, formatter_class=argparse.RawDescriptionHelpFormatter)
-    d.set_defaults(func=cmd_demo)
-    c = sub.add_parser("check", parents=[common], help="validate a scenario and echo derived quantities",
-                       epilog=EPILOG_CHECK, formatter_class=argparse.RawDescriptionHelpFormatter)
-    c.add_argument("file", help="scenario TOML file (or 'reference')")
-    c.set_defaults(func=cmd_check)
+    def add(name, func, help, example, parents, file=True):
+        sp = sub.add_parser(name, parents=parents, help=help, description=help,
+                            epilog="example:\n  " + example, formatter_class=RAW)
+        if file:
+            sp.add_argument("file", help="scenario TOML file, or 'reference' for the shipped reference machine")
+        sp.set_defaults(func=func)
+        return sp
+
+    d = add("demo", cmd_demo, "the reference machine: summary printed, HTML report in ./tubdrum-demo/",
+            "tubdrum demo", [common], file=False)
+    d.add_argument("-o", "--output", default="tubdrum-demo", help="report directory (default ./tubdrum-demo)")
+    add("check", cmd_check, "validate a scenario and echo derived quantities (mass, centre of mass, stiffness centre)",
+        "tubdrum check reference --json", [common])
+    s = add("modes", cmd_modes, "undamped modes, and damped gyroscopic modes at --speed",
+            "tubdrum modes reference --speed 1200", [common, speed_units, outputs])
+    s.add_argument("--speed", type=float, help="drum speed for the gyroscopic modes (chosen unit)")
+    s = add("campbell", cmd_campbell, "Campbell diagram with tracked branches and critical speeds",
+            "tubdrum campbell reference --speeds 0:1200:401 --plot out/", [common, speed_units, outputs, speeds])
+    s.add_argument("--harmonics", default="1", help="excitation orders, e.g. 1,2 (default 1)")
+    s = add("frf", cmd_frf, "steady-state unbalance response at the probes and the support forces",
+            "tubdrum frf reference --point 'front edge top' --ptp", [common, speed_units, outputs, speeds])
+    s.add_argument("--point", help="a probe name or x,y,z in m (default: every probe)")
+    s.add_argument("--ptp", action="store_true", help="peak-to-peak amplitudes (default 0-peak)")
+    s = add("simulate", cmd_simulate, "time integration of a run-up from rest ([operation] profile or --ramp)",
+            "tubdrum simulate reference --ramp 20:1200", [common, speed_units, outputs])
+    s.add_argument("--ramp", metavar="SECONDS:SPEED", help="linear ramp from rest (default: the file's profile)")
+    s.add_argument("--t-end", type=float, help="end time, s (default: end of the profile)")
+    s.add_argument("--method", default="auto", help="auto | dopri5 | newmark | generalized_alpha | exact")
+    s.add_argument("--point", help="a probe name or x,y,z in m")
+    s = add("audit", cmd_audit, "check the paper's five layout requirements and what each miss costs",
+            "tubdrum audit reference", [common, outputs])
+    s.add_argument("--strict", action="store_true", help="exit 1 when a rule fails")
+    s = add("optimize", cmd_optimize, "optimise the suspension layout within bounds",
+            "tubdrum optimize reference --vary 'spring[*].angle_deg=60:85' --vary 'damper[*].attach[1]=-0.1:0.1'",
+            [common, outputs])
+    s.add_argument("--vary", action="append", metavar="PATH=LO:HI", help="a parameter and its bounds (repeatable)")
+    s.add_argument("--objective", default="peak_amplitude", help="peak_amplitude | top_speed_amplitude | peak_force")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--maxiter", type=int, default=30)
+    s.add_argument("-o", "--output", help="write the optimised machine as TOML to this file")
+    s = add("montecarlo", cmd_montecarlo, "Monte Carlo over production tolerances and laundry unbalance",
+            "tubdrum montecarlo reference --samples 10000 --vary 'unbalance[0].amount=uniform(0,0.3)' "
+            "--vary 'spring[*].stiffness=normal_relative(0.1)' --limit-mm 20", [common, speed_units, speeds])
+    s.add_argument("--samples", type=int, default=1000)
+    s.add_argument("--vary", action="append", metavar="PATH=DIST(ARGS)",
+                   help="uniform(lo,hi) | normal(mu,sd) | normal_relative(rel_sd) | choice(a,b,...) (repeatable)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--output", help="probe name or 'q' (default: the first probe)")
+    s.add_argument("--limit-mm", type=float, help="report the probability of exceeding this amplitude")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://host:8786")
+    s = add("paper", cmd_paper, "the paper's parameter studies (figures 5-11, l_c) as PNG + CSV",
+            "tubdrum paper reference -o paper-figures", [common])
+    s.add_argument("-o", "--output", default="tubdrum-paper", help="output directory")
+    s = add("report", cmd_report, "a self-contained HTML report of the machine",
+            "tubdrum report my_machine.toml -o report/", [common])
+    s.add_argument("-o", "--output", required=True, help="report directory")
+    s.add_argument("--force", action="store_true", help="overwrite an existing report in the directory")
+    s.add_argument("--svg", action="store_true", help="also write SVG figures")
     return p
 
 
@@ -121,14 +558,16 @@ def main(argv=None) -> int:
     try:
         return int(args.func(args) or 0)
     except (errors.ScenarioError, errors.ArgumentError) as e:
-        print(f"tubdrum: error: {e}", file=sys.stderr)
+        print(f"tubdrum {args.command}: error: {e}", file=sys.stderr)
         return 2
     except errors.TubdrumError as e:
-        print(f"tubdrum: error: {e}", file=sys.stderr)
+        print(f"tubdrum {args.command}: error: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("tubdrum: interrupted", file=sys.stderr)
         return 1
+    except BrokenPipeError:
+        return 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,311 @@
+"""The HTML report: one self-contained page (images embedded as data URIs, no network access).
+
+Sections: the machine's data and assumptions, matrices, modes, Campbell diagram and critical
+speeds, response curves at every probe, support forces, a run-up through resonance, and the
+audit with its drawing. Every user-supplied string is escaped. A section whose analysis fails is
+shown as a failure with its message (never silently dropped), and ``write_report`` says so.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import io
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import errors
+from .units import COORDINATE_LABELS
+
+CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#1b2631;line-height:1.45}
+h1{font-size:1.7em;margin-bottom:.1em}h2{border-bottom:2px solid #1f4e79;padding-bottom:.2em;margin-top:2em;color:#1f4e79}
+.sub{color:#566573;margin-top:0}table{border-collapse:collapse;margin:.6em 0;font-size:.92em}
+td,th{border:1px solid #d5d8dc;padding:.25em .6em;text-align:right}th{background:#eaf2f8}td.l,th.l{text-align:left}
+img{max-width:100%;height:auto;border:1px solid #e5e8e8;margin:.4em 0}.fail{background:#fdedec;border-left:4px solid #c0392b;padding:.5em 1em}
+.pass{color:#1e8449;font-weight:600}.miss{color:#c0392b;font-weight:600}.note{background:#fef9e7;border-left:4px solid #d4ac0d;padding:.5em 1em}
+pre{background:#f4f6f7;padding:.6em;overflow-x:auto;font-size:.85em}.kpi{display:flex;gap:1em;flex-wrap:wrap}.kpi div{background:#eaf2f8;padding:.6em 1em;border-radius:6px}
+.kpi b{display:block;font-size:1.3em;color:#1f4e79}
+"""
+
+
+def _esc(s) -> str:
+    return html.escape(str(s), quote=True)
+
+
+def _fig_to_data_uri(fig) -> str:
+    from .plotting import pyplot
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    pyplot().close(fig)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _img(fig, alt) -> str:
+    return f'<img src="{_fig_to_data_uri(fig)}" alt="{_esc(alt)}">'
+
+
+def _table(header, rows, left_cols=1) -> str:
+    out = ["<table><tr>"]
+    out += [f'<th class="{"l" if i < left_cols else ""}">{_esc(h)}</th>' for i, h in enumerate(header)]
+    out.append("</tr>")
+    for r in rows:
+        out.append("<tr>" + "".join(f'<td class="{"l" if i < left_cols else ""}">{_esc(v)}</td>' for i, v in enumerate(r)) + "</tr>")
+    out.append("</table>")
+    return "".join(out)
+
+
+def _matrix_table(a, name) -> str:
+    labels = list(COORDINATE_LABELS)
+    rows = [[labels[i]] + [f"{v:.4g}" for v in a[i]] for i in range(6)]
+    return f"<h4>{_esc(name)}</h4>" + _table([""] + labels, rows)
+
+
+def top_speed(m) -> float:
+    return m.speed_range[1]
+
+
+def response_speeds(m, n=1201):
+    lo, hi = m.speed_range
+    return np.linspace(max(lo, hi * 1e-3), hi, n)
+
+
+def demo_summary(m) -> dict:
+    """The figures `tubdrum demo` prints: natural frequencies, critical speeds, peak front-edge
+    amplitude and the audit verdicts, with a text rendering."""
+    um = m.undamped_modes()
+    speeds = response_speeds(m)
+    cb = m.campbell(np.linspace(0.0, top_speed(m), 401))
+    crit = np.asarray(cb.critical_speeds)
+    probe = next(iter(m.probes), None)
+    r = m.unbalance_response(speeds)
+    amp = np.abs(r.at(probe if probe is not None else [0.0, 0.0, 0.0]))
+    mag = np.sqrt((amp**2).sum(axis=1))
+    k = int(np.argmax(mag))
+    au = m.audit()
+    lines = [f"tubdrum demo — {m.name}", ""]
+    lines.append(f"  mass {m.total_mass:.1f} kg, {len(m.support_names)} supports, speed range "
+                 f"{m.speed_range_rpm[0]:.0f}–{m.speed_range_rpm[1]:.0f} rpm")
+    lines.append("  natural frequencies (undamped, at rest): "
+                 + ", ".join(f"{f:.2f}" for f in um.frequencies_hz) + " Hz")
+    lines.append("  critical speeds (1x unbalance): " + (", ".join(f"{w * 30 / np.pi:.0f}" for w in crit) or "none") + " rpm")
+    where = probe or "tub centre"
+    lines.append(f"  peak amplitude at {where}: {mag[k] * 1e3:.2f} mm (0-peak) at {speeds[k] * 30 / np.pi:.0f} rpm; "
+                 f"{mag[-1] * 1e3:.2f} mm at {speeds[-1] * 30 / np.pi:.0f} rpm")
+    lines.append("  layout audit (the paper's requirements):")
+    for rule in au.rules:
+        lines.append(f"    [{'pass' if rule.passed else 'MISS'}] {rule.name}")
+    return {
+        "name": m.name,
+        "natural_frequencies_hz": um.frequencies_hz.tolist(),
+        "critical_speeds_rpm": (crit * 30 / np.pi).tolist(),
+        "peak_amplitude_mm": float(mag[k] * 1e3),
+        "peak_amplitude_point": where,
+        "peak_at_rpm": float(speeds[k] * 30 / np.pi),
+        "audit": [{"rule": r_.name, "passed": bool(r_.passed)} for r_ in au.rules],
+        "text": "\n".join(lines),
+    }
+
+
+class _Report:
+    def __init__(self, m, progress):
+        self.m = m
+        self.parts: list[str] = []
+        self.failures: list[str] = []
+        self.bar = None
+        if progress:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=7, desc="report", unit="section", leave=False)
+            except ImportError:
+                self.bar = None
+
+    def section(self, title, build):
+        self.parts.append(f"<h2>{_esc(title)}</h2>")
+        try:
+            self.parts.append(build())
+        except (errors.TubdrumError, ArithmeticError, ValueError) as e:
+            self.failures.append(f"{title}: {e}")
+            self.parts.append(f'<div class="fail">This section could not be computed: {_esc(e)}</div>')
+        if self.bar is not None:
+            self.bar.update(1)
+
+
+def _machine_section(m) -> str:
+    d = m.to_dict()
+    out = ['<div class="kpi">']
+    out.append(f"<div>total mass<b>{m.total_mass:.1f} kg</b></div>")
+    out.append(f"<div>supports<b>{len(m.support_names)}</b></div>")
+    lo, hi = m.speed_range_rpm
+    out.append(f"<div>speed range<b>{lo:.0f}–{hi:.0f} rpm</b></div>")
+    unb = d.get("unbalance", [])
+    out.append(f"<div>unbalance<b>{sum(u.get('amount', 0.0) for u in unb) * 1e3:.0f} g·m</b></div></div>")
+    tub, drum = d["tub"], d["drum"]
+    rows = [["tub mass", f"{tub['mass']} kg"], ["tub inertia", f"{tub['inertia']} kg·m²"],
+            ["drum mass", f"{drum['mass']} kg"], ["drum inertia", f"{drum.get('inertia', {})} kg·m²"],
+            ["drum axis (x_D, z_D)", f"{drum.get('axis', [0.0, 0.0])} m"], ["drum centre y_D", f"{drum.get('center', 0.0)} m"]]
+    out.append(_table(["quantity", "value"], rows, left_cols=2))
+    srows = []
+    for kind, key in (("spring", "stiffness"), ("damper", "damping")):
+        for i, e in enumerate(d.get(kind, [])):
+            if "components" in e:
+                how = f"components {e['components']}"
+            elif "anchor" in e:
+                how = f"{key} {e[key]}, anchor {e['anchor']}"
+            else:
+                how = (f"{key} {e[key]}, χ = {e.get('angle_deg')}°, splay {e.get('splay', 1.0):+g}, "
+                       f"φ = {e.get('rotation_deg', 0.0)}°")
+            lat = e.get("lateral_" + key)
+            if lat:
+                how += f", lateral {lat}"
+            srows.append([e.get("name", f"{kind}[{i}]"), kind, f"{e['attach']}", how, e.get("projection", "tensor")])
+    out.append(_table(["name", "kind", "attach [m]", "definition (SI)", "projection"], srows, left_cols=5))
+    prow = [[n, f"{p.tolist()}"] for n, p in m.probes.items()]
+    if prow:
+        out.append(_table(["probe", "point [m]"], prow, left_cols=2))
+    notes = ["Linear model about the static equilibrium (gravity not in the equations); small rotations in the "
+             "Cardan convention of MODEL.md; amplitudes are 0-to-peak unless labelled otherwise."]
+    if m.uses_paper_projection:
+        notes.append("Some elements use the paper's projections (projection = \"paper\"), kept to reproduce its "
+                     "figures; they are not a rotation of one stiffness tensor.")
+    if "assumed" in (m.name or "") or "reference" in (m.name or ""):
+        notes.append("The paper does not publish the machine's geometry: the reference machine's attachment "
+                     "points, inertias, door bellows and probe are assumed values typical of a 60 cm front loader.")
+    out.append('<div class="note">' + "<br>".join(_esc(n) for n in notes) + "</div>")
+    return "".join(out)
+
+
+def _matrices_section(m) -> str:
+    mat = m.matrices()
+    g1 = m.matrices(speed=1.0).G
+    return (_matrix_table(mat.M, "M (kg, kg·m, kg·m²)") + _matrix_table(mat.A, "A (N/m, N, N·m)")
+            + _matrix_table(mat.D, "D (N·s/m, N·s, N·m·s)") + _matrix_table(g1, "G per unit speed, G(ω)/ω (kg·m²)"))
+
+
+def _modes_section(m) -> str:
+    um = m.undamped_modes()
+    rows = [[k + 1, f"{f:.4f}", f"{60 * f:.1f}", dom, "rigid body" if rb else ""]
+            for k, (f, dom, rb) in enumerate(zip(um.frequencies_hz, um.dominant_coordinates(), um.rigid_body))]
+    out = "<p>Undamped modes at rest, A φ = λ M φ:</p>" + _table(["mode", "f [Hz]", "f [rpm]", "dominant", ""], rows, 1)
+    cm = m.modes(top_speed(m))
+    out += f"<p>Damped gyroscopic modes at the top speed {m.speed_range_rpm[1]:.0f} rpm:</p><pre>{_esc(cm.table())}</pre>"
+    if hasattr(cm, "plot"):
+        out += _img(cm.plot(), "mode shapes")
+    return out
+
+
+def _campbell_section(m) -> str:
+    cb = m.campbell(np.linspace(0.0, top_speed(m), 401))
+    out = _img(cb.plot(), "Campbell diagram")
+    rows = []
+    for c in getattr(cb, "critical", []) or []:
+        rows.append([f"{c.speed * 30 / np.pi:.1f}", f"{c.speed / (2 * np.pi):.3f}", c.mode, c.whirl, f"{c.damping_ratio:.3f}"])
+    if rows:
+        out += _table(["critical speed [rpm]", "[Hz]", "mode", "whirl", "ζ"], rows, 0)
+    else:
+        out += "<p>Critical speeds [rpm]: " + _esc(", ".join(f"{w * 30 / np.pi:.1f}" for w in cb.critical_speeds)) + "</p>"
+    return out
+
+
+def _response_section(m) -> str:
+    r = m.unbalance_response(response_speeds(m))
+    out = []
+    probes = list(m.probes) or [[0.0, 0.0, 0.0]]
+    for p in probes:
+        out.append(_img(r.plot(p), f"response at {p}"))
+        amp = np.abs(r.at(p))
+        rows = []
+        for j, ax in enumerate("xyz"):
+            k = int(np.argmax(amp[:, j]))
+            rows.append([ax, f"{amp[k, j] * 1e3:.3f}", f"{r.speeds[k] * 30 / np.pi:.0f}", f"{amp[-1, j] * 1e3:.3f}"])
+        out.append(_table([f"{p}", "peak [mm]", "at [rpm]", "at top speed [mm]"], rows, 1))
+    if hasattr(r, "plot_support_forces"):
+        out.append(_img(r.plot_support_forces(), "support forces"))
+    f = np.abs(r.support_forces)
+    fmag = np.sqrt((f**2).sum(axis=2))
+    rows = [[n, f"{fmag[:, i].max():.1f}", f"{fmag[-1, i]:.1f}"] for i, n in enumerate(m.support_names)]
+    out.append(_table(["support", "peak |F| [N]", "at top speed [N]"], rows, 1))
+    return "".join(out)
+
+
+def _runup_section(m) -> str:
+    from .transient import Profile
+
+    profile = Profile.from_machine(m)
+    tr = m.simulate(profile, profile.duration)
+    p = next(iter(m.probes), [0.0, 0.0, 0.0])
+    out = [f"<p>Run-up from rest along the file's profile ({_esc(tr.method)}), point {_esc(p)}.</p>"]
+    if hasattr(tr, "plot_envelope"):
+        out.append(_img(tr.plot_envelope(p), "run-up envelope"))
+    else:
+        out.append(_img(tr.plot(p), "run-up"))
+    env = tr.envelope(p)
+    k = int(np.argmax(env.amplitude))
+    out.append(f"<p>Largest excursion {env.amplitude[k] * 1e3:.2f} mm at {env.speed[k] * 30 / np.pi:.0f} rpm.</p>")
+    return "".join(out)
+
+
+def _audit_section(m) -> str:
+    au = m.audit()
+    rows = []
+    for r in au.rules:
+        cls = "pass" if r.passed else "miss"
+        rows.append(f'<tr><td class="l">{_esc(r.name)}</td><td class="{cls}">{"pass" if r.passed else "miss"}</td>'
+                    f'<td>{_esc(_fmt_rule_value(r.value, r))}</td><td>{_esc(_fmt_rule_value(r.limit, r))}</td>'
+                    f'<td class="l">{_esc(r.explanation)}</td></tr>')
+    table = ('<table><tr><th class="l">requirement</th><th>verdict</th><th>value</th><th>limit</th>'
+             '<th class="l">explanation</th></tr>' + "".join(rows) + "</table>")
+    return table + (_img(au.plot(), "audit drawing") if hasattr(au, "plot") else "")
+
+
+def _fmt_rule_value(v, rule):
+    unit = getattr(rule, "unit", None)
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    if unit == "deg":
+        return f"{x:.2f}°"
+    if unit in ("m", None):
+        return f"{x * 1e3:.1f} mm"
+    return f"{x:.4g} {unit}"
+
+
+def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg: bool = False) -> Path:
+    """Writes ``outdir/report.html`` (self-contained) and returns its path.
+
+    Refuses to overwrite an existing report unless ``force``. Raises :class:`tubdrum.TubdrumError`
+    if any section failed (the page is still written, showing the failures).
+    """
+    out = Path(outdir)
+    page = out / "report.html"
+    if page.exists() and not force:
+        raise errors.ArgumentError(f"output: {page} exists; pass force=True (--force) to overwrite it")
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    rep = _Report(m, progress)
+    rep.section("Machine", lambda: _machine_section(m))
+    rep.section("System matrices", lambda: _matrices_section(m))
+    rep.section("Modes", lambda: _modes_section(m))
+    rep.section("Campbell diagram and critical speeds", lambda: _campbell_section(m))
+    rep.section("Unbalance response", lambda: _response_section(m))
+    rep.section("Run-up through resonance", lambda: _runup_section(m))
+    rep.section("Layout audit (the paper's requirements)", lambda: _audit_section(m))
+    if rep.bar is not None:
+        rep.bar.close()
+    import tubdrum
+
+    stamp = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
+    head = (f"<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>tubdrum report: {_esc(m.name)}</title>"
+            f"<style>{CSS}</style></head><body><h1>{_esc(m.name)}</h1>"
+            f"<p class=\"sub\">tubdrum {tubdrum.__version__} report, {stamp}, computed in "
+            f"{time.perf_counter() - t0:.1f} s. Units SI unless stated; speeds in rpm.</p>")
+    page.write_text(head + "".join(rep.parts) + "</body></html>", encoding="utf-8")
+    if rep.failures:
+        raise errors.TubdrumError(f"report written to {page}, but sections failed: " + "; ".join(rep.failures))
+    return page
