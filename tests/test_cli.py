@@ -1,0 +1,114 @@
+"""The `tubdrum` command: every subcommand in text and --json, exit codes, bad scenarios."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import tubdrum
+from tubdrum.cli import main
+
+REF = tubdrum.reference_path()
+
+
+def run(*args, cwd=None):
+    """Runs the CLI in a subprocess (as a user would) and returns (rc, stdout, stderr)."""
+    p = subprocess.run([sys.executable, "-m", "tubdrum", *args], capture_output=True, text=True, cwd=cwd,
+                       env={**os.environ, "MPLBACKEND": "Agg"}, timeout=600)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_help_has_examples():
+    rc, out, _ = run("--help")
+    assert rc == 0 and "examples:" in out
+    for cmd in ("check", "modes", "campbell", "frf", "simulate", "audit", "optimize", "montecarlo", "paper", "report", "demo"):
+        rc, out, _ = run(cmd, "--help")
+        assert rc == 0 and "example:" in out, cmd
+
+
+def test_no_command_is_usage_error():
+    assert run()[0] == 2
+    assert run("frobnicate")[0] == 2
+
+
+@pytest.mark.parametrize("cmd,keys", [
+    (["check", REF], ["total_mass_kg", "center_of_mass_m", "natural_frequencies_hz", "stiffness_center_m"]),
+    (["modes", REF, "--speed", "1200"], ["undamped", "at_speed"]),
+    (["campbell", REF, "--speeds", "0:1200:201"], ["speeds_rpm", "frequencies_hz", "critical_speeds"]),
+    (["frf", REF, "--speeds", "10:1200:301"], ["points", "support_force_peaks_n", "amplitude"]),
+    (["audit", REF], ["rules"]),
+])
+def test_json_outputs(cmd, keys):
+    rc, out, err = run(*cmd, "--json")
+    assert rc == 0, err
+    data = json.loads(out)
+    for k in keys:
+        assert k in data, (k, list(data))
+
+
+def test_units_switch():
+    rc, out, _ = run("campbell", REF, "--speeds", "0:20:201", "--hz", "--json")
+    assert rc == 0
+    data = json.loads(out)
+    assert "speeds_hz" in data and data["speeds_hz"][-1] == pytest.approx(20.0)
+    rc, out, _ = run("frf", REF, "--speeds", "1:125:101", "--rad-s", "--json")
+    assert rc == 0 and "peak_x_speed_rad_s" in json.loads(out)["points"][0]
+
+
+def test_text_outputs_read_well():
+    rc, out, _ = run("check", REF)
+    assert rc == 0 and "total mass" in out and "kg" in out
+    rc, out, _ = run("frf", REF, "--point", "front edge top", "--ptp", "--speeds", "10:1200:201")
+    assert rc == 0 and "peak-to-peak" in out and "mm" in out and "rpm" in out
+
+
+def test_csv_and_plot(tmp_path):
+    rc, _, err = run("frf", REF, "--speeds", "10:1200:101", "--csv", str(tmp_path / "csv"), "--plot", str(tmp_path / "png"), "--svg")
+    assert rc == 0, err
+    assert list((tmp_path / "csv").glob("*.csv"))
+    assert (tmp_path / "png" / "response.png").exists() and (tmp_path / "png" / "response.svg").exists()
+
+
+BAD = {
+    "negative-mass": ("[tub]\nmass = -1.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n", "tub.mass"),
+    "unknown-key": ("[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\nmas = 2\n[drum]\nmass = 1.0\n", "tub.mas"),
+    "nan": ("[tub]\nmass = nan\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n", "tub.mass"),
+    "not-toml": ("[tub\n", "TOML"),
+    "zero-anchor": ("[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n"
+                    "[[spring]]\nattach = [0,0,0]\nanchor = [0,0,0]\nstiffness = 1.0\n", "spring[0].anchor"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+@pytest.mark.parametrize("cmd", ["check", "modes", "frf", "audit"])
+def test_bad_scenario_exit_2_names_field(tmp_path, case, cmd):
+    text, field = BAD[case]
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    rc, out, err = run(cmd, str(f))
+    assert rc == 2, (rc, out, err)
+    assert field in err and "Traceback" not in err
+
+
+def test_bad_arguments_exit_2(tmp_path):
+    assert run("frf", REF, "--speeds", "100:10")[0] == 2
+    assert run("frf", REF, "--point", "nowhere")[0] == 2
+    assert run("campbell", REF, "--speeds", "a:b")[0] == 2
+
+
+def test_missing_file_exit_2(tmp_path):
+    rc, _, err = run("check", str(tmp_path / "none.toml"))
+    assert rc == 2 and "cannot read" in err
+
+
+def test_demo_in_clean_directory(tmp_path):
+    rc, out, err = run("demo", cwd=tmp_path)
+    assert rc == 0, err
+    assert "natural frequencies" in out and "critical speeds" in out and "peak amplitude" in out
+    assert (tmp_path / "tubdrum-demo" / "report.html").exists()
+    rc, out, _ = run("demo", "--json", cwd=tmp_path)
+    data = json.loads(out)
+    assert {"natural_frequencies_hz", "critical_speeds_rpm", "peak_amplitude_mm", "audit"} <= set(data)
