@@ -1,8 +1,212 @@
-//! Bindings: Design audit: suspension geometry, the paper's layout rules, layout optimisation.
+//! Bindings: design audit (suspension geometry, corrected machines, their costs) and the batched
+//! layout evaluation behind `tubdrum.optimize`. Every function only converts; the work runs in
+//! `tubdrum::audit` with the GIL released.
 
+use crate::convert::mat6;
+use crate::machine::PyMachine;
+use crate::run;
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::sync::Arc;
+use tubdrum::audit::{self, ElasticGeometry, Metrics, PrincipalFrame};
+use tubdrum_core::harmonic::HarmonicSystem;
+use tubdrum_core::{Mat3, Vec3};
+
+fn mat3<'py>(py: Python<'py>, m: &Mat3<f64>) -> Bound<'py, PyAny> {
+    Array2::from_shape_fn((3, 3), |(i, j)| m[(i, j)]).into_pyarray(py).into_any()
+}
+
+fn v3(v: &Vec3<f64>) -> Vec<f64> {
+    vec![v.x, v.y, v.z]
+}
+
+fn frame<'py>(py: Python<'py>, f: &PrincipalFrame) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("values", f.values.to_vec())?;
+    d.set_item("axes", mat3(py, &f.axes))?;
+    d.set_item("angles_deg", f.angles_deg.to_vec())?;
+    Ok(d)
+}
+
+fn elastic<'py>(py: Python<'py>, g: &ElasticGeometry) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let nan = f64::NAN;
+    let pts = Array2::from_shape_fn((3, 3), |(j, k)| g.axes[j].map_or(nan, |l| l.point[k]));
+    let dirs = Array2::from_shape_fn((3, 3), |(j, k)| g.axes[j].map_or(nan, |l| l.direction[k]));
+    d.set_item("axis_points", pts.into_pyarray(py))?;
+    d.set_item("axis_directions", dirs.into_pyarray(py))?;
+    d.set_item("axis_magnitudes", g.axes.iter().map(|a| a.map_or(nan, |l| l.magnitude)).collect::<Vec<_>>())?;
+    d.set_item("axis_pitches", g.axes.iter().map(|a| a.map_or(nan, |l| l.pitch)).collect::<Vec<_>>())?;
+    d.set_item("pairwise_distances", g.pairwise_distances.to_vec())?;
+    d.set_item("center", g.center.map(|c| v3(&c)))?;
+    d.set_item("center_distances", g.center_distances.to_vec())?;
+    d.set_item("is_main_center", g.is_main_center)?;
+    d.set_item("principal", frame(py, &g.principal)?)?;
+    Ok(d)
+}
+
+fn geometry_dict<'py>(py: Python<'py>, m: &tubdrum::Machine, g: &audit::Geometry) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("system_center_of_mass", v3(&g.system_center_of_mass))?;
+    d.set_item("drum_center", v3(&g.drum_center))?;
+    d.set_item("tub_principal", frame(py, &g.tub_principal)?)?;
+    d.set_item("system_principal", frame(py, &g.system_principal)?)?;
+    d.set_item("stiffness", elastic(py, &g.stiffness)?)?;
+    d.set_item("damping", g.damping.as_ref().map(|x| elastic(py, x)).transpose()?)?;
+    d.set_item("axis_offset", g.axis_offset)?;
+    d.set_item("spin_axis_angle_deg", g.spin_axis_angle_deg)?;
+    d.set_item("drum_offset", g.drum_offset)?;
+    d.set_item("tub_inertia", mat3(py, &m.model.tub_inertia))?;
+    let elems = PyList::empty(py);
+    let names = m.support_names();
+    for (i, (kind, e)) in m.model.supports().enumerate() {
+        let ed = PyDict::new(py);
+        ed.set_item("name", names.get(i).cloned().unwrap_or_default())?;
+        ed.set_item("kind", if matches!(kind, tubdrum_core::element::ElementKind::Spring) { "spring" } else { "damper" })?;
+        ed.set_item("attach", v3(&e.attach))?;
+        ed.set_item("tensor", mat3(py, &e.tensor))?;
+        elems.append(ed)?;
+    }
+    d.set_item("elements", elems)?;
+    Ok(d)
+}
+
+fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("peak_amplitude", m.peak_amplitude.clone())?;
+    d.set_item("peak_amplitude_speed", m.peak_amplitude_speed.clone())?;
+    d.set_item("top_speed_amplitude", m.top_speed_amplitude.clone())?;
+    d.set_item("peak_force", m.peak_force)?;
+    d.set_item("peak_force_speed", m.peak_force_speed)?;
+    d.set_item("top_speed_force", m.top_speed_force)?;
+    Ok(d)
+}
+
+fn points_from(points: &PyReadonlyArray2<'_, f64>) -> Result<Vec<Vec3<f64>>, tubdrum::Error> {
+    let a = points.as_array();
+    if a.ncols() != 3 {
+        return Err(tubdrum::Error::argument("points", format!("expected shape (n, 3), got (n, {})", a.ncols())));
+    }
+    Ok(a.rows().into_iter().map(|r| Vec3::new(r[0], r[1], r[2])).collect())
+}
+
+/// Geometry, corrected machines (one per rule) and their metrics in one call:
+/// dict(geometry, base, corrections=[dict(rule, how, machine, M, A, D, metrics)]).
+#[pyfunction]
+#[pyo3(signature = (machine, points, speeds, meet_tol=1e-6, refine=true))]
+fn audit_run<'py>(
+    py: Python<'py>,
+    machine: &Bound<'py, PyMachine>,
+    points: PyReadonlyArray2<'py, f64>,
+    speeds: PyReadonlyArray1<'py, f64>,
+    meet_tol: f64,
+    refine: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = machine.get().inner.clone();
+    let pts = points_from(&points).map_err(|e| crate::to_py_err(py, e))?;
+    let sp = speeds.as_array().to_vec();
+    let mm = m.clone();
+    let (geo, corr, base, cm) = run(py, move || audit::audit_with_metrics(&mm, &pts, &sp, meet_tol, refine))?;
+    let d = PyDict::new(py);
+    d.set_item("geometry", geometry_dict(py, &m, &geo)?)?;
+    d.set_item("base", metrics_dict(py, &base)?)?;
+    let list = PyList::empty(py);
+    for (c, me) in corr.into_iter().zip(cm.iter()) {
+        let cd = PyDict::new(py);
+        cd.set_item("rule", c.rule)?;
+        cd.set_item("how", c.how.clone())?;
+        cd.set_item("M", mat6(py, &c.system.mass))?;
+        cd.set_item("A", mat6(py, &c.system.stiffness))?;
+        cd.set_item("D", mat6(py, &c.system.damping))?;
+        cd.set_item("metrics", metrics_dict(py, me)?)?;
+        match c.machine {
+            Some(x) => cd.set_item("machine", Py::new(py, PyMachine { inner: Arc::new(x) })?)?,
+            None => cd.set_item("machine", py.None())?,
+        }
+        list.append(cd)?;
+    }
+    d.set_item("corrections", list)?;
+    Ok(d)
+}
+
+/// Geometry only: dict as in `audit_run(...)["geometry"]`.
+#[pyfunction]
+#[pyo3(signature = (machine, meet_tol=1e-6))]
+fn audit_geometry<'py>(py: Python<'py>, machine: &Bound<'py, PyMachine>, meet_tol: f64) -> PyResult<Bound<'py, PyDict>> {
+    let m = machine.get().inner.clone();
+    let mm = m.clone();
+    let g = run(py, move || audit::geometry(&mm, meet_tol))?;
+    geometry_dict(py, &m, &g)
+}
+
+/// Population evaluation: candidate s sets paths[p] = values[s, p]. Returns arrays
+/// peak_amplitude (S, n_points), top_speed_amplitude (S, n_points), peak_amplitude_speed (S,),
+/// peak_force (S,), top_speed_force (S,), max_natural_hz (S,), ok (S,) and errors (list of str|None).
+#[pyfunction]
+#[pyo3(signature = (machine, paths, values, points, speeds, refine=false, with_modes=false))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate_layouts<'py>(
+    py: Python<'py>,
+    machine: &Bound<'py, PyMachine>,
+    paths: Vec<String>,
+    values: PyReadonlyArray2<'py, f64>,
+    points: PyReadonlyArray2<'py, f64>,
+    speeds: PyReadonlyArray1<'py, f64>,
+    refine: bool,
+    with_modes: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = machine.get().inner.clone();
+    let pts = points_from(&points).map_err(|e| crate::to_py_err(py, e))?;
+    let vals: Vec<Vec<f64>> = values.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
+    let sp = speeds.as_array().to_vec();
+    let np = pts.len();
+    let res = run(py, move || audit::evaluate_layouts(&m, &paths, &vals, &pts, &sp, refine, with_modes))?;
+    let s = res.len();
+    let nan = f64::NAN;
+    let get = |i: usize| res[i].as_ref().ok();
+    let d = PyDict::new(py);
+    d.set_item(
+        "peak_amplitude",
+        Array2::from_shape_fn((s, np), |(i, k)| get(i).map_or(nan, |x| x.metrics.peak_amplitude[k])).into_pyarray(py),
+    )?;
+    d.set_item(
+        "top_speed_amplitude",
+        Array2::from_shape_fn((s, np), |(i, k)| get(i).map_or(nan, |x| x.metrics.top_speed_amplitude[k])).into_pyarray(py),
+    )?;
+    let col = |f: &dyn Fn(&audit::LayoutMetrics) -> f64| Array1::from_iter((0..s).map(|i| get(i).map_or(nan, f)));
+    d.set_item("peak_amplitude_speed", col(&|x| x.metrics.peak_amplitude_speed.first().copied().unwrap_or(nan)).into_pyarray(py))?;
+    d.set_item("peak_force", col(&|x| x.metrics.peak_force).into_pyarray(py))?;
+    d.set_item("peak_force_speed", col(&|x| x.metrics.peak_force_speed).into_pyarray(py))?;
+    d.set_item("top_speed_force", col(&|x| x.metrics.top_speed_force).into_pyarray(py))?;
+    d.set_item("max_natural_hz", col(&|x| x.max_natural_hz).into_pyarray(py))?;
+    d.set_item("ok", Array1::from_iter(res.iter().map(|r| r.is_ok())).into_pyarray(py))?;
+    let errs: Vec<Option<String>> = res.iter().map(|r| r.as_ref().err().map(|e| e.to_string())).collect();
+    d.set_item("errors", errs)?;
+    Ok(d)
+}
+
+/// Amplitude of `point` (m) and resultant cabinet force (N) at each speed: (amplitude (k,), force (k,)).
+#[pyfunction]
+fn response_curves<'py>(
+    py: Python<'py>,
+    machine: &Bound<'py, PyMachine>,
+    point: [f64; 3],
+    speeds: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let m = machine.get().inner.clone();
+    let sp = speeds.as_array().to_vec();
+    let p = Vec3::new(point[0], point[1], point[2]);
+    let (a, f) = run(py, move || audit::response_curves(&HarmonicSystem::new(&m.model), &p, &sp))?;
+    Ok((Array1::from(a).into_pyarray(py).into_any(), Array1::from(f).into_pyarray(py).into_any()))
+}
 
 /// Registers this module's functions on `tubdrum._core`.
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(audit_run, m)?)?;
+    m.add_function(wrap_pyfunction!(audit_geometry, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_layouts, m)?)?;
+    m.add_function(wrap_pyfunction!(response_curves, m)?)?;
     Ok(())
 }
