@@ -28,8 +28,9 @@ build: $(BUILD_STAMP)
 demo: build
 	$(VENV)/bin/tubdrum demo
 
+# The default members (core + host); the binding crate is exercised through pytest.
 rust-test:
-	cargo test --workspace --quiet
+	cargo test --quiet
 
 nostd:
 	cargo build -p tubdrum-core --no-default-features --quiet
