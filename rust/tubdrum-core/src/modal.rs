@@ -79,3 +79,252 @@ pub fn undamped_modes<T: Real>(mass: &Mat6<T>, stiffness: &Mat6<T>) -> Result<Un
     }
     Ok(out)
 }
+
+// ------------------------------------------------------------------------------------------------
+// Damped gyroscopic modes: the quadratic eigenproblem (λ²·M + λ·(G(ω) + D) + A)·φ = 0
+// (MODEL.md, "Damped and gyroscopic at speed ω"), no heap.
+// ------------------------------------------------------------------------------------------------
+
+/// Number of state-space coordinates, 2·NDOF.
+pub const NSTATE: usize = 2 * NDOF;
+
+/// 12×12 real state matrix.
+pub type Mat12<T> = nalgebra::SMatrix<T, NSTATE, NSTATE>;
+
+/// Complex 6×6 matrix (the quadratic pencil evaluated at a complex λ).
+pub type CMat6<T> = nalgebra::Matrix6<crate::Complex<T>>;
+
+/// Most Schur (Francis QR) iterations before [`QuadraticPencil::eigenvalues`] gives up.
+pub const SCHUR_MAX_ITERATIONS: usize = 2000;
+
+/// The quadratic pencil of the equations of motion in mass-normalised coordinates.
+///
+/// With M = L·Lᵀ (Cholesky) and q = L⁻ᵀ·y, (λ²·M + λ·C + A)·φ = 0 becomes
+/// (λ²·I + λ·C̃ + K̃)·y = 0 with K̃ = L⁻¹·A·L⁻ᵀ (1/s², symmetric) and
+/// C̃(ω) = L⁻¹·(D + G(ω))·L⁻ᵀ = D̃ + ω·G̃₁ (1/s). Its state-space form, balanced by a frequency
+/// scale s (rad/s) so both blocks are of order one, is
+///
+/// S = [[0, s·I], [−K̃/s, −C̃]],  S·[y; λ·y/s] = λ·[y; λ·y/s]
+///
+/// Everything that does not depend on the speed is computed once here, so a Campbell diagram
+/// only forms C̃(ω) per speed. No heap; generic over f32/f64.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuadraticPencil<T: Real> {
+    /// Lower Cholesky factor L of M (M = L·Lᵀ).
+    pub l: Mat6<T>,
+    /// K̃ = L⁻¹·A·L⁻ᵀ, 1/s².
+    pub stiffness: Mat6<T>,
+    /// D̃ = L⁻¹·D·L⁻ᵀ, 1/s.
+    pub damping: Mat6<T>,
+    /// G̃₁ = L⁻¹·G(1)·L⁻ᵀ, the gyroscopic term per unit speed (dimensionless).
+    pub gyroscopic_per_speed: Mat6<T>,
+    /// Balancing frequency s = √(max(‖K̃‖_F, ε)), rad/s.
+    pub scale: T,
+}
+
+fn reduce<T: Real>(l: &Mat6<T>, m: &Mat6<T>) -> Result<Mat6<T>> {
+    // L⁻¹·m·L⁻ᵀ = L⁻¹·(L⁻¹·mᵀ)ᵀ; for a symmetric or skew m the transposes are consistent.
+    let a = l
+        .solve_lower_triangular(m)
+        .ok_or(ModelError::new(Item::System, "mass_matrix", ErrorKind::Singular, f64::NAN))?;
+    let b = l
+        .solve_lower_triangular(&a.transpose())
+        .ok_or(ModelError::new(Item::System, "mass_matrix", ErrorKind::Singular, f64::NAN))?;
+    Ok(b.transpose())
+}
+
+impl<T: Real> QuadraticPencil<T> {
+    /// Builds the pencil from M (SPD), D and A (symmetric, N·s/m… and N/m…) and the gyroscopic
+    /// matrix per unit speed G(1) = J_p·(E₅₃ − E₃₅) (skew, kg·m²).
+    pub fn new(mass: &Mat6<T>, damping: &Mat6<T>, gyroscopic_per_speed: &Mat6<T>, stiffness: &Mat6<T>) -> Result<Self> {
+        for v in mass.iter().chain(damping.iter()).chain(gyroscopic_per_speed.iter()).chain(stiffness.iter()) {
+            if !v.is_finite() {
+                return Err(ModelError::new(Item::System, "matrices", ErrorKind::NonFinite, f64::NAN));
+            }
+        }
+        let chol = nalgebra::Cholesky::new(*mass)
+            .ok_or(ModelError::new(Item::System, "mass_matrix", ErrorKind::NotPositiveDefinite, f64::NAN))?;
+        let l = chol.l();
+        let half = c::<T>(0.5);
+        let k = reduce(&l, stiffness)?;
+        let k = (k + k.transpose()) * half;
+        let d = reduce(&l, damping)?;
+        let d = (d + d.transpose()) * half;
+        let g = reduce(&l, gyroscopic_per_speed)?;
+        let g = (g - g.transpose()) * half;
+        let mut s2 = k.norm();
+        if !(s2 > T::default_epsilon()) {
+            s2 = T::one();
+        }
+        Ok(QuadraticPencil { l, stiffness: k, damping: d, gyroscopic_per_speed: g, scale: s2.sqrt() })
+    }
+
+    /// The pencil of a machine: M, D, G(1) = J_p·(E₅₃ − E₃₅) and A.
+    pub fn of_machine(machine: &crate::Machine<T>) -> Result<Self> {
+        Self::new(
+            &machine.mass_matrix(),
+            &machine.damping_matrix(),
+            &machine.gyroscopic(T::one()),
+            &machine.stiffness_matrix(),
+        )
+    }
+
+    /// C̃(ω) = D̃ + ω·G̃₁ at drum speed ω (rad/s), 1/s.
+    pub fn damping_at(&self, omega: T) -> Mat6<T> {
+        self.damping + self.gyroscopic_per_speed * omega
+    }
+
+    /// The balanced state matrix S = [[0, s·I], [−K̃/s, −C̃(ω)]] (1/s) at speed ω (rad/s).
+    pub fn state_matrix(&self, omega: T) -> Mat12<T> {
+        let s = self.scale;
+        let mut out = Mat12::zeros();
+        for i in 0..NDOF {
+            out[(i, NDOF + i)] = s;
+        }
+        let ct = self.damping_at(omega);
+        for i in 0..NDOF {
+            for j in 0..NDOF {
+                out[(NDOF + i, j)] = -self.stiffness[(i, j)] / s;
+                out[(NDOF + i, NDOF + j)] = -ct[(i, j)];
+            }
+        }
+        out
+    }
+
+    /// The twelve eigenvalues λ (1/s) of the quadratic problem at speed ω (rad/s), from the real
+    /// Schur form of the balanced state matrix. Complex pairs come out as exact conjugates; the
+    /// order is the Schur form's (unsorted).
+    pub fn eigenvalues(&self, omega: T) -> Result<[crate::Complex<T>; NSTATE]> {
+        if !omega.is_finite() {
+            return Err(ModelError::new(Item::Argument, "speed", ErrorKind::NonFinite, f64::NAN));
+        }
+        let schur = nalgebra::Schur::try_new(self.state_matrix(omega), T::default_epsilon(), SCHUR_MAX_ITERATIONS)
+            .ok_or(ModelError::new(Item::System, "state_matrix", ErrorKind::NoConvergence, f64::NAN))?;
+        let ev = schur.complex_eigenvalues();
+        let mut out = [crate::Complex::new(T::zero(), T::zero()); NSTATE];
+        for (o, e) in out.iter_mut().zip(ev.iter()) {
+            if !(e.re.is_finite() && e.im.is_finite()) {
+                return Err(ModelError::new(Item::System, "state_matrix", ErrorKind::NonFinite, f64::NAN));
+            }
+            *o = *e;
+        }
+        Ok(out)
+    }
+
+    /// The reduced pencil Q̃(λ) = λ²·I + λ·C̃(ω) + K̃ (1/s²) at a complex λ.
+    pub fn reduced_pencil(&self, omega: T, lambda: crate::Complex<T>) -> CMat6<T> {
+        let ct = self.damping_at(omega);
+        let l2 = lambda * lambda;
+        CMat6::from_fn(|i, j| {
+            let mut v = lambda * ct[(i, j)] + crate::Complex::new(self.stiffness[(i, j)], T::zero());
+            if i == j {
+                v += l2;
+            }
+            v
+        })
+    }
+
+    /// Up to `dim` (1..=6) independent null vectors of Q̃(λ) in mass-normalised coordinates y,
+    /// orthonormal (yᴴ·y = 1, so φ = L⁻ᵀ·y has φᴴ·M·φ = 1).
+    ///
+    /// Gaussian elimination with complete pivoting; the last `dim` pivots are taken as zero and
+    /// their unknowns set free in turn (for a single eigenvalue this is one step of inverse
+    /// iteration). A cluster of `dim` nearly equal eigenvalues thus gets `dim` distinct shapes.
+    /// Returns the vectors in the first `dim` columns.
+    pub fn null_vectors(&self, omega: T, lambda: crate::Complex<T>, dim: usize) -> CMat6<T> {
+        let dim = dim.clamp(1, NDOF);
+        let zero = crate::Complex::new(T::zero(), T::zero());
+        let one = crate::Complex::new(T::one(), T::zero());
+        let mut a = self.reduced_pencil(omega, lambda);
+        let mut col = [0usize, 1, 2, 3, 4, 5];
+        let rank = NDOF - dim;
+        for k in 0..rank {
+            let (mut pi, mut pj, mut best) = (k, k, T::zero());
+            for i in k..NDOF {
+                for j in k..NDOF {
+                    let v = a[(i, j)].norm_sqr();
+                    if v > best {
+                        best = v;
+                        pi = i;
+                        pj = j;
+                    }
+                }
+            }
+            if !(best > T::zero()) {
+                break;
+            }
+            a.swap_rows(k, pi);
+            a.swap_columns(k, pj);
+            col.swap(k, pj);
+            let p = a[(k, k)];
+            for i in (k + 1)..NDOF {
+                let f = a[(i, k)] / p;
+                a[(i, k)] = zero;
+                for j in (k + 1)..NDOF {
+                    let akj = a[(k, j)];
+                    a[(i, j)] -= f * akj;
+                }
+            }
+        }
+        let mut out = CMat6::from_element(zero);
+        for f in 0..dim {
+            // Permuted unknowns x: x[rank + f] = 1, the other free ones 0, back-substitute.
+            let mut x = [zero; NDOF];
+            x[rank + f] = one;
+            for i in (0..rank).rev() {
+                let mut s = zero;
+                for j in (i + 1)..NDOF {
+                    s += a[(i, j)] * x[j];
+                }
+                let p = a[(i, i)];
+                x[i] = if p.norm_sqr() > T::zero() { -s / p } else { zero };
+            }
+            let mut v = crate::CVec6::from_element(zero);
+            for j in 0..NDOF {
+                v[col[j]] = x[j];
+            }
+            // Gram–Schmidt against the previous vectors of the cluster, then normalise.
+            for g in 0..f {
+                let u = out.column(g).into_owned();
+                let proj = u.dotc(&v);
+                v -= u * proj;
+            }
+            let n = v.norm();
+            if n > T::zero() {
+                v /= crate::Complex::new(n, T::zero());
+            }
+            out.set_column(f, &v);
+        }
+        out
+    }
+
+    /// The physical shape φ = L⁻ᵀ·y of a mass-normalised vector y (φᴴ·M·φ = yᴴ·y).
+    pub fn shape(&self, y: &crate::CVec6<T>) -> crate::CVec6<T> {
+        // Solve Lᵀ·φ = y by back substitution (L real lower triangular).
+        let zero = crate::Complex::new(T::zero(), T::zero());
+        let mut phi = crate::CVec6::from_element(zero);
+        for i in (0..NDOF).rev() {
+            let mut s = y[i];
+            for j in (i + 1)..NDOF {
+                s -= phi[j] * self.l[(j, i)];
+            }
+            phi[i] = s / self.l[(i, i)];
+        }
+        phi
+    }
+}
+
+/// The twelve eigenvalues (1/s, unsorted) of (λ²·M + λ·C + A)·φ = 0 for any M (SPD), C and A:
+/// a firmware-friendly entry point (no heap). For a machine at speed ω use C = G(ω) + D.
+pub fn quadratic_eigenvalues<T: Real>(
+    mass: &Mat6<T>,
+    damping: &Mat6<T>,
+    stiffness: &Mat6<T>,
+) -> Result<[crate::Complex<T>; NSTATE]> {
+    // C need be neither symmetric nor skew: keep it whole in the per-speed slot, at ω = 1.
+    let zero = Mat6::zeros();
+    let mut p = QuadraticPencil::new(mass, &zero, &zero, stiffness)?;
+    let ct = reduce(&p.l, damping)?;
+    p.gyroscopic_per_speed = ct;
+    p.eigenvalues(T::one())
+}
