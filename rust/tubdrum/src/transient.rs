@@ -1,1 +1,504 @@
-//! Time integration: speed profiles, integrators, run-ups.
+//! Time integration: speed profiles, integrators, run-ups (issue 5).
+//!
+//! Solves MODEL.md's equations of motion from a given initial state (default: rest) under a speed
+//! profile ω(t) ([`tubdrum_core::profile::Profile`], θ(t) = ∫₀ᵗ ω dt in closed form):
+//!
+//! M q̈ + (G(ω(t)) + D) q̇ + (A + ω̇(t)·K_ω̇) q = Q(t),  Q(t) = `forcing(θ(t), ω(t), ω̇(t))`
+//!
+//! Methods ([`Method`]):
+//! - `Exact` (constant speed only): steady state + homogeneous transient through exp(A_s·t),
+//!   no truncation error, O(1) per output sample ([`exact`]);
+//! - `Dopri5`: adaptive Dormand–Prince 5(4) with rtol/atol and dense output ([`dopri`]), order 5;
+//! - `Newmark` / `GeneralizedAlpha`: the core's fixed-step stepper
+//!   ([`tubdrum_core::stepper`]), order 2, outputs by cubic Hermite interpolation between steps;
+//! - `Auto`: `Exact` when the profile is constant, else `Dopri5`.
+//!
+//! Outputs: q, q̇ (m, rad; m/s, rad/s), optionally q̈, the drum angle, speed and acceleration, and
+//! the support forces Fᵢ = Kᵢ·T(rᵢ)·q (springs) and Hᵢ·T(rᵢ)·q̇ (dampers), N.
+
+pub mod dopri;
+pub mod exact;
+pub mod rhs;
+
+use crate::error::{Error, Result};
+use crate::machine::Machine;
+use nalgebra::SVector;
+use tubdrum_core::profile::{Interpolation, Profile, MAX_KNOTS};
+use tubdrum_core::stepper::{Scheme, State, Stepper};
+use tubdrum_core::{CVec6, Vec6};
+
+/// Largest output the host builds, bytes (a bigger request is refused up front).
+pub const MAX_OUTPUT_BYTES: f64 = 2.0 * 1024.0 * 1024.0 * 1024.0;
+/// Default output samples per period of the fastest motion (max(ω_max, ω_n,max)).
+pub const SAMPLES_PER_PERIOD: f64 = 64.0;
+/// Default steps per period of the fastest motion for the fixed-step methods.
+pub const STEPS_PER_PERIOD: f64 = 64.0;
+/// Most steps a run may take (a bigger request is refused).
+pub const MAX_STEPS: u64 = 2_000_000_000;
+
+/// An integration method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// `Exact` for a constant profile, otherwise `Dopri5`.
+    Auto,
+    /// Steady state + state-transition matrix (constant speed only).
+    Exact,
+    /// Adaptive Dormand–Prince 5(4).
+    Dopri5,
+    /// Newmark average acceleration (fixed step).
+    Newmark,
+    /// Generalized-α with spectral radius ρ∞ (fixed step).
+    GeneralizedAlpha(f64),
+}
+
+impl Method {
+    /// Parses `"auto" | "exact" | "dopri5" | "newmark" | "generalized-alpha"` (ρ∞ given apart).
+    pub fn parse(name: &str, rho_inf: f64) -> Result<Self> {
+        match name.to_ascii_lowercase().replace('_', "-").as_str() {
+            "auto" => Ok(Method::Auto),
+            "exact" => Ok(Method::Exact),
+            "dopri5" | "dp5" | "rk45" => Ok(Method::Dopri5),
+            "newmark" => Ok(Method::Newmark),
+            "generalized-alpha" | "genalpha" | "gen-alpha" => Ok(Method::GeneralizedAlpha(rho_inf)),
+            _ => Err(Error::argument(
+                "method",
+                format!("unknown method {name:?}; use \"auto\", \"exact\", \"dopri5\", \"newmark\" or \"generalized-alpha\""),
+            )),
+        }
+    }
+
+    /// The name results report.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Auto => "auto",
+            Method::Exact => "exact",
+            Method::Dopri5 => "dopri5",
+            Method::Newmark => "newmark",
+            Method::GeneralizedAlpha(_) => "generalized-alpha",
+        }
+    }
+}
+
+/// Options of [`simulate`].
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// The method.
+    pub method: Method,
+    /// Output times, s: sorted, in [0, t_end]; `None`: uniform, [`SAMPLES_PER_PERIOD`] per period.
+    pub t_eval: Option<Vec<f64>>,
+    /// Relative tolerance of `Dopri5`.
+    pub rtol: f64,
+    /// Absolute tolerance of `Dopri5` for q (m, rad); q̇ uses atol·ω_c. `None`: rtol × the
+    /// response scale (largest steady-state amplitude over the profile's speeds, or of q₀).
+    pub atol: Option<f64>,
+    /// Fixed step, s (`Newmark`, `GeneralizedAlpha`; with `Dopri5` it switches error control off).
+    pub step: Option<f64>,
+    /// Initial q, m and rad.
+    pub q0: [f64; 6],
+    /// Initial q̇, m/s and rad/s.
+    pub qdot0: [f64; 6],
+    /// Also return q̈.
+    pub accelerations: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            method: Method::Auto,
+            t_eval: None,
+            rtol: 1e-8,
+            atol: None,
+            step: None,
+            q0: [0.0; 6],
+            qdot0: [0.0; 6],
+            accelerations: false,
+        }
+    }
+}
+
+/// Work counters of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub n_steps: u64,
+    /// Rejected steps.
+    pub n_rejected: u64,
+    /// Right-hand-side evaluations (Dopri5) or 12×12 exponentials (Exact).
+    pub n_rhs: u64,
+}
+
+/// A time history. Arrays are row-major: `q[6·k + j]` is coordinate j at sample k.
+#[derive(Clone, Debug)]
+pub struct Transient {
+    /// The method used (never `Auto`).
+    pub method: Method,
+    /// t, s (k,).
+    pub t: Vec<f64>,
+    /// q (k, 6): m, rad.
+    pub q: Vec<f64>,
+    /// q̇ (k, 6): m/s, rad/s.
+    pub qdot: Vec<f64>,
+    /// q̈ (k, 6), when asked for: m/s², rad/s².
+    pub qddot: Option<Vec<f64>>,
+    /// θ (k,), rad.
+    pub theta: Vec<f64>,
+    /// ω (k,), rad/s.
+    pub speed: Vec<f64>,
+    /// ω̇ (k,), rad/s².
+    pub accel: Vec<f64>,
+    /// Support forces (k, n_supports, 3), springs first then dampers, file order: N.
+    pub support_forces: Vec<f64>,
+    /// Number of supports.
+    pub n_supports: usize,
+    /// Fixed step used (fixed-step methods), s.
+    pub step: Option<f64>,
+    /// Work counters.
+    pub stats: Stats,
+}
+
+fn finite(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::argument(name, format!("must be a finite number (got {v})")))
+    }
+}
+
+/// A validated profile from (t s, ω rad/s) knots, with errors naming `profile[i]`.
+pub fn profile_from_points(points: &[(f64, f64)], interpolation: Interpolation) -> Result<Profile<f64>> {
+    if points.is_empty() {
+        return Err(Error::argument("profile", "needs at least one (t, speed) point"));
+    }
+    if points.len() > MAX_KNOTS {
+        return Err(Error::argument("profile", format!("at most {MAX_KNOTS} points are supported (got {})", points.len())));
+    }
+    for (i, &(t, w)) in points.iter().enumerate() {
+        if !(t.is_finite() && w.is_finite()) {
+            return Err(Error::argument(format!("profile[{i}]"), format!("t and speed must be finite (got ({t}, {w}))")));
+        }
+        if w < 0.0 {
+            return Err(Error::argument(
+                format!("profile[{i}]"),
+                format!("speed must be >= 0 (got {w} rad/s); the drum turns one way, about +Y"),
+            ));
+        }
+        if i > 0 && !(t > points[i - 1].0) {
+            return Err(Error::argument(
+                format!("profile[{i}]"),
+                format!("times must increase strictly (got {t} after {})", points[i - 1].0),
+            ));
+        }
+    }
+    Ok(Profile::table(points, interpolation)?)
+}
+
+/// The scenario's `[operation] profile` (rpm) as a linear profile in rad/s.
+pub fn profile_from_scenario(machine: &Machine) -> Result<Profile<f64>> {
+    let p = &machine.scenario.operation.profile;
+    if p.is_empty() {
+        return Err(Error::argument("profile", "the scenario has no [operation] profile"));
+    }
+    let pts: Vec<(f64, f64)> = p.iter().map(|&(t, n)| (t, crate::rpm(n))).collect();
+    profile_from_points(&pts, Interpolation::Linear)
+}
+
+/// Steady-state amplitudes X(ω) (complex, m and rad) at each speed: the core's harmonic solve.
+pub fn steady_state(machine: &Machine, speeds: &[f64]) -> Result<Vec<CVec6<f64>>> {
+    let sys = tubdrum_core::harmonic::HarmonicSystem::new(&machine.model);
+    speeds
+        .iter()
+        .map(|&w| {
+            finite("speeds", w)?;
+            sys.response(w).map_err(|e| Error::Numerical(format!("steady state at {w} rad/s: {e}")))
+        })
+        .collect()
+}
+
+/// The fastest circular frequency of the problem, rad/s: max(ω_max, highest undamped natural ω).
+pub fn characteristic_speed(machine: &Machine, profile: &Profile<f64>) -> Result<f64> {
+    let modes = machine.undamped_modes()?;
+    let wn = modes.eigenvalues.iter().fold(0.0f64, |a, &l| a.max(l.max(0.0).sqrt()));
+    Ok(profile.max_speed().max(wn).max(1e-3))
+}
+
+/// Response scale for the default atol: the largest steady-state amplitude over 65 speeds from 0
+/// to ω_max and at the undamped natural frequencies inside that range, and |q₀|, |q̇₀|/ω_c.
+fn response_scale(machine: &Machine, profile: &Profile<f64>, wc: f64, opts: &Options) -> f64 {
+    let wmax = profile.max_speed();
+    let sys = tubdrum_core::harmonic::HarmonicSystem::new(&machine.model);
+    let mut speeds: Vec<f64> = (0..=64).map(|i| wmax * i as f64 / 64.0).collect();
+    if let Ok(m) = machine.undamped_modes() {
+        speeds.extend(m.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).filter(|&w| w <= wmax));
+    }
+    let mut s: f64 = 0.0;
+    for w in speeds {
+        if let Ok(x) = sys.response(w) {
+            s = s.max(x.iter().fold(0.0f64, |a, c| a.max(c.norm())));
+        }
+    }
+    for j in 0..6 {
+        s = s.max(opts.q0[j].abs()).max(opts.qdot0[j].abs() / wc);
+    }
+    if s > 0.0 && s.is_finite() {
+        s
+    } else {
+        1e-3
+    }
+}
+
+/// Simulates from (q₀, q̇₀) at t = 0 to `t_end` (s) under `profile`.
+pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options) -> Result<Transient> {
+    // --- arguments
+    finite("t_end", t_end)?;
+    if !(t_end > 0.0) {
+        return Err(Error::argument("t_end", format!("must be > 0 s (got {t_end})")));
+    }
+    if !(opts.rtol.is_finite() && opts.rtol >= 1e-14 && opts.rtol < 1.0) {
+        return Err(Error::argument("rtol", format!("must be in [1e-14, 1) (got {})", opts.rtol)));
+    }
+    if let Some(a) = opts.atol {
+        if !(a.is_finite() && a > 0.0) {
+            return Err(Error::argument("atol", format!("must be a finite number > 0 (got {a})")));
+        }
+    }
+    if let Some(h) = opts.step {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Error::argument("step", format!("must be a finite number > 0 s (got {h})")));
+        }
+    }
+    for (name, v) in [("q0", &opts.q0), ("qdot0", &opts.qdot0)] {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(Error::argument(name, format!("must be 6 finite numbers (got {v:?})")));
+        }
+    }
+    let wc = characteristic_speed(machine, profile)?;
+    let n_sup = machine.model.springs().len() + machine.model.dampers().len();
+    let bytes_per_point = 8.0 * (1.0 + 12.0 + 3.0 + 3.0 * n_sup as f64 + if opts.accelerations { 6.0 } else { 0.0 });
+    let t_eval: Vec<f64> = match &opts.t_eval {
+        Some(te) => {
+            if te.is_empty() {
+                return Err(Error::argument("t_eval", "must hold at least one time"));
+            }
+            if te.len() as f64 * bytes_per_point > MAX_OUTPUT_BYTES {
+                return Err(Error::Resource(format!(
+                    "t_eval: {} output points would need {:.1} GB (limit {:.0} GB); ask for fewer points",
+                    te.len(),
+                    te.len() as f64 * bytes_per_point / 1e9,
+                    MAX_OUTPUT_BYTES / 1e9
+                )));
+            }
+            for (i, &t) in te.iter().enumerate() {
+                if !t.is_finite() || t < 0.0 || t > t_end {
+                    return Err(Error::argument(
+                        "t_eval",
+                        format!("t_eval[{i}] = {t} is outside [0, t_end = {t_end}] (or not finite)"),
+                    ));
+                }
+                if i > 0 && t < te[i - 1] {
+                    return Err(Error::argument("t_eval", format!("must be sorted ascending (t_eval[{i}] = {t} < {})", te[i - 1])));
+                }
+            }
+            te.clone()
+        }
+        None => {
+            let dt = 2.0 * std::f64::consts::PI / wc / SAMPLES_PER_PERIOD;
+            let n = (t_end / dt).ceil() + 1.0;
+            if n * bytes_per_point > MAX_OUTPUT_BYTES {
+                return Err(Error::Resource(format!(
+                    "the default output ({n:.3e} samples, {SAMPLES_PER_PERIOD} per period of {:.3} Hz over {t_end} s) \
+                     would need {:.1} GB; pass a coarser t_eval",
+                    wc / (2.0 * std::f64::consts::PI),
+                    n * bytes_per_point / 1e9
+                )));
+            }
+            let n = n as usize;
+            (0..n).map(|i| (t_end * i as f64 / (n - 1) as f64).min(t_end)).collect()
+        }
+    };
+    let method = match opts.method {
+        Method::Auto if profile.is_constant() => Method::Exact,
+        Method::Auto => Method::Dopri5,
+        Method::Exact if !profile.is_constant() => {
+            return Err(Error::argument(
+                "method",
+                "\"exact\" needs a constant-speed profile; use \"dopri5\", \"newmark\" or \"generalized-alpha\"",
+            ))
+        }
+        m => m,
+    };
+    if let Method::GeneralizedAlpha(r) = method {
+        if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
+            return Err(Error::argument("rho_inf", format!("must be in [0, 1] (got {r})")));
+        }
+    }
+
+    // --- integrate
+    let k = t_eval.len();
+    let mut out_q = vec![0.0; 6 * k];
+    let mut out_v = vec![0.0; 6 * k];
+    let q0 = Vec6::from_row_slice(&opts.q0);
+    let v0 = Vec6::from_row_slice(&opts.qdot0);
+    let mut z0 = SVector::<f64, 12>::zeros();
+    z0.fixed_rows_mut::<6>(0).copy_from(&q0);
+    z0.fixed_rows_mut::<6>(6).copy_from(&v0);
+    let mut stats = Stats::default();
+    let mut step_used = None;
+    {
+        let mut emit = |i: usize, _t: f64, z: &SVector<f64, 12>| {
+            out_q[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(0).as_slice());
+            out_v[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(6).as_slice());
+        };
+        match method {
+            Method::Exact => {
+                let cs = exact::ConstantSpeed::new(&machine.model, profile.speeds()[0])?;
+                stats.n_rhs = cs.run(&q0, &v0, &t_eval, &mut emit)?;
+                stats.n_steps = k as u64;
+            }
+            Method::Dopri5 => {
+                let rhs = rhs::Rhs::new(&machine.model, profile)?;
+                let period = 2.0 * std::f64::consts::PI / wc;
+                let control = match opts.step {
+                    Some(h) => {
+                        check_steps(t_end, h)?;
+                        step_used = Some(h);
+                        dopri::Control::Fixed(h)
+                    }
+                    None => {
+                        let atol_q = opts.atol.unwrap_or(opts.rtol * response_scale(machine, profile, wc, opts));
+                        dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
+                    }
+                };
+                stats = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit)?;
+            }
+            Method::Newmark | Method::GeneralizedAlpha(_) => {
+                let scheme = match method {
+                    Method::GeneralizedAlpha(r) => Scheme::generalized_alpha(r)?,
+                    _ => Scheme::newmark_average(),
+                };
+                let h0 = opts.step.unwrap_or(2.0 * std::f64::consts::PI / wc / STEPS_PER_PERIOD);
+                let n = check_steps(t_end, h0)?;
+                let h = t_end / n as f64;
+                step_used = Some(h);
+                stats = fixed_step(machine, profile, scheme, h, n, q0, v0, &t_eval, &mut emit)?;
+            }
+            Method::Auto => return Err(Error::Numerical("internal: method not resolved".into())),
+        }
+    }
+
+    // --- derived outputs
+    let mut theta = Vec::with_capacity(k);
+    let mut speed = Vec::with_capacity(k);
+    let mut accel = Vec::with_capacity(k);
+    for &t in &t_eval {
+        let s = profile.state(t);
+        theta.push(s.theta);
+        speed.push(s.omega);
+        accel.push(s.omegadot);
+    }
+    let qddot = if opts.accelerations {
+        let rhs = rhs::Rhs::new(&machine.model, profile)?;
+        let mut a = vec![0.0; 6 * k];
+        for i in 0..k {
+            let q = Vec6::from_row_slice(&out_q[6 * i..6 * i + 6]);
+            let v = Vec6::from_row_slice(&out_v[6 * i..6 * i + 6]);
+            a[6 * i..6 * i + 6].copy_from_slice(rhs.accel(t_eval[i], &q, &v).as_slice());
+        }
+        Some(a)
+    } else {
+        None
+    };
+    let support_forces = support_forces(machine, &out_q, &out_v);
+    Ok(Transient {
+        method,
+        t: t_eval,
+        q: out_q,
+        qdot: out_v,
+        qddot,
+        theta,
+        speed,
+        accel,
+        support_forces,
+        n_supports: n_sup,
+        step: step_used,
+        stats,
+    })
+}
+
+fn check_steps(t_end: f64, h: f64) -> Result<u64> {
+    let n = (t_end / h).ceil().max(1.0);
+    if n > MAX_STEPS as f64 {
+        return Err(Error::Resource(format!(
+            "step: {n:.3e} steps of {h} s over {t_end} s exceed the limit of {MAX_STEPS}; use a larger step"
+        )));
+    }
+    Ok(n as u64)
+}
+
+/// Support forces (k, n_supports, 3): springs Kᵢ·T(rᵢ)·q, then dampers Hᵢ·T(rᵢ)·q̇ (MODEL.md), N.
+pub fn support_forces(machine: &Machine, q: &[f64], qdot: &[f64]) -> Vec<f64> {
+    let m = &machine.model;
+    let k = q.len() / 6;
+    let mut out = Vec::with_capacity(k * 3 * (m.springs().len() + m.dampers().len()));
+    for i in 0..k {
+        let qi = Vec6::from_row_slice(&q[6 * i..6 * i + 6]);
+        let vi = Vec6::from_row_slice(&qdot[6 * i..6 * i + 6]);
+        for e in m.springs() {
+            out.extend_from_slice(tubdrum_core::Machine::element_force(e, &qi).as_slice());
+        }
+        for e in m.dampers() {
+            out.extend_from_slice(tubdrum_core::Machine::element_force(e, &vi).as_slice());
+        }
+    }
+    out
+}
+
+/// Runs the core stepper for n steps of h and interpolates the outputs at `t_eval`:
+/// q by the cubic Hermite through (q, q̇) at the step ends, q̇ by the one through (q̇, a).
+#[allow(clippy::too_many_arguments)]
+fn fixed_step(
+    machine: &Machine,
+    profile: &Profile<f64>,
+    scheme: Scheme<f64>,
+    h: f64,
+    n: u64,
+    q0: Vec6<f64>,
+    v0: Vec6<f64>,
+    t_eval: &[f64],
+    emit: &mut dyn FnMut(usize, f64, &SVector<f64, 12>),
+) -> Result<Stats> {
+    let mut stepper = Stepper::new(&machine.model, profile, scheme, h)?;
+    let mut s = stepper.initial_state(0.0, q0, v0)?;
+    let mut next = 0usize;
+    let pack = |q: &Vec6<f64>, v: &Vec6<f64>| {
+        let mut z = SVector::<f64, 12>::zeros();
+        z.fixed_rows_mut::<6>(0).copy_from(q);
+        z.fixed_rows_mut::<6>(6).copy_from(v);
+        z
+    };
+    while next < t_eval.len() && t_eval[next] <= 0.0 {
+        emit(next, t_eval[next], &pack(&s.q, &s.qdot));
+        next += 1;
+    }
+    for i in 0..n {
+        let prev: State<f64> = s;
+        stepper.step(&mut s).map_err(|e| Error::Numerical(format!("fixed-step integration: {e}")))?;
+        let t1 = if i + 1 == n { f64::INFINITY } else { (i + 1) as f64 * h };
+        let t0 = i as f64 * h;
+        while next < t_eval.len() && t_eval[next] <= t1 {
+            let tau = ((t_eval[next] - t0) / h).clamp(0.0, 1.0);
+            let (h00, h10, h01, h11) = hermite(tau);
+            let q = prev.q * h00 + prev.qdot * (h * h10) + s.q * h01 + s.qdot * (h * h11);
+            let v = prev.qdot * h00 + prev.qddot * (h * h10) + s.qdot * h01 + s.qddot * (h * h11);
+            emit(next, t_eval[next], &pack(&q, &v));
+            next += 1;
+        }
+    }
+    Ok(Stats { n_steps: n, n_rejected: 0, n_rhs: n })
+}
+
+/// Cubic Hermite basis at τ ∈ [0, 1].
+fn hermite(tau: f64) -> (f64, f64, f64, f64) {
+    let t2 = tau * tau;
+    let t3 = t2 * tau;
+    (2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + tau, -2.0 * t3 + 3.0 * t2, t3 - t2)
+}
