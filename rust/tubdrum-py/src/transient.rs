@@ -1,8 +1,155 @@
-//! Bindings: Time integration: speed profiles, integrators, run-ups.
+//! Bindings: time integration (speed profiles, integrators, run-ups). Conversion only; the work
+//! is `tubdrum::transient`.
 
+use crate::machine::PyMachine;
+use crate::run;
+use num_complex::Complex64;
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use tubdrum::core::profile::{Interpolation, Profile};
+use tubdrum::transient::{self, Method, Options};
+
+fn interpolation(kind: &str) -> tubdrum::Result<Interpolation> {
+    match kind {
+        "linear" => Ok(Interpolation::Linear),
+        "smooth" => Ok(Interpolation::Smooth),
+        _ => Err(tubdrum::Error::argument("profile", format!("unknown interpolation {kind:?}; use \"linear\" or \"smooth\""))),
+    }
+}
+
+fn profile(kind: &str, points: &[(f64, f64)]) -> tubdrum::Result<Profile<f64>> {
+    transient::profile_from_points(points, interpolation(kind)?)
+}
+
+fn six(name: &str, v: Option<Vec<f64>>) -> tubdrum::Result<[f64; 6]> {
+    match v {
+        None => Ok([0.0; 6]),
+        Some(v) => <[f64; 6]>::try_from(v.as_slice())
+            .map_err(|_| tubdrum::Error::argument(name, format!("must hold 6 numbers (x, y, z, alpha, beta, gamma), got {}", v.len()))),
+    }
+}
+
+fn rows(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyAny>> {
+    let k = v.len() / cols;
+    let a = Array2::from_shape_vec((k, cols), v).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py).into_any())
+}
+
+/// θ(t), ω(t), ω̇(t) of a profile (`kind` "linear" | "smooth", knots (t s, ω rad/s)) at times `t`.
+#[pyfunction]
+fn transient_profile_eval<'py>(
+    py: Python<'py>,
+    kind: String,
+    points: Vec<(f64, f64)>,
+    t: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let ts: Vec<f64> = t.as_array().iter().copied().collect();
+    let (a, b, c) = run(py, move || {
+        let p = profile(&kind, &points)?;
+        let mut out = (Vec::with_capacity(ts.len()), Vec::with_capacity(ts.len()), Vec::with_capacity(ts.len()));
+        for &x in &ts {
+            let s = p.state(x);
+            out.0.push(s.theta);
+            out.1.push(s.omega);
+            out.2.push(s.omegadot);
+        }
+        Ok(out)
+    })?;
+    Ok((
+        Array1::from_vec(a).into_pyarray(py).into_any(),
+        Array1::from_vec(b).into_pyarray(py).into_any(),
+        Array1::from_vec(c).into_pyarray(py).into_any(),
+    ))
+}
+
+/// Validates a profile (raises ArgumentError naming the bad point).
+#[pyfunction]
+fn transient_profile_check(py: Python<'_>, kind: String, points: Vec<(f64, f64)>) -> PyResult<()> {
+    run(py, move || profile(&kind, &points).map(|_| ()))
+}
+
+/// Steady-state amplitudes X(ω) (k, 6) complex, through the core's harmonic solve.
+#[pyfunction]
+fn transient_steady_state<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    speeds: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let m = machine.inner.clone();
+    let w: Vec<f64> = speeds.as_array().iter().copied().collect();
+    let xs = run(py, move || transient::steady_state(&m, &w))?;
+    let k = xs.len();
+    let a = Array2::<Complex64>::from_shape_fn((k, 6), |(i, j)| xs[i][j]);
+    Ok(a.into_pyarray(py).into_any())
+}
+
+/// Time integration; returns a dict of arrays (t, q, qdot, [qddot], theta, speed, accel,
+/// support_forces (k, n, 3)) and the method used, step and work counters.
+#[pyfunction]
+#[pyo3(signature = (machine, kind, points, t_end, t_eval=None, method="auto".to_string(), rtol=1e-8, atol=None,
+                    step=None, rho_inf=0.9, q0=None, qdot0=None, accelerations=false))]
+#[allow(clippy::too_many_arguments)]
+fn transient_simulate<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    kind: String,
+    points: Vec<(f64, f64)>,
+    t_end: f64,
+    t_eval: Option<PyReadonlyArray1<'py, f64>>,
+    method: String,
+    rtol: f64,
+    atol: Option<f64>,
+    step: Option<f64>,
+    rho_inf: f64,
+    q0: Option<Vec<f64>>,
+    qdot0: Option<Vec<f64>>,
+    accelerations: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = machine.inner.clone();
+    let te: Option<Vec<f64>> = t_eval.map(|a| a.as_array().iter().copied().collect());
+    let r = run(py, move || {
+        let p = profile(&kind, &points)?;
+        let opts = Options {
+            method: Method::parse(&method, rho_inf)?,
+            t_eval: te,
+            rtol,
+            atol,
+            step,
+            q0: six("q0", q0)?,
+            qdot0: six("qdot0", qdot0)?,
+            accelerations,
+        };
+        transient::simulate(&m, &p, t_end, &opts)
+    })?;
+    let d = PyDict::new(py);
+    let k = r.t.len();
+    d.set_item("method", r.method.name())?;
+    d.set_item("t", Array1::from_vec(r.t).into_pyarray(py))?;
+    d.set_item("q", rows(py, r.q, 6)?)?;
+    d.set_item("qdot", rows(py, r.qdot, 6)?)?;
+    if let Some(a) = r.qddot {
+        d.set_item("qddot", rows(py, a, 6)?)?;
+    }
+    d.set_item("theta", Array1::from_vec(r.theta).into_pyarray(py))?;
+    d.set_item("speed", Array1::from_vec(r.speed).into_pyarray(py))?;
+    d.set_item("accel", Array1::from_vec(r.accel).into_pyarray(py))?;
+    let sf = Array3::from_shape_vec((k, r.n_supports, 3), r.support_forces)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    d.set_item("support_forces", sf.into_pyarray(py))?;
+    d.set_item("step", r.step)?;
+    d.set_item("n_steps", r.stats.n_steps)?;
+    d.set_item("n_rejected", r.stats.n_rejected)?;
+    d.set_item("n_rhs", r.stats.n_rhs)?;
+    Ok(d)
+}
 
 /// Registers this module's functions on `tubdrum._core`.
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(transient_profile_eval, m)?)?;
+    m.add_function(wrap_pyfunction!(transient_profile_check, m)?)?;
+    m.add_function(wrap_pyfunction!(transient_steady_state, m)?)?;
+    m.add_function(wrap_pyfunction!(transient_simulate, m)?)?;
     Ok(())
 }
