@@ -15,6 +15,7 @@ from __future__ import annotations
 from . import _core
 from .errors import ArgumentError, NumericalError, ResourceError, ScenarioError, TubdrumError
 from .machine import Machine, Matrices, load, reference_machine, reference_path
+from .transient import Profile
 from .units import hz, rpm, to_rpm
 
 __version__ = _core.__version__
@@ -22,6 +23,7 @@ __version__ = _core.__version__
 __all__ = [
     "Machine",
     "Matrices",
+    "Profile",
     "load",
     "reference_machine",
     "reference_path",

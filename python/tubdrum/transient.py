@@ -1,0 +1,481 @@
+"""Time integration: speed profiles, run-ups and coast-downs through resonance.
+
+Solves the equations of motion of MODEL.md in time, with the drum speed following a profile ω(t):
+
+    M q̈ + (G(ω(t)) + D) q̇ + (A + ω̇(t)·K_ω̇) q = Q(θ(t), ω(t), ω̇(t)),   θ(t) = ∫₀ᵗ ω dt
+
+from rest (or from ``q0``, ``qdot0``) with θ(0) = 0. The integrators are in Rust:
+
+- ``"exact"`` (constant speed): steady state plus the homogeneous transient through the 12×12
+  state-transition matrix exp(A_s·t): no truncation error, O(1) per output sample;
+- ``"dopri5"``: adaptive Dormand–Prince 5(4), error control by ``rtol``/``atol``, dense output at
+  ``t_eval`` (5th order);
+- ``"newmark"`` (average acceleration) and ``"generalized-alpha"`` (ρ∞ = ``rho_inf``): the
+  fixed-step stepper of ``tubdrum-core`` that firmware runs (2nd order, step ``step``);
+- ``"auto"``: ``"exact"`` for a constant profile, ``"dopri5"`` otherwise; ``result.method`` says which.
+
+>>> import tubdrum
+>>> m = tubdrum.reference_machine()
+>>> tr = m.simulate(tubdrum.Profile.constant(tubdrum.rpm(600.0)), 2.0)
+>>> tr.method, tr.q.shape[1]
+('exact', 6)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .errors import ArgumentError
+from .units import RPM_PER_RAD_S, rpm  # noqa: F401  (rpm: used in the doctests)
+
+__all__ = ["Profile", "simulate", "TransientResult", "Envelope"]
+
+_TWO_PI = 2.0 * np.pi
+
+
+def _number(name, v) -> float:
+    if isinstance(v, bool):
+        raise ArgumentError(f"{name}: expected a number, got {v!r}")
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{name}: expected a number, got {v!r}") from None
+    if not np.isfinite(x):
+        raise ArgumentError(f"{name}: must be a finite number, got {x}")
+    return x
+
+
+class Profile:
+    """A drum speed profile ω(t) (rad/s) with the drum angle θ(t) = ∫₀ᵗ ω dt in closed form.
+
+    Knots (tᵢ, ωᵢ) with tᵢ strictly increasing and ωᵢ ≥ 0; the speed is held before the first knot
+    and after the last. Between knots ω is linear (``kind="linear"``: ω̇ piecewise constant) or a
+    cubic smoothstep (``kind="smooth"``: C¹, ω̇ = 0 at every knot). At most 64 knots.
+
+    >>> p = Profile.ramp(20.0, rpm(1200.0))
+    >>> round(float(p.speed(10.0) * 30 / np.pi), 6), round(float(p.theta(20.0)), 6)
+    (600.0, 1256.637061)
+    """
+
+    __slots__ = ("_points", "_kind")
+
+    def __init__(self, points, kind: str = "linear"):
+        if kind not in ("linear", "smooth"):
+            raise ArgumentError(f"kind: must be 'linear' or 'smooth', got {kind!r}")
+        try:
+            pts = np.asarray(points, dtype=float)
+        except (TypeError, ValueError):
+            raise ArgumentError(f"profile: expected a list of (t, speed) pairs, got {points!r}") from None
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
+            raise ArgumentError(f"profile: expected a list of (t, speed) pairs, got shape {pts.shape}")
+        self._points = [(float(t), float(w)) for t, w in pts]
+        self._kind = kind
+        _core.transient_profile_check(kind, self._points)
+
+    # --------------------------------------------------------------- constructors
+    @classmethod
+    def constant(cls, speed: float) -> "Profile":
+        """Constant speed ω (rad/s): θ = ω·t."""
+        return cls([(0.0, _number("speed", speed))])
+
+    @classmethod
+    def ramp(cls, duration: float, speed_end: float, speed_start: float = 0.0, smooth: bool = False) -> "Profile":
+        """Ramp from ``speed_start`` at t = 0 to ``speed_end`` at t = ``duration`` (s, rad/s), then held.
+        Linear by default; ``smooth=True`` gives the C¹ smoothstep ramp."""
+        d = _number("duration", duration)
+        if not d > 0:
+            raise ArgumentError(f"duration: must be > 0 s, got {d}")
+        return cls([(0.0, _number("speed_start", speed_start)), (d, _number("speed_end", speed_end))],
+                   "smooth" if smooth else "linear")
+
+    @classmethod
+    def smooth_ramp(cls, duration: float, speed_end: float, speed_start: float = 0.0) -> "Profile":
+        """C¹ ramp ω = ω₀ + (ω₁ − ω₀)·(3τ² − 2τ³), τ = t/duration (ω̇ = 0 at both ends)."""
+        return cls.ramp(duration, speed_end, speed_start, smooth=True)
+
+    @classmethod
+    def table(cls, points, smooth: bool = False) -> "Profile":
+        """Piecewise profile through (t s, ω rad/s) knots; ``smooth=True`` joins them with smoothsteps."""
+        return cls(points, "smooth" if smooth else "linear")
+
+    @classmethod
+    def from_rpm(cls, points_rpm, smooth: bool = False) -> "Profile":
+        """The same as :meth:`table` with speeds in rpm: [(t s, n rpm), ...]."""
+        pts = np.asarray(points_rpm, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ArgumentError(f"profile: expected a list of (t, rpm) pairs, got shape {pts.shape}")
+        return cls(np.column_stack([pts[:, 0], pts[:, 1] / RPM_PER_RAD_S]), "smooth" if smooth else "linear")
+
+    @classmethod
+    def from_machine(cls, machine) -> "Profile":
+        """The machine's ``[operation] profile`` (rpm in the file), linear between knots."""
+        pts = machine._info.get("profile") or []
+        if not pts:
+            raise ArgumentError(f"profile: the machine {machine.name!r} has no [operation] profile")
+        return cls.from_rpm(pts)
+
+    # --------------------------------------------------------------- description
+    @property
+    def kind(self) -> str:
+        """``"linear"`` or ``"smooth"``."""
+        return self._kind
+
+    @property
+    def points(self) -> np.ndarray:
+        """Knots (n, 2): t (s), ω (rad/s)."""
+        return np.array(self._points)
+
+    @property
+    def is_constant(self) -> bool:
+        """True when every knot has the same speed."""
+        return len({w for _, w in self._points}) == 1
+
+    @property
+    def duration(self) -> float:
+        """Time of the last knot, s (the speed is held after it)."""
+        return self._points[-1][0]
+
+    @property
+    def max_speed(self) -> float:
+        """Highest speed, rad/s."""
+        return max(w for _, w in self._points)
+
+    def _eval(self, t):
+        ta = np.atleast_1d(np.asarray(t, dtype=float))
+        th, w, wd = _core.transient_profile_eval(self._kind, self._points, np.ascontiguousarray(ta.ravel()))
+        shape = np.shape(t)
+        return th.reshape(shape), w.reshape(shape), wd.reshape(shape)
+
+    def theta(self, t):
+        """Drum angle θ(t) = ∫₀ᵗ ω dt, rad (closed form)."""
+        return self._eval(t)[0]
+
+    def speed(self, t):
+        """ω(t), rad/s."""
+        return self._eval(t)[1]
+
+    def accel(self, t):
+        """ω̇(t), rad/s²."""
+        return self._eval(t)[2]
+
+    def __repr__(self) -> str:
+        pts = ", ".join(f"({t:g} s, {w * RPM_PER_RAD_S:.0f} rpm)" for t, w in self._points)
+        return f"<tubdrum.Profile {self._kind}: {pts}>"
+
+    def plot(self, t_end: float | None = None):
+        """Speed (rpm) against time."""
+        from .plotting import new_figure
+
+        t_end = t_end or max(self.duration * 1.05, 1.0)
+        t = np.linspace(0.0, t_end, 800)
+        fig, ax = new_figure()
+        ax.plot(t, self.speed(t) * RPM_PER_RAD_S, color="#1f4e79")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("drum speed [rpm]")
+        ax.set_title(f"speed profile ({self._kind})", fontsize=10)
+        return fig
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Maximum 0-peak amplitude per drum revolution at a point, against the instantaneous speed.
+
+    Attributes
+    ----------
+    point : (3,) float, m — the tub point
+    t : (n,) float, s — mid-time of each revolution
+    speed : (n,) float, rad/s — mean drum speed during the revolution
+    amplitude : (n, 3) float, m — max |u_x|, |u_y|, |u_z| within the revolution
+    magnitude : (n,) float, m — max |u| within the revolution
+    peak, peak_speed, peak_time : the largest ``magnitude``, and the speed (rad/s) and time (s) where it occurs
+    samples_per_revolution : float — the fewest output samples in a revolution (the sampled maximum
+        can miss the true one by up to 1 − cos(π/N) relative)
+    """
+
+    machine_name: str
+    point_label: str
+    point: np.ndarray
+    t: np.ndarray
+    speed: np.ndarray
+    amplitude: np.ndarray
+    magnitude: np.ndarray
+    peak: float
+    peak_speed: float
+    peak_time: float
+    samples_per_revolution: float
+    _machine: object = field(repr=False, default=None)
+
+    @property
+    def speed_rpm(self) -> np.ndarray:
+        """Mean speed per revolution, rpm."""
+        return self.speed * RPM_PER_RAD_S
+
+    @property
+    def peak_speed_rpm(self) -> float:
+        """Speed at the peak, rpm."""
+        return self.peak_speed * RPM_PER_RAD_S
+
+    def plot(self, steady_state: bool = True, ax=None):
+        """Envelope per direction (mm) against rpm, overlaid with the steady-state amplitude (dashed)."""
+        from .plotting import COLORS, new_figure, title
+
+        if ax is None:
+            fig, ax = new_figure()
+        else:
+            fig = ax.figure
+        rpm = self.speed_rpm
+        for j, lab in enumerate("xyz"):
+            ax.plot(rpm, 1e3 * self.amplitude[:, j], color=COLORS[j], lw=1.3, label=f"run-up, {lab}")
+        if steady_state and self._machine is not None and len(rpm):
+            lo, hi = float(np.min(self.speed)), float(np.max(self.speed))
+            w = np.linspace(max(lo, 1e-3), max(hi, 1e-2), 600)
+            u = steady_state_at(self._machine, w, self.point)
+            for j, lab in enumerate("xyz"):
+                ax.plot(w * RPM_PER_RAD_S, 1e3 * np.abs(u[:, j]), color=COLORS[j], ls="--", lw=1.0,
+                        alpha=0.8, label=f"steady state, {lab}")
+        ax.plot([self.peak_speed_rpm], [1e3 * self.peak], "v", color="k", ms=6,
+                label=f"peak |u| {1e3 * self.peak:.2f} mm at {self.peak_speed_rpm:.0f} rpm")
+        ax.set_xlabel("drum speed [rpm]")
+        ax.set_ylabel("0-peak amplitude per revolution [mm]")
+        ax.set_xlim(left=0)
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=8, ncol=2)
+        title(ax, self.machine_name, f"envelope at {self.point_label}")
+        return fig
+
+
+def steady_state_at(machine, speeds, point) -> np.ndarray:
+    """Steady-state complex amplitude (k, 3) of a tub point at constant speeds (rad/s).
+
+    Uses ``machine.unbalance_response`` when the harmonic module provides it, else the core's
+    harmonic solve (A − ω²M + iω(G + D))·X = F through this module's binding; both are the same solve.
+    """
+    w = np.ascontiguousarray(np.asarray(speeds, dtype=float).ravel())
+    r = np.asarray(machine.point(point), dtype=float)
+    try:
+        from .harmonic import unbalance_response  # noqa: F401  (present once the harmonic issue lands)
+
+        return np.asarray(machine.unbalance_response(w).at(r))
+    except (ImportError, AttributeError, NotImplementedError, TypeError):
+        x = _core.transient_steady_state(machine._native, w)
+        return x[:, :3] + np.cross(x[:, 3:], r)
+
+
+@dataclass(frozen=True)
+class TransientResult:
+    """A time history from :func:`simulate`.
+
+    Attributes
+    ----------
+    t : (k,) float, s
+    q, qdot : (k, 6) float — [x, y, z] in m (m/s), [α, β, γ] in rad (rad/s)
+    qddot : (k, 6) float or None — only with ``accelerations=True``
+    theta, speed, accel : (k,) float — drum angle (rad), speed (rad/s), acceleration (rad/s²)
+    support_forces : (k, n_supports, 3) float, N — force each element transmits to the cabinet,
+        springs Kᵢ·T(rᵢ)·q then dampers Hᵢ·T(rᵢ)·q̇, in :attr:`support_names` order
+    method : str — the integrator used ("exact", "dopri5", "newmark", "generalized-alpha")
+    step : float or None — the fixed step, s
+    n_steps, n_rejected, n_rhs : int — work counters
+    """
+
+    machine_name: str
+    method: str
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    qddot: np.ndarray | None
+    theta: np.ndarray
+    speed: np.ndarray
+    accel: np.ndarray
+    support_forces: np.ndarray
+    support_names: list
+    step: float | None
+    n_steps: int
+    n_rejected: int
+    n_rhs: int
+    profile: Profile
+    _machine: object = field(repr=False, default=None)
+
+    @property
+    def speed_rpm(self) -> np.ndarray:
+        """Drum speed, rpm."""
+        return self.speed * RPM_PER_RAD_S
+
+    def _point(self, point):
+        if point is None:
+            probes = self._machine.probes
+            if not probes:
+                raise ArgumentError("point: the machine has no probes; pass a probe name or [x, y, z]")
+            name = next(iter(probes))
+            return name, probes[name]
+        r = self._machine.point(point)
+        return (point if isinstance(point, str) else f"({r[0]:g}, {r[1]:g}, {r[2]:g}) m"), r
+
+    def at(self, point) -> np.ndarray:
+        """Displacement (k, 3) of a tub point (probe name or [x, y, z], m): u + ψ × r = T(r)·q, m."""
+        _, r = self._point(point)
+        return self.q[:, :3] + np.cross(self.q[:, 3:], r)
+
+    def velocity_at(self, point) -> np.ndarray:
+        """Velocity (k, 3) of a tub point, m/s."""
+        _, r = self._point(point)
+        return self.qdot[:, :3] + np.cross(self.qdot[:, 3:], r)
+
+    def envelope(self, point=None) -> Envelope:
+        """Maximum amplitude per drum revolution against the speed in that revolution (default point:
+        the machine's first probe). Revolution j holds the samples with 2πj ≤ θ < 2π(j+1)."""
+        label, r = self._point(point)
+        u = self.q[:, :3] + np.cross(self.q[:, 3:], r)
+        rev = np.floor(self.theta / _TWO_PI).astype(np.int64)
+        starts = np.flatnonzero(np.r_[True, rev[1:] != rev[:-1]])
+        counts = np.diff(np.r_[starts, len(rev)])
+        amp = np.maximum.reduceat(np.abs(u), starts, axis=0)
+        mag = np.maximum.reduceat(np.linalg.norm(u, axis=1), starts)
+        spd = np.add.reduceat(self.speed, starts) / counts
+        tm = np.add.reduceat(self.t, starts) / counts
+        norm = np.linalg.norm(u, axis=1)
+        i = int(np.argmax(norm))
+        full = counts[1:-1] if len(counts) > 2 else counts
+        return Envelope(self.machine_name, label, r, tm, spd, amp, mag, float(norm[i]), float(self.speed[i]),
+                        float(self.t[i]), float(np.min(full)), self._machine)
+
+    def peak(self, point=None) -> tuple[float, float]:
+        """(largest |u| at the point over the run, m; drum speed when it occurs, rad/s)."""
+        e = self.envelope(point)
+        return e.peak, e.peak_speed
+
+    # --------------------------------------------------------------- plots
+    def plot(self, point=None):
+        """Time histories: displacement of a point (mm), support-force magnitudes (N), drum speed (rpm)."""
+        from .plotting import COLORS, new_figure, title
+
+        label, r = self._point(point)
+        u = self.at(r)
+        fig, axes = new_figure(3, 1, height=7.2, sharex=True)
+        for j, lab in enumerate("xyz"):
+            axes[0].plot(self.t, 1e3 * u[:, j], color=COLORS[j], lw=0.7, label=f"u_{lab}")
+        axes[0].set_ylabel(f"displacement [mm]")
+        axes[0].legend(fontsize=8, ncol=3, loc="upper right")
+        fmag = np.linalg.norm(self.support_forces, axis=2)
+        for s, name in enumerate(self.support_names):
+            axes[1].plot(self.t, fmag[:, s], color=COLORS[s % len(COLORS)], lw=0.7, label=name)
+        axes[1].set_ylabel("support force |F| [N]")
+        axes[1].legend(fontsize=7, ncol=3, loc="upper right")
+        axes[2].plot(self.t, self.speed_rpm, color="k", lw=1.2)
+        axes[2].set_ylabel("drum speed [rpm]")
+        axes[2].set_xlabel("time [s]")
+        title(fig, self.machine_name, f"time history at {label} ({self.method})")
+        return fig
+
+    def plot_envelope(self, point=None, steady_state: bool = True):
+        """The envelope against rpm with the steady-state amplitude overlaid: see :meth:`Envelope.plot`."""
+        return self.envelope(point).plot(steady_state=steady_state)
+
+    def plot_orbit(self, point=None, t_range=None):
+        """Orbit of a point in the plane normal to the spin axis (u_x against u_z, mm), coloured by rpm."""
+        from matplotlib.collections import LineCollection
+
+        from .plotting import new_figure, title
+
+        label, r = self._point(point)
+        u = 1e3 * self.at(r)
+        sel = np.ones(len(self.t), bool)
+        if t_range is not None:
+            sel = (self.t >= t_range[0]) & (self.t <= t_range[1])
+        x, z, c = u[sel, 0], u[sel, 2], self.speed_rpm[sel]
+        fig, ax = new_figure(width=6.4, height=5.6)
+        seg = np.stack([np.column_stack([x[:-1], z[:-1]]), np.column_stack([x[1:], z[1:]])], axis=1)
+        lc = LineCollection(seg, cmap="viridis", linewidths=0.7)
+        lc.set_array(c[:-1])
+        ax.add_collection(lc)
+        lim = 1.05 * max(np.max(np.abs(x)), np.max(np.abs(z)), 1e-9)
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_aspect("equal")
+        ax.set_xlabel("u_x [mm]")
+        ax.set_ylabel("u_z [mm]")
+        cb = fig.colorbar(lc, ax=ax, shrink=0.85)
+        cb.set_label("drum speed [rpm]")
+        title(ax, self.machine_name, f"orbit of {label} in the XZ plane")
+        return fig
+
+
+def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: float = 1e-8, atol=None,
+             step=None, rho_inf: float = 0.9, q0=None, qdot0=None, accelerations: bool = False) -> TransientResult:
+    """Integrates the equations of motion from rest (θ(0) = 0) under a speed profile.
+
+    Parameters
+    ----------
+    machine : Machine
+    profile : Profile, or a number (constant speed, rad/s)
+    t_end : float, s (> 0)
+    t_eval : array of times in [0, t_end], sorted; default: uniform, 64 samples per period of the
+        fastest motion (max of the top speed and the highest natural frequency)
+    method : "auto" | "exact" | "dopri5" | "newmark" | "generalized-alpha"
+    rtol : relative tolerance of "dopri5" (default 1e-8)
+    atol : absolute tolerance of "dopri5" for q (m, rad); default rtol × the largest steady-state
+        amplitude over the profile's speeds (q̇ uses atol × that fastest circular frequency)
+    step : fixed step, s, of "newmark"/"generalized-alpha" (default 1/64 of the fastest period);
+        with "dopri5" it turns error control off (fixed steps, for order studies)
+    rho_inf : spectral radius at infinity of "generalized-alpha", in [0, 1]
+    q0, qdot0 : initial state (6,), default rest
+    accelerations : also return q̈
+
+    Returns
+    -------
+    TransientResult
+    """
+    if isinstance(profile, (int, float, np.floating, np.integer)) and not isinstance(profile, bool):
+        profile = Profile.constant(float(profile))
+    if not isinstance(profile, Profile):
+        raise ArgumentError(f"profile: expected a tubdrum.Profile or a constant speed in rad/s, got {type(profile).__name__}")
+    t_end = _number("t_end", t_end)
+    if t_eval is not None:
+        try:
+            te = np.ascontiguousarray(np.asarray(t_eval, dtype=float).ravel())
+        except (TypeError, ValueError):
+            raise ArgumentError(f"t_eval: expected an array of times in s, got {t_eval!r}") from None
+        if te.size and np.ndim(t_eval) > 1:
+            raise ArgumentError(f"t_eval: expected a 1-D array of times, got shape {np.shape(t_eval)}")
+    else:
+        te = None
+    if not isinstance(method, str):
+        raise ArgumentError(f"method: expected a string, got {method!r}")
+    rtol = _number("rtol", rtol)
+    atol = None if atol is None else _number("atol", atol)
+    step = None if step is None else _number("step", step)
+    rho_inf = _number("rho_inf", rho_inf)
+    vecs = []
+    for name, v in (("q0", q0), ("qdot0", qdot0)):
+        if v is None:
+            vecs.append(None)
+            continue
+        a = np.asarray(v, dtype=float).ravel()
+        if a.shape != (6,) or not np.all(np.isfinite(a)):
+            raise ArgumentError(f"{name}: expected 6 finite numbers (x, y, z, alpha, beta, gamma), got {v!r}")
+        vecs.append(a.tolist())
+    d = _core.transient_simulate(machine._native, profile.kind, profile._points, t_end, te, method, rtol, atol, step,
+                                 rho_inf, vecs[0], vecs[1], bool(accelerations))
+    return TransientResult(
+        machine_name=machine.name,
+        method=d["method"],
+        t=d["t"],
+        q=d["q"],
+        qdot=d["qdot"],
+        qddot=d.get("qddot"),
+        theta=d["theta"],
+        speed=d["speed"],
+        accel=d["accel"],
+        support_forces=d["support_forces"],
+        support_names=machine.support_names,
+        step=d["step"],
+        n_steps=int(d["n_steps"]),
+        n_rejected=int(d["n_rejected"]),
+        n_rhs=int(d["n_rhs"]),
+        profile=profile,
+        _machine=machine,
+    )
+
