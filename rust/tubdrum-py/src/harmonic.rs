@@ -1,8 +1,170 @@
-//! Bindings: Unbalance response: steady state at coordinates, points and supports; batched sweeps.
+//! Bindings: steady-state unbalance response (one call per sweep of speeds) and batched variant
+//! sweeps (grid, explicit rows, Monte Carlo samples). Every call converts, then runs in Rust with
+//! the GIL released.
 
+use crate::convert::to_value;
+use crate::machine::PyMachine;
+use crate::run;
+use num_complex::Complex64;
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use tubdrum::sweep::{Output, Reduce, Variants};
+use tubdrum_core::model::UnbalanceSpec;
+
+type UnbalanceTuple = (Option<f64>, Option<f64>, Option<f64>, Option<f64>, f64);
+
+fn shape_err(what: &str) -> tubdrum::Error {
+    tubdrum::Error::Numerical(format!("internal error: could not shape the {what} array"))
+}
+
+/// Steady-state response at `speeds` (rad/s): dict with q (k, 6), support_forces (k, n, 3),
+/// total_force (k, 3), total_moment (k, 3), all complex 0-peak amplitudes (m, rad, N, N·m).
+/// `unbalances`: optional list of (amount, mass, radius, axial, phase_deg) replacing the machine's.
+#[pyfunction]
+#[pyo3(signature = (machine, speeds, unbalances=None))]
+fn unbalance_response<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    speeds: PyReadonlyArray1<'py, f64>,
+    unbalances: Option<Vec<UnbalanceTuple>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let w: Vec<f64> = speeds.as_array().to_vec();
+    let m = machine.inner.clone();
+    let specs: Option<Vec<UnbalanceSpec>> = unbalances.map(|u| {
+        u.into_iter()
+            .map(|(amount, mass, radius, axial, phase_deg)| UnbalanceSpec { amount, mass, radius, axial, phase_deg })
+            .collect()
+    });
+    let (q, forces, tf, tm, n) = run(py, move || {
+        let r = tubdrum::harmonic::unbalance_response(&m, &w, specs.as_deref())?;
+        let k = r.q.len();
+        let n = r.model.springs().len() + r.model.dampers().len();
+        let q = Array2::from_shape_fn((k, 6), |(i, j)| r.q[i][j]);
+        let f = r.support_forces();
+        let forces = Array3::from_shape_fn((k, n, 3), |(i, e, d)| f[i * n + e][d]);
+        let (tf, tm) = r.transmitted();
+        let tf = Array2::from_shape_fn((k, 3), |(i, d)| tf[i][d]);
+        let tm = Array2::from_shape_fn((k, 3), |(i, d)| tm[i][d]);
+        Ok((q, forces, tf, tm, n))
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("q", q.into_pyarray(py))?;
+    d.set_item("support_forces", forces.into_pyarray(py))?;
+    d.set_item("total_force", tf.into_pyarray(py))?;
+    d.set_item("total_moment", tm.into_pyarray(py))?;
+    d.set_item("n_supports", n)?;
+    Ok(d)
+}
+
+/// Evaluates many variants × speeds in Rust and reduces on the fly.
+///
+/// `paths`: change paths; exactly one of `grid` (one list of values per path), `rows` (one list
+/// of values per variant) or `samples` (float (n, len(paths))). `output`: "q" or a probe name, or
+/// `point` [x, y, z] (m). `reduce`: "max", "at" (amplitude at speed `at`, rad/s) or "full".
+/// Returns dict(values (n, dim), at_speed (n, dim)) or dict(full (n, k, dim) complex).
+#[pyfunction]
+#[pyo3(signature = (machine, paths, speeds, output="q", point=None, reduce="max", at=0.0, grid=None, rows=None,
+                    samples=None, chunk=0, threads=None, max_bytes=1.0e9))]
+#[allow(clippy::too_many_arguments)]
+fn sweep<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    paths: Vec<String>,
+    speeds: PyReadonlyArray1<'py, f64>,
+    output: &str,
+    point: Option<[f64; 3]>,
+    reduce: &str,
+    at: f64,
+    grid: Option<Vec<Vec<Bound<'py, PyAny>>>>,
+    rows: Option<Vec<Vec<Bound<'py, PyAny>>>>,
+    samples: Option<PyReadonlyArray2<'py, f64>>,
+    chunk: usize,
+    threads: Option<usize>,
+    max_bytes: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let err = |e: tubdrum::Error| crate::to_py_err(py, e);
+    let conv = |lists: Vec<Vec<Bound<'py, PyAny>>>, by_path: bool| -> Result<Vec<Vec<toml::Value>>, tubdrum::Error> {
+        lists
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                l.iter()
+                    .enumerate()
+                    .map(|(j, v)| {
+                        let p = if by_path { paths.get(i) } else { paths.get(j) };
+                        to_value(v, p.map(String::as_str).unwrap_or(""), 0)
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let variants = match (grid, rows, samples) {
+        (Some(g), None, None) => Variants::Grid(conv(g, true).map_err(err)?),
+        (None, Some(r), None) => Variants::Rows(conv(r, false).map_err(err)?),
+        (None, None, Some(s)) => {
+            let a = s.as_array();
+            if a.ncols() != paths.len() {
+                return Err(err(tubdrum::Error::argument("samples", "need one column per path")));
+            }
+            Variants::Samples(a.iter().copied().collect())
+        }
+        _ => return Err(err(tubdrum::Error::argument("changes", "give exactly one of grid, rows or samples"))),
+    };
+    let out = match (output, point) {
+        (_, Some(p)) => Output::Point(p),
+        ("q", None) => Output::Q,
+        (name, None) => {
+            let probes = &machine.inner.scenario.probes;
+            match probes.iter().position(|p| p.name == name) {
+                Some(i) => Output::Probe(i),
+                None => {
+                    let names: Vec<&str> = probes.iter().map(|p| p.name.as_str()).collect();
+                    return Err(err(tubdrum::Error::argument(
+                        "output",
+                        format!("no probe named {name:?}; the machine's probes are {names:?}, or use \"q\" or [x, y, z]"),
+                    )));
+                }
+            }
+        }
+    };
+    let red = match reduce {
+        "max" => Reduce::Max,
+        "at" => Reduce::At(at),
+        "full" => Reduce::Full,
+        other => {
+            return Err(err(tubdrum::Error::argument(
+                "reduce",
+                format!("unknown reduction {other:?}; allowed: \"max\", a speed (rad/s), or None"),
+            )))
+        }
+    };
+    let w: Vec<f64> = speeds.as_array().to_vec();
+    let m = machine.inner.clone();
+    let res = run(py, move || {
+        let r = tubdrum::sweep::sweep(&m, &paths, &variants, &w, &out, red, chunk, threads, max_bytes)?;
+        let k = if matches!(red, Reduce::Full) { w.len() } else { 0 };
+        Ok((r, k))
+    })?;
+    let (r, k) = res;
+    let d = PyDict::new(py);
+    if matches!(red, Reduce::Full) {
+        let full: Array3<Complex64> =
+            Array3::from_shape_vec((r.n, k, r.dim), r.full).map_err(|_| err(shape_err("full")))?;
+        d.set_item("full", full.into_pyarray(py))?;
+    } else {
+        let v = Array2::from_shape_vec((r.n, r.dim), r.values).map_err(|_| err(shape_err("values")))?;
+        let a = Array2::from_shape_vec((r.n, r.dim), r.at_speed).map_err(|_| err(shape_err("at_speed")))?;
+        d.set_item("values", v.into_pyarray(py))?;
+        d.set_item("at_speed", a.into_pyarray(py))?;
+    }
+    Ok(d)
+}
 
 /// Registers this module's functions on `tubdrum._core`.
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(unbalance_response, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
     Ok(())
 }

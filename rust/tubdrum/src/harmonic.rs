@@ -1,1 +1,173 @@
-//! Unbalance response: steady state at coordinates, points and supports; batched sweeps.
+//! Steady-state unbalance response over many speeds (MODEL.md, "Steady state" and "Support force").
+//!
+//! (A − ω²·M + iω·(G(ω) + D))·X = F(ω),  q(t) = Re(X·e^{iωt}): X in m and rad, 0-to-peak.
+//!
+//! - at a tub point r: T(r)·X = u + ψ × r  (m);
+//! - support force of spring i: Kᵢ·T(rᵢ)·X, of damper i: iω·Hᵢ·T(rᵢ)·X (N), the force the element
+//!   transmits to the cabinet; the totals are ΣFᵢ (N) and the moment Σ rᵢ × Fᵢ about O (N·m).
+//!
+//! One call solves every speed: the speeds are split into chunks solved in parallel (rayon), each
+//! by the batched core kernel [`tubdrum_core::harmonic::SteadyStateKernel`], with no allocation
+//! inside the loop over speeds.
+
+use crate::error::{Error, Result};
+use crate::machine::Machine;
+use rayon::prelude::*;
+use tubdrum_core::harmonic::SteadyStateKernel;
+use tubdrum_core::model::UnbalanceSpec;
+use tubdrum_core::{Complex, CVec3, CVec6, ErrorKind, ModelError, Vec3};
+
+/// Speeds per parallel task.
+pub const SPEED_CHUNK: usize = 1024;
+
+/// Checks a speed array: non-empty, finite, ≥ 0 (rad/s). `name` is the argument's name.
+pub fn check_speeds(name: &str, speeds: &[f64]) -> Result<()> {
+    if speeds.is_empty() {
+        return Err(Error::argument(name, "must hold at least one speed (rad/s)"));
+    }
+    for (i, &w) in speeds.iter().enumerate() {
+        if !w.is_finite() {
+            return Err(Error::argument(name, format!("speeds must be finite numbers (rad/s); entry {i} is {w}")));
+        }
+        if w < 0.0 {
+            return Err(Error::argument(name, format!("speeds must be >= 0 rad/s; entry {i} is {w}")));
+        }
+    }
+    Ok(())
+}
+
+/// Turns a core error from the steady-state solve into the host error: a singular system is a
+/// numerical failure that names the speed.
+pub fn solve_error(e: ModelError) -> Error {
+    match e.kind {
+        ErrorKind::Singular => Error::Numerical(format!(
+            "the steady-state system is singular at speed {} rad/s ({:.6} rpm): an undamped resonance \
+             is hit exactly, so the amplitude is unbounded; add damping or avoid that speed",
+            e.value,
+            e.value * 30.0 / std::f64::consts::PI
+        )),
+        _ => Error::from_model(e),
+    }
+}
+
+/// Solves X(ω) at every speed with the kernel, in parallel over chunks of speeds.
+///
+/// Deterministic: each speed's result depends only on that speed. The first failing speed (in
+/// order) decides the error.
+pub fn solve_speeds(kernel: &SteadyStateKernel<f64>, speeds: &[f64]) -> Result<Vec<CVec6<f64>>> {
+    let zero = CVec6::from_element(Complex::new(0.0, 0.0));
+    let mut out = vec![zero; speeds.len()];
+    let results: Vec<std::result::Result<(), ModelError>> = speeds
+        .par_chunks(SPEED_CHUNK)
+        .zip(out.par_chunks_mut(SPEED_CHUNK))
+        .map(|(w, o)| kernel.solve_into(w, o))
+        .collect();
+    for r in results {
+        r.map_err(solve_error)?;
+    }
+    Ok(out)
+}
+
+/// The core model of `machine` with its unbalances replaced by `unbalances` (static: one entry in
+/// the drum's plane; couple: two entries 180° apart in different planes; dynamic: any set).
+/// Errors name `unbalances[i].field`.
+pub fn model_with_unbalances(machine: &Machine, unbalances: &[UnbalanceSpec]) -> Result<tubdrum_core::Machine<f64>> {
+    let sc = &machine.scenario;
+    let mut b = tubdrum_core::MachineBuilder::<f64>::new(&sc.tub, &sc.drum)?;
+    for u in unbalances {
+        b.add_unbalance(u).map_err(|e| match Error::from_model(e) {
+            Error::Scenario { path, message } => Error::argument(path.replacen("unbalance[", "unbalances[", 1), message),
+            other => other,
+        })?;
+    }
+    for s in &sc.springs {
+        b.add_spring(&s.spec)?;
+    }
+    for d in &sc.dampers {
+        b.add_damper(&d.spec)?;
+    }
+    for p in &sc.probes {
+        b.add_probe(p.point)?;
+    }
+    Ok(b.build())
+}
+
+/// The steady-state response of one machine over a set of speeds.
+#[derive(Clone, Debug)]
+pub struct UnbalanceResponse {
+    /// ω, rad/s.
+    pub speeds: Vec<f64>,
+    /// X(ω) per speed, q = [x, y, z, α, β, γ] (m, rad; complex 0-to-peak amplitudes).
+    pub q: Vec<CVec6<f64>>,
+    /// The model solved (with the unbalances used).
+    pub model: tubdrum_core::Machine<f64>,
+}
+
+/// T(r)·X = u + ψ × r: the complex amplitude of tub point r (m).
+#[inline]
+pub fn point_amplitude(x: &CVec6<f64>, r: &Vec3<f64>) -> CVec3<f64> {
+    let (u, v, w) = (x[0], x[1], x[2]);
+    let (a, b, g) = (x[3], x[4], x[5]);
+    CVec3::new(u + b * r.z - g * r.y, v + g * r.x - a * r.z, w + a * r.y - b * r.x)
+}
+
+impl UnbalanceResponse {
+    /// Complex amplitude of tub point r (m) at every speed.
+    pub fn at(&self, r: [f64; 3]) -> Vec<CVec3<f64>> {
+        let r = Vec3::new(r[0], r[1], r[2]);
+        self.q.iter().map(|x| point_amplitude(x, &r)).collect()
+    }
+
+    /// Support-force amplitudes, speed-major: entry `k·n + i` is element i (springs first, then
+    /// dampers, file order) at speed k. Spring: Kᵢ·T(rᵢ)·X; damper: iω·Hᵢ·T(rᵢ)·X (N).
+    pub fn support_forces(&self) -> Vec<CVec3<f64>> {
+        let n = self.model.springs().len() + self.model.dampers().len();
+        let mut out = Vec::with_capacity(n * self.q.len());
+        for (x, &w) in self.q.iter().zip(&self.speeds) {
+            for (kind, e) in self.model.supports() {
+                let is_damper = matches!(kind, tubdrum_core::element::ElementKind::Damper);
+                out.push(tubdrum_core::Machine::element_force_amplitude(e, is_damper, w, x));
+            }
+        }
+        out
+    }
+
+    /// Total force ΣFᵢ (N) and moment Σ rᵢ × Fᵢ about O (N·m) transmitted to the cabinet, per speed.
+    pub fn transmitted(&self) -> (Vec<CVec3<f64>>, Vec<CVec3<f64>>) {
+        let forces = self.support_forces();
+        let n = self.model.springs().len() + self.model.dampers().len();
+        let attach: Vec<Vec3<f64>> = self.model.supports().map(|(_, e)| e.attach).collect();
+        let zero = CVec3::from_element(Complex::new(0.0, 0.0));
+        let mut total_f = Vec::with_capacity(self.q.len());
+        let mut total_m = Vec::with_capacity(self.q.len());
+        for k in 0..self.q.len() {
+            let (mut f, mut m) = (zero, zero);
+            for (i, r) in attach.iter().enumerate() {
+                let fi = forces[k * n + i];
+                f += fi;
+                // r × F with real r
+                m += CVec3::new(fi[2] * r.y - fi[1] * r.z, fi[0] * r.z - fi[2] * r.x, fi[1] * r.x - fi[0] * r.y);
+            }
+            total_f.push(f);
+            total_m.push(m);
+        }
+        (total_f, total_m)
+    }
+}
+
+/// The steady-state unbalance response of `machine` at `speeds` (rad/s, finite, ≥ 0), for its own
+/// unbalances or, when given, for `unbalances` instead.
+pub fn unbalance_response(
+    machine: &Machine,
+    speeds: &[f64],
+    unbalances: Option<&[UnbalanceSpec]>,
+) -> Result<UnbalanceResponse> {
+    check_speeds("speeds", speeds)?;
+    let model = match unbalances {
+        Some(u) => model_with_unbalances(machine, u)?,
+        None => machine.model,
+    };
+    let kernel = SteadyStateKernel::new(&model);
+    let q = solve_speeds(&kernel, speeds)?;
+    Ok(UnbalanceResponse { speeds: speeds.to_vec(), q, model })
+}
