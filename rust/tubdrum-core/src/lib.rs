@@ -22,6 +22,7 @@
 pub mod assembly;
 pub mod element;
 pub mod error;
+pub mod firmware;
 pub mod harmonic;
 pub mod modal;
 pub mod model;

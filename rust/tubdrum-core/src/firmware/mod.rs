@@ -1,0 +1,191 @@
+//! The core in controller firmware (issue 9): synchronous measurement, unbalance estimation,
+//! safe spin-speed limit and a real-time model, all `no_std`, heap-free and panic-free, generic
+//! over [`Real`] (f32 for a Cortex-M4F's single-precision FPU, f64 on the host).
+//!
+//! The loop a controller runs:
+//!
+//! 1. [`demod::Demodulator`]: feed (sample, drum angle θ) pairs from a tub sensor; per block of
+//!    whole revolutions it returns the complex k× amplitudes Yₖ of s(θ) = Re(Σ Yₖ·e^{ikθ}), with
+//!    the block's mean speed and a noise estimate.
+//! 2. [`estimate::estimate_unbalance`]: least squares of the 1× amplitudes at one or more sensors
+//!    and speeds on the model's influence coefficients (unit unbalance in each of two planes, via
+//!    [`HarmonicSystem::response_to`](crate::harmonic::HarmonicSystem::response_to)) → static and
+//!    couple unbalance (amount, phase, axial plane) with uncertainty and validity flags.
+//! 3. [`limit::safe_top_speed`]: the highest top speed whose steady-state excursion at a chosen
+//!    point stays within a clearance and whose transmitted force stays within a limit, including
+//!    the resonance passage of the ramp, with "redistribute" advice.
+//! 4. [`twin::Twin`]: the fixed-step generalized-α model driven by the measured speed (a digital
+//!    twin), and [`twin::ramp_peak`] to check a planned ramp on the time model.
+//!
+//! Phase convention (MODEL.md): the drum angle θ(t) = ∫ω dt, an unbalance with phase φ points
+//! along ρ = (cos(θ+φ), 0, −sin(θ+φ)), and a 1× quantity is written q(t) = Re(X·e^{iθ}). The
+//! demodulator returns Y₁ in this same convention, so a measured Y₁ is directly comparable with
+//! the model's (iω)ᵏ·nᵀ·T(r)·X.
+
+pub mod demod;
+pub mod estimate;
+pub mod limit;
+pub mod reference;
+pub mod twin;
+
+use crate::error::{ErrorKind, Item, ModelError, Result};
+use crate::{c, Complex, CVec3, CVec6, Real, Vec3};
+
+/// What a sensor measures along its direction n at its tub point r.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// Displacement nᵀ·T(r)·q, m (e.g. a displacement probe against the cabinet).
+    Displacement,
+    /// Velocity nᵀ·T(r)·q̇, m/s.
+    Velocity,
+    /// Acceleration nᵀ·T(r)·q̈, m/s² (an ideal accelerometer; the gravity component that a tilted
+    /// accelerometer also sees, g·ψ, is not in MODEL.md's linear model and is not modelled).
+    Acceleration,
+}
+
+impl Quantity {
+    /// The power k of (iω) relating the steady-state amplitude to displacement: Y = (iω)ᵏ·nᵀT(r)X.
+    pub fn order(self) -> i32 {
+        match self {
+            Quantity::Displacement => 0,
+            Quantity::Velocity => 1,
+            Quantity::Acceleration => 2,
+        }
+    }
+
+    /// (iω)ᵏ for this quantity at speed ω (rad/s).
+    pub fn factor<T: Real>(self, omega: T) -> Complex<T> {
+        match self {
+            Quantity::Displacement => Complex::new(T::one(), T::zero()),
+            Quantity::Velocity => Complex::new(T::zero(), omega),
+            Quantity::Acceleration => Complex::new(-omega * omega, T::zero()),
+        }
+    }
+}
+
+/// A tub sensor: point r (m, tub axes), unit direction n, and the quantity it measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensor<T: Real> {
+    /// r, m.
+    pub point: Vec3<T>,
+    /// n, unit vector in tub axes (normalised by [`Sensor::new`]).
+    pub direction: Vec3<T>,
+    /// Displacement, velocity or acceleration.
+    pub quantity: Quantity,
+}
+
+impl<T: Real> Sensor<T> {
+    /// A sensor at `point` (m) along `direction` (any non-zero length; it is normalised).
+    ///
+    /// Errors: `sensor.point` / `sensor.direction` NonFinite, `sensor.direction` ZeroLength.
+    pub fn new(point: [T; 3], direction: [T; 3], quantity: Quantity) -> Result<Self> {
+        let p = Vec3::new(point[0], point[1], point[2]);
+        let d = Vec3::new(direction[0], direction[1], direction[2]);
+        check_finite_vec("sensor.point", &p)?;
+        check_finite_vec("sensor.direction", &d)?;
+        let n = d.norm();
+        if !(n > T::zero()) || !n.is_finite() {
+            return Err(arg("sensor.direction", ErrorKind::ZeroLength, to_f64(n)));
+        }
+        Ok(Sensor { point: p, direction: d / n, quantity })
+    }
+
+    /// The sensor's steady-state amplitude Y = (iω)ᵏ·nᵀ·T(r)·X (signal units) for a response X.
+    pub fn reading(&self, omega: T, x: &CVec6<T>) -> Complex<T> {
+        let u = point_amplitude(&self.point, x);
+        let mut s = Complex::new(T::zero(), T::zero());
+        for k in 0..3 {
+            s += u[k] * self.direction[k];
+        }
+        s * self.quantity.factor(omega)
+    }
+}
+
+/// Complex amplitude of a tub point, u = T(r)·X = X_t + X_ψ × r (m).
+pub fn point_amplitude<T: Real>(r: &Vec3<T>, x: &CVec6<T>) -> CVec3<T> {
+    let (a, b, g) = (x[3], x[4], x[5]);
+    // ψ × r = (β·r_z − γ·r_y, γ·r_x − α·r_z, α·r_y − β·r_x)
+    CVec3::new(
+        x[0] + b * r.z - g * r.y,
+        x[1] + g * r.x - a * r.z,
+        x[2] + a * r.y - b * r.x,
+    )
+}
+
+/// Largest excursion of a harmonic 3-vector motion u(t) = Re(u·e^{iθ}) over a revolution: the
+/// semi-major axis of its ellipse, max_θ |Re(u·e^{iθ})| = √((Σ|uₖ|² + |Σuₖ²|)/2) (same units as u).
+pub fn orbit_peak<T: Real>(u: &CVec3<T>) -> T {
+    let mut n2 = T::zero();
+    let mut sq = Complex::new(T::zero(), T::zero());
+    for k in 0..3 {
+        n2 += u[k].norm_sqr();
+        sq += u[k] * u[k];
+    }
+    let v = (n2 + cabs(sq)) * c::<T>(0.5);
+    if v > T::zero() {
+        v.sqrt()
+    } else {
+        T::zero()
+    }
+}
+
+/// Unit-unbalance forcing shape of plane y: F/ω² for U = 1 kg·m, φ = 0 at p = (x_D, y, z_D)
+/// (MODEL.md: F = U·ω²·e^{iφ}·[1, 0, i; p × (1, 0, i)]), in kg·m and kg·m².
+pub fn plane_forcing_shape<T: Real>(machine: &crate::Machine<T>, axial: T) -> CVec6<T> {
+    let unit = crate::model::Unbalance { amount: T::one(), axial, phase: T::zero() };
+    machine.with_single_unbalance(unit).forcing_shape()
+}
+
+pub(crate) fn arg(field: &'static str, kind: ErrorKind, value: f64) -> ModelError {
+    ModelError::new(Item::Argument, field, kind, value)
+}
+
+pub(crate) fn to_f64<T: Real>(v: T) -> f64 {
+    v.to_subset().unwrap_or(f64::NAN)
+}
+
+/// `Ok(v)` when v is finite, else `NonFinite` naming `field`.
+pub(crate) fn finite_arg<T: Real>(field: &'static str, v: T) -> Result<T> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(arg(field, ErrorKind::NonFinite, to_f64(v)))
+    }
+}
+
+/// `Ok(v)` when v is finite and > 0.
+pub(crate) fn positive_arg<T: Real>(field: &'static str, v: T) -> Result<T> {
+    finite_arg(field, v)?;
+    if v > T::zero() {
+        Ok(v)
+    } else {
+        Err(arg(field, ErrorKind::NonPositive, to_f64(v)))
+    }
+}
+
+/// `Ok(v)` when v is finite and ≥ 0.
+pub(crate) fn non_negative_arg<T: Real>(field: &'static str, v: T) -> Result<T> {
+    finite_arg(field, v)?;
+    if v >= T::zero() {
+        Ok(v)
+    } else {
+        Err(arg(field, ErrorKind::Negative, to_f64(v)))
+    }
+}
+
+pub(crate) fn check_finite_vec<T: Real>(field: &'static str, v: &Vec3<T>) -> Result<()> {
+    for &x in v.iter() {
+        finite_arg(field, x)?;
+    }
+    Ok(())
+}
+
+/// |z| for a complex of a [`Real`] (num-complex's `norm` needs `Float`).
+pub fn cabs<T: Real>(z: Complex<T>) -> T {
+    z.re.hypot(z.im)
+}
+
+/// arg z in (−π, π], rad.
+pub fn carg<T: Real>(z: Complex<T>) -> T {
+    z.im.atan2(z.re)
+}
