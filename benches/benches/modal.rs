@@ -1,9 +1,31 @@
-//! Criterion benchmarks: modal (placeholder until the analysis lands).
+//! Criterion benchmarks of the modal analysis on the reference machine:
+//! - the core's no-heap 12×12 eigenvalues (Schur of the balanced state matrix), one speed;
+//! - the host's modes at one speed with each solver (Schur + null vectors, faer eigendecomposition);
+//! - the Campbell diagram over 1000 speeds (tracking and critical speeds included).
 use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use tubdrum::modal::{campbell, CampbellOptions, ModalSystem, Solver};
+use tubdrum_core::modal::QuadraticPencil;
 
 fn bench(c: &mut Criterion) {
     let m = tubdrum::Machine::reference().expect("reference machine");
-    c.bench_function("modal/placeholder_matrices", |b| b.iter(|| m.matrices(10.0, 0.0)));
+    let pencil = QuadraticPencil::of_machine(&m.model).expect("pencil");
+    let sys = ModalSystem::new(&m).expect("modal system");
+    let w = tubdrum::rpm(800.0);
+    c.bench_function("modal/core_eigenvalues_schur_12x12", |b| b.iter(|| pencil.eigenvalues(black_box(w))));
+    c.bench_function("modal/core_eigenvalues_no_q_12x12", |b| {
+        b.iter(|| pencil.state_matrix(black_box(w)).complex_eigenvalues())
+    });
+    c.bench_function("modal/modes_schur", |b| b.iter(|| sys.modes(black_box(w), Solver::Schur)));
+    c.bench_function("modal/modes_faer", |b| b.iter(|| sys.modes(black_box(w), Solver::Faer)));
+    let speeds: Vec<f64> = (0..1000).map(|i| tubdrum::rpm(1200.0) * i as f64 / 999.0).collect();
+    let mut g = c.benchmark_group("modal/campbell_1000");
+    g.sample_size(20);
+    for (name, solver) in [("schur", Solver::Schur), ("faer", Solver::Faer)] {
+        let opts = CampbellOptions { harmonics: vec![1.0], solver };
+        g.bench_function(name, |b| b.iter(|| campbell(&m, black_box(&speeds), &opts)));
+    }
+    g.finish();
 }
 
 criterion_group!(benches, bench);
