@@ -354,7 +354,7 @@ def optimize(
         """X: (n_vars, S) -> normalised, penalised objective (S,)."""
         X = np.atleast_2d(X)
         vals = np.ascontiguousarray(X[cols, :].T)
-        r = _core.evaluate_layouts(machine._native, flat_paths, vals, pts, speeds, False, need_modes)
+        r = _core.evaluate_layouts(machine._native, flat_paths, vals, pts, speeds, True, need_modes)
         stats["evals"] += vals.shape[0]
         stats["calls"] += 1
         f = np.zeros(vals.shape[0])

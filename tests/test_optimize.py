@@ -1,0 +1,121 @@
+"""Layout optimisation (issue 6, part 3): reduces the objective, respects bounds and
+constraints, reports "after" figures recomputed from the returned machine; bad arguments.
+Budgets are small (a few generations) so the file runs in seconds."""
+
+import math
+
+import numpy as np
+import pytest
+
+import tubdrum
+from tubdrum import _core
+from tubdrum.errors import ArgumentError, ScenarioError
+from tubdrum.optimize import optimize
+
+VARY = {
+    "spring[0].attach[2], spring[1].attach[2]": (0.12, 0.28),
+    "damper[0].attach[1], damper[1].attach[1]": (-0.12, 0.08),
+    "damper[0].angle_deg, damper[1].angle_deg": (50.0, 85.0),
+}
+BUDGET = dict(maxiter=6, popsize=5, seed=0, polish_maxfev=40)
+
+
+@pytest.fixture(scope="module")
+def result():
+    return optimize(tubdrum.reference_machine(), VARY, "peak_amplitude", **BUDGET)
+
+
+def test_reduces_the_objective_and_respects_bounds(result):
+    assert result.after["peak_amplitude_m"] < result.before["peak_amplitude_m"]
+    d = result.machine.to_dict()
+    for key, (lo, hi) in VARY.items():
+        v = result.x[key]
+        assert lo <= v <= hi
+        # every path of the group holds the chosen value in the returned scenario
+        for p in key.split(", "):
+            kind, rest = p.split("[", 1)
+            i = int(rest.split("]")[0])
+            field = p.split(".", 1)[1]
+            got = d[kind][i][field.split("[")[0]]
+            if "[" in field:
+                got = got[int(field.split("[")[1].rstrip("]"))]
+            assert got == pytest.approx(v, rel=0, abs=0)
+
+
+def test_after_is_recomputed_from_the_returned_machine(result):
+    m = result.machine
+    pt = m.probes["front edge top"]
+    amp, force = _core.response_curves(m._native, pt.tolist(), result.speeds)
+    assert np.max(amp) <= result.after["peak_amplitude_m"] * (1 + 1e-12)
+    i = int(np.argmax(amp))
+    s = result.speeds
+    fine = np.linspace(s[max(i - 1, 0)], s[min(i + 1, len(s) - 1)], 4001)
+    famp, _ = _core.response_curves(m._native, pt.tolist(), fine)
+    assert np.max(famp) == pytest.approx(result.after["peak_amplitude_m"], rel=1e-4)
+    assert np.mean(amp) == pytest.approx(result.after["mean_amplitude_m"], rel=1e-12)
+    assert amp[-1] == pytest.approx(result.after["top_speed_amplitude_m"], rel=1e-12)
+    # the audit of the returned machine agrees on the peak (independent code path)
+    au = m.audit(speeds=result.speeds)
+    assert au.peak_amplitude_m == pytest.approx(result.after["peak_amplitude_m"], rel=1e-9)
+    assert result.objective_after == pytest.approx(result.after["peak_amplitude_m"] / result.before["peak_amplitude_m"])
+
+
+def test_text_json_plot(result, tmp_path):
+    text = result.summary()
+    assert "peak_amplitude" in text and "evaluations" in text
+    js = result.to_json()
+    assert js["after"]["peak_amplitude_mm"] == pytest.approx(result.after["peak_amplitude_m"] * 1e3)
+    import json
+
+    json.dumps(js)
+    fig = result.plot()
+    assert len(fig.axes) == 2
+    assert result.evaluations > 0 and result.rust_calls <= result.evaluations
+
+
+def test_constraints_are_met():
+    m = tubdrum.reference_machine()
+    base = m.undamped_modes().frequencies_hz.max() * 60.0
+    # a resonance limit just above the start, while the objective pushes springs stiffer
+    vary = {"spring[0].stiffness, spring[1].stiffness": (3000.0, 12000.0)}
+    lim = base * 1.05
+    clearance = 0.02
+    r = optimize(m, vary, "peak_amplitude", constraints={"max_resonance_rpm": lim, "clearance_m": clearance}, **BUDGET)
+    assert r.feasible
+    assert r.machine.undamped_modes().frequencies_hz.max() * 60.0 <= lim
+    assert r.after["max_probe_amplitude_m"] <= clearance
+    # without the resonance limit the optimiser goes beyond it, so the constraint was active
+    free = optimize(m, vary, "peak_amplitude", **BUDGET)
+    assert free.machine.undamped_modes().frequencies_hz.max() * 60.0 > lim
+    assert r.after["peak_amplitude_m"] >= free.after["peak_amplitude_m"] * (1 - 1e-9)
+
+
+def test_weighted_objective():
+    r = optimize(tubdrum.reference_machine(), VARY, {"peak_amplitude": 1.0, "peak_force": 1.0}, **BUDGET)
+    assert r.objective_after < 1.0
+    expect = 0.5 * (r.after["peak_amplitude_m"] / r.before["peak_amplitude_m"] + r.after["peak_force_n"] / r.before["peak_force_n"])
+    assert r.objective_after == pytest.approx(expect)
+
+
+@pytest.mark.parametrize(
+    "vary, kwargs, exc, word",
+    [
+        ({"spring[0].stifness": (1.0, 2.0)}, {}, ScenarioError, "stifness"),
+        ({"sprung[0].stiffness": (1.0, 2.0)}, {}, ScenarioError, "sprung"),
+        ({"spring[0].stiffness": (2.0, 1.0)}, {}, ArgumentError, "lo < hi"),
+        ({"spring[0].stiffness": (1.0, 1.0)}, {}, ArgumentError, "lo < hi"),
+        ({"spring[0].stiffness": (1.0, math.inf)}, {}, ArgumentError, "finite"),
+        ({"spring[0].stiffness": (-5.0, 1.0)}, {}, ScenarioError, "spring\\[0\\].stiffness"),
+        ({"spring[0].stiffness": 3.0}, {}, ArgumentError, "bounds"),
+        ({}, {}, ArgumentError, "vary"),
+        ({"spring[0].stiffness": (1000.0, 2000.0)}, {"objective": "quietness"}, ArgumentError, "quietness"),
+        ({"spring[0].stiffness": (1000.0, 2000.0)}, {"objective": {"peak_force": -1}}, ArgumentError, "peak_force"),
+        ({"spring[0].stiffness": (1000.0, 2000.0)}, {"constraints": {"clearance_m": -0.01}}, ArgumentError, "clearance_m"),
+        ({"spring[0].stiffness": (1000.0, 2000.0)}, {"constraints": {"max_rpm": 100}}, ArgumentError, "max_rpm"),
+        ({"spring[0].stiffness": (1000.0, 2000.0)}, {"probe": "back"}, ArgumentError, "back"),
+        ({"spring[0].stiffness": (1000.0, 2000.0)}, {"maxiter": 0}, ArgumentError, "maxiter"),
+    ],
+)
+def test_bad_arguments(vary, kwargs, exc, word):
+    with pytest.raises(exc, match=word):
+        optimize(tubdrum.reference_machine(), vary, **kwargs)
