@@ -199,9 +199,51 @@ impl<T: Real> Profile<T> {
 
     /// θ(t) (rad), ω(t) (rad/s) and ω̇(t) (rad/s²), in closed form (module docs).
     ///
-    /// At a knot where ω̇ jumps (linear tables), ω̇ is the value of the segment that starts there.
+    /// At a knot where ω̇ jumps (linear tables), ω̇ is the value of the segment that starts there
+    /// (the right limit); [`Profile::state_left`] gives the left limit.
     pub fn state(&self, t: T) -> SpeedState<T> {
+        self.state_in(self.segment(t), t)
+    }
+
+    /// The left limit of [`Profile::state`]: at a knot tⱼ (j ≥ 1), ω̇ of the segment that ends
+    /// there. An integrator stepping over [t₀, t₁] uses `state` at t₀ and `state_left` inside and
+    /// at t₁, so a step that ends on a knot sees the forcing of its own segment.
+    pub fn state_left(&self, t: T) -> SpeedState<T> {
+        let seg = match self.segment(t) {
+            Some(i) if i >= 1 && self.times[i] == t => Some(i - 1),
+            s => s,
+        };
+        self.state_in(seg, t)
+    }
+
+    /// True when t is a knot time at which ω̇ is discontinuous (a linear table's interior or end knot
+    /// between segments of different slope).
+    pub fn is_kink(&self, t: T) -> bool {
         match self.segment(t) {
+            Some(i) if i >= 1 && self.times[i] == t => {
+                self.interpolation == Interpolation::Linear && self.state_in(Some(i - 1), t).omegadot != self.state(t).omegadot
+            }
+            _ => false,
+        }
+    }
+
+    /// t moved onto the nearest knot when it lies within `tol` of one (else t unchanged): a
+    /// fixed-step integrator whose accumulated time lands a rounding error off a knot uses it.
+    pub fn snap_to_knot(&self, t: T, tol: T) -> T {
+        let ts = self.times();
+        let i = self.segment(t).unwrap_or(0);
+        for j in [i, i + 1] {
+            if let Some(&k) = ts.get(j) {
+                if (k - t).abs() <= tol {
+                    return k;
+                }
+            }
+        }
+        t
+    }
+
+    fn state_in(&self, seg: Option<usize>, t: T) -> SpeedState<T> {
+        match seg {
             None => {
                 let (t0, w0, a0) = (self.times[0], self.speeds[0], self.angles[0]);
                 SpeedState { theta: a0 + w0 * (t - t0), omega: w0, omegadot: T::zero() }
@@ -319,6 +361,17 @@ mod tests {
         // Smooth: ω̇ continuous at the knots (zero there).
         let p = Profile::<f64>::table(&tab, Interpolation::Smooth).unwrap();
         assert!(p.accel(3.0 - 1e-9).abs() < 1e-6 && p.accel(3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn left_and_right_limits_at_a_kink() {
+        let p = Profile::<f64>::table(&[(0.0, 0.0), (2.0, 10.0), (4.0, 10.0)], Interpolation::Linear).unwrap();
+        assert_eq!(p.state(2.0).omegadot, 0.0);
+        assert_eq!(p.state_left(2.0).omegadot, 5.0);
+        assert!((p.state_left(2.0).theta - p.state(2.0).theta).abs() < 1e-14);
+        assert!(p.is_kink(2.0) && !p.is_kink(1.0) && !p.is_kink(0.0));
+        assert_eq!(p.state_left(4.0).omegadot, 0.0);
+        assert!(!p.is_kink(4.0));
     }
 
     #[test]

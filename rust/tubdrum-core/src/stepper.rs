@@ -23,7 +23,11 @@
 //!   γ = ½ − α_m + α_f, β = ¼·(1 − α_m + α_f)²: second order, unconditionally stable, spectral
 //!   radius ρ∞ at h·ω → ∞ (damps the unresolved high modes; ρ∞ = 1 has none).
 //!
-//! The global error of both is O(h²) (measured in `rust/tubdrum/tests/transient.rs`).
+//! The global error of both is O(h²) (measured in `rust/tubdrum/tests/transient.rs`) while the
+//! profile is smooth over each step. Where ω̇ jumps (the knots of a linear table) a straddling step
+//! is first order locally: land a step on the knot ([`Stepper::set_step`]) and call
+//! [`Stepper::restart`] there, as the host's `simulate` does. Inside a step, the end t₁ is
+//! evaluated with [`Profile::state_left`], the start t₀ with [`Profile::state`].
 
 use crate::error::{ErrorKind, Item, ModelError, Result};
 use crate::model::Machine;
@@ -149,8 +153,11 @@ impl<'a, T: Real> Stepper<'a, T> {
         let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
         let h = self.h;
         let one = T::one();
-        let t1 = s.t + h;
-        let sp = self.profile.state(t1);
+        // a step that ends a rounding error off a knot ends on it
+        let tol = T::default_epsilon() * c::<T>(64.0) * (s.t.abs() + h);
+        let t1 = self.profile.snap_to_knot(s.t + h, tol);
+        // the step's own segment at t₁ (left limit), so a step ending on a knot keeps its ω̇
+        let sp = self.profile.state_left(t1);
         let (c1, k1) = self.c_k(sp.omega, sp.omegadot);
         let q1 = self.machine.forcing(sp.theta, sp.omega, sp.omegadot);
         // predictors: d₁ = d̃ + βh²·a₁, v₁ = ṽ + γh·a₁
@@ -178,6 +185,24 @@ impl<'a, T: Real> Stepper<'a, T> {
                 return Err(ModelError::new(Item::System, "state", ErrorKind::NonFinite, f64::NAN));
             }
         }
+        Ok(())
+    }
+
+    /// Changes the step h (s, finite and > 0); the factorization is rebuilt at the next step.
+    pub fn set_step(&mut self, h: T) -> Result<()> {
+        if !(h.is_finite() && h > T::zero()) {
+            return Err(ModelError::new(Item::Argument, "step", ErrorKind::NonPositive, f64::NAN));
+        }
+        self.h = h;
+        self.cache = None;
+        Ok(())
+    }
+
+    /// Restarts the acceleration at a knot of the profile where ω̇ jumps: a = M⁻¹·(−r(t⁺; q, q̇)),
+    /// the right limit. Stepping onto the knot and calling this keeps second order across it
+    /// (a step that straddles a kink is only first order locally).
+    pub fn restart(&self, s: &mut State<T>) -> Result<()> {
+        *s = self.initial_state(s.t, s.q, s.qdot)?;
         Ok(())
     }
 

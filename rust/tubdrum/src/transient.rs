@@ -376,10 +376,9 @@ pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Op
                     _ => Scheme::newmark_average(),
                 };
                 let h0 = opts.step.unwrap_or(2.0 * std::f64::consts::PI / wc / STEPS_PER_PERIOD);
-                let n = check_steps(t_end, h0)?;
-                let h = t_end / n as f64;
-                step_used = Some(h);
-                stats = fixed_step(machine, profile, scheme, h, n, q0, v0, &t_eval, &mut emit)?;
+                check_steps(t_end, h0)?;
+                step_used = Some(h0.min(t_end));
+                stats = fixed_step(machine, profile, scheme, h0, t_end, q0, v0, &t_eval, &mut emit)?;
             }
             Method::Auto => return Err(Error::Numerical("internal: method not resolved".into())),
         }
@@ -452,21 +451,24 @@ pub fn support_forces(machine: &Machine, q: &[f64], qdot: &[f64]) -> Vec<f64> {
     out
 }
 
-/// Runs the core stepper for n steps of h and interpolates the outputs at `t_eval`:
-/// q by the cubic Hermite through (q, q̇) at the step ends, q̇ by the one through (q̇, a).
+/// Runs the core stepper with steps of at most `h_max`, landing a step on every profile knot
+/// inside (0, t_end) and restarting the acceleration where ω̇ jumps (second order across knots),
+/// and interpolates the outputs at `t_eval`: q by the cubic Hermite through (q, q̇) at the step
+/// ends, q̇ by the one through (q̇, a).
 #[allow(clippy::too_many_arguments)]
 fn fixed_step(
     machine: &Machine,
     profile: &Profile<f64>,
     scheme: Scheme<f64>,
-    h: f64,
-    n: u64,
+    h_max: f64,
+    t_end: f64,
     q0: Vec6<f64>,
     v0: Vec6<f64>,
     t_eval: &[f64],
     emit: &mut dyn FnMut(usize, f64, &SVector<f64, 12>),
 ) -> Result<Stats> {
-    let mut stepper = Stepper::new(&machine.model, profile, scheme, h)?;
+    let num = |e: tubdrum_core::ModelError| Error::Numerical(format!("fixed-step integration: {e}"));
+    let mut stepper = Stepper::new(&machine.model, profile, scheme, h_max)?;
     let mut s = stepper.initial_state(0.0, q0, v0)?;
     let mut next = 0usize;
     let pack = |q: &Vec6<f64>, v: &Vec6<f64>| {
@@ -479,21 +481,39 @@ fn fixed_step(
         emit(next, t_eval[next], &pack(&s.q, &s.qdot));
         next += 1;
     }
-    for i in 0..n {
-        let prev: State<f64> = s;
-        stepper.step(&mut s).map_err(|e| Error::Numerical(format!("fixed-step integration: {e}")))?;
-        let t1 = if i + 1 == n { f64::INFINITY } else { (i + 1) as f64 * h };
-        let t0 = i as f64 * h;
-        while next < t_eval.len() && t_eval[next] <= t1 {
-            let tau = ((t_eval[next] - t0) / h).clamp(0.0, 1.0);
-            let (h00, h10, h01, h11) = hermite(tau);
-            let q = prev.q * h00 + prev.qdot * (h * h10) + s.q * h01 + s.qdot * (h * h11);
-            let v = prev.qdot * h00 + prev.qddot * (h * h10) + s.qdot * h01 + s.qddot * (h * h11);
-            emit(next, t_eval[next], &pack(&q, &v));
-            next += 1;
+    let mut ends: Vec<f64> = profile.times().iter().copied().filter(|&b| b > 0.0 && b < t_end).collect();
+    ends.push(t_end);
+    let mut n_total = 0u64;
+    let mut ta = 0.0;
+    for (si, &tb) in ends.iter().enumerate() {
+        let n = ((tb - ta) / h_max * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let h = (tb - ta) / n as f64;
+        stepper.set_step(h).map_err(num)?;
+        for i in 0..n {
+            let prev: State<f64> = s;
+            stepper.step(&mut s).map_err(num)?;
+            if i + 1 == n {
+                s.t = tb;
+            }
+            let last_overall = si + 1 == ends.len() && i + 1 == n;
+            let t1 = if last_overall { f64::INFINITY } else { s.t };
+            let hh = s.t - prev.t;
+            while next < t_eval.len() && t_eval[next] <= t1 {
+                let tau = ((t_eval[next] - prev.t) / hh).clamp(0.0, 1.0);
+                let (h00, h10, h01, h11) = hermite(tau);
+                let q = prev.q * h00 + prev.qdot * (hh * h10) + s.q * h01 + s.qdot * (hh * h11);
+                let v = prev.qdot * h00 + prev.qddot * (hh * h10) + s.qdot * h01 + s.qddot * (hh * h11);
+                emit(next, t_eval[next], &pack(&q, &v));
+                next += 1;
+            }
         }
+        n_total += n;
+        if profile.is_kink(tb) {
+            stepper.restart(&mut s).map_err(num)?;
+        }
+        ta = tb;
     }
-    Ok(Stats { n_steps: n, n_rejected: 0, n_rhs: n })
+    Ok(Stats { n_steps: n_total, n_rejected: 0, n_rhs: n_total })
 }
 
 /// Cubic Hermite basis at τ ∈ [0, 1].

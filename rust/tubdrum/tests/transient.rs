@@ -64,6 +64,24 @@ fn measured_orders_dopri5_newmark_generalized_alpha() {
     }
 }
 
+/// A linear table whose ω̇ jumps at 0.7 s and 1.3 s: the integrators land on the knots (and the
+/// fixed-step ones restart the acceleration there), so the orders survive the kinks.
+#[test]
+fn measured_orders_hold_across_profile_kinks() {
+    let m = reference();
+    let p = Profile::table(&[(0.0, 0.0), (0.7, 20.0), (1.3, 24.0), (2.5, 40.0)], Interpolation::Linear).unwrap();
+    let t_end = 2.0;
+    let reference = q_at_end(&m, &p, t_end, Options { method: Method::Dopri5, step: Some(0.0025 / 8.0), ..Options::default() });
+    let dp = slopes(&m, &p, t_end, Method::Dopri5, &[0.02, 0.01, 0.005, 0.0025], &reference);
+    println!("kinked profile: dopri5 slopes {dp:.3?}");
+    assert!(dp.iter().skip(1).all(|s| (*s - 5.0).abs() < 0.5), "{dp:?}");
+    for method in [Method::Newmark, Method::GeneralizedAlpha(0.8)] {
+        let sl = slopes(&m, &p, t_end, method, &[4e-3, 2e-3, 1e-3, 5e-4], &reference);
+        println!("kinked profile: {} slopes {sl:.3?}", method.name());
+        assert!(sl.iter().all(|s| (*s - 2.0).abs() < 0.2), "{sl:?}");
+    }
+}
+
 #[test]
 fn first_order_rhs_forcing_split_matches_machine_forcing() {
     let m = Machine::from_toml_str(

@@ -74,11 +74,13 @@ pub enum Control {
     Fixed(f64),
 }
 
+/// ż at t; `left`: the left limit of ω̇ at a knot (every stage but the first of a step lies in
+/// (t₀, t₁], inside the step's own segment).
 #[inline]
-fn f(rhs: &Rhs<'_>, t: f64, z: &Z) -> Z {
+fn f(rhs: &Rhs<'_>, t: f64, z: &Z, left: bool) -> Z {
     let q: Vec6<f64> = z.fixed_rows::<6>(0).into_owned();
     let v: Vec6<f64> = z.fixed_rows::<6>(6).into_owned();
-    let a = rhs.accel(t, &q, &v);
+    let a = if left { rhs.accel_left(t, &q, &v) } else { rhs.accel(t, &q, &v) };
     let mut out = Z::zeros();
     out.fixed_rows_mut::<6>(0).copy_from(&v);
     out.fixed_rows_mut::<6>(6).copy_from(&a);
@@ -113,7 +115,7 @@ pub fn integrate(
     };
     let mut facold: f64 = 1e-4;
     for &tb in &ends {
-        let mut k1 = f(rhs, t, &z);
+        let mut k1 = f(rhs, t, &z, false);
         stats.n_rhs += 1;
         let mut last = false;
         while !last {
@@ -128,14 +130,14 @@ pub fn integrate(
                 hs = tb - t;
                 last = true;
             }
-            let k2 = f(rhs, t + C2 * hs, &(z + k1 * (hs * A21)));
-            let k3 = f(rhs, t + C3 * hs, &(z + (k1 * A31 + k2 * A32) * hs));
-            let k4 = f(rhs, t + C4 * hs, &(z + (k1 * A41 + k2 * A42 + k3 * A43) * hs));
-            let k5 = f(rhs, t + C5 * hs, &(z + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * hs));
-            let k6 = f(rhs, t + hs, &(z + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * hs));
+            let k2 = f(rhs, t + C2 * hs, &(z + k1 * (hs * A21)), true);
+            let k3 = f(rhs, t + C3 * hs, &(z + (k1 * A31 + k2 * A32) * hs), true);
+            let k4 = f(rhs, t + C4 * hs, &(z + (k1 * A41 + k2 * A42 + k3 * A43) * hs), true);
+            let k5 = f(rhs, t + C5 * hs, &(z + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * hs), true);
+            let k6 = f(rhs, if last { tb } else { t + hs }, &(z + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * hs), true);
             let z1 = z + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * hs;
             let t1 = if last { tb } else { t + hs };
-            let k7 = f(rhs, t1, &z1);
+            let k7 = f(rhs, t1, &z1, true);
             stats.n_rhs += 6;
             let accept = match control {
                 Control::Fixed(_) => true,

@@ -80,9 +80,15 @@ impl<'a> Rhs<'a> {
             - self.m_gamma * (jw * v[ALPHA])
     }
 
-    /// q̈ at time t.
+    /// q̈ at time t (right limit of ω̇ at a knot).
     #[inline]
     pub fn accel(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         self.accel_at(&self.profile.state(t), q, v)
+    }
+
+    /// q̈ at time t with the left limit of ω̇ at a knot (stages that end a segment).
+    #[inline]
+    pub fn accel_left(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
+        self.accel_at(&self.profile.state_left(t), q, v)
     }
 }
