@@ -155,7 +155,7 @@ fn to_f64<T: Real>(v: T) -> f64 {
 }
 
 /// Speeds solved together by [`SteadyStateKernel`] (structure of arrays across speeds).
-pub const LANES: usize = 8;
+pub const LANES: usize = 4;
 
 /// A lane whose pivot is below this fraction of its column's largest entry is re-solved with
 /// partial pivoting (threshold pivoting: bounds the multipliers by 1/`PIVOT_THRESHOLD`).

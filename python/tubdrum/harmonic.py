@@ -1,0 +1,382 @@
+"""Steady-state unbalance response (MODEL.md, "Steady state" and "Support force").
+
+At constant drum speed ω the response is q(t) = Re(X·e^{iωt}) with
+
+    (A − ω²M + iω(G(ω) + D)) X = F(ω),   F(ω) = Σ Uₖ ω² e^{iφₖ} [1, 0, i ; pₖ × (1, 0, i)]
+
+All amplitudes are complex **0-to-peak** amplitudes in SI units (m, rad, N, N·m); peak-to-peak
+is twice that and is labelled so wherever it is offered. The whole speed array is solved in one
+Rust call (batched kernel, rayon across speeds, GIL released).
+
+>>> import numpy as np, tubdrum
+>>> m = tubdrum.reference_machine()
+>>> r = m.unbalance_response(tubdrum.rpm(np.linspace(100, 1200, 50)))
+>>> r.q.shape, r.at("front edge top").shape, r.support_forces.shape
+((50, 6), (50, 3), (50, 6, 3))
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from . import _core
+from .errors import ArgumentError
+from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S
+
+DIRECTIONS = ("x", "y", "z")
+_UNBALANCE_KEYS = ("amount", "mass", "radius", "axial", "phase_deg", "name")
+
+
+# ----------------------------------------------------------------------------- argument helpers
+def as_speeds(speeds, name: str = "speeds") -> np.ndarray:
+    """A 1-D float array of speeds (rad/s); raises :class:`ArgumentError` naming ``name``."""
+    if speeds is None:
+        raise ArgumentError(f"{name}: expected an array of speeds in rad/s, got None")
+    try:
+        w = np.array(speeds, dtype=float, ndmin=1)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{name}: expected an array of speeds in rad/s, got {speeds!r}") from None
+    if w.ndim != 1:
+        raise ArgumentError(f"{name}: expected a 1-D array of speeds, got shape {w.shape}")
+    if w.size == 0:
+        raise ArgumentError(f"{name}: must hold at least one speed (rad/s)")
+    bad = ~np.isfinite(w) | (w < 0)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ArgumentError(f"{name}: speeds must be finite and >= 0 rad/s; entry {i} is {w[i]}")
+    return np.ascontiguousarray(w)
+
+
+def _unbalance_tuples(unbalances) -> list[tuple]:
+    if isinstance(unbalances, Mapping):
+        unbalances = [unbalances]
+    try:
+        items = list(unbalances)
+    except TypeError:
+        raise ArgumentError("unbalances: expected a list of dicts {amount, axial, phase_deg}") from None
+    out = []
+    for i, u in enumerate(items):
+        if not isinstance(u, Mapping):
+            raise ArgumentError(f"unbalances[{i}]: expected a dict with amount (kg m) or mass + radius, axial, phase_deg")
+        for k in u:
+            if k not in _UNBALANCE_KEYS:
+                raise ArgumentError(f"unbalances[{i}].{k}: unknown key; allowed: {', '.join(_UNBALANCE_KEYS)}")
+
+        def num(key, default=None):
+            v = u.get(key, default)
+            if v is None:
+                return None
+            try:
+                return float(v)
+            except (TypeError, ValueError):
+                raise ArgumentError(f"unbalances[{i}].{key}: expected a number, got {v!r}") from None
+
+        out.append((num("amount"), num("mass"), num("radius"), num("axial"), num("phase_deg", 0.0)))
+    return out
+
+
+def static_unbalance(amount: float, axial: float | None = None, phase_deg: float = 0.0) -> list[dict]:
+    """One unbalance U = m·r (kg·m) in the plane ``axial`` (m; default: the drum's centre y_D)."""
+    u = {"amount": amount, "phase_deg": phase_deg}
+    if axial is not None:
+        u["axial"] = axial
+    return [u]
+
+
+def couple_unbalance(amount: float, axial_front: float, axial_back: float, phase_deg: float = 0.0) -> list[dict]:
+    """A pure couple: two equal unbalances U (kg·m) 180° apart in the planes ``axial_front`` and
+    ``axial_back`` (m); moment U·|Δy| (kg·m²), no net force."""
+    return [
+        {"amount": amount, "axial": axial_front, "phase_deg": phase_deg},
+        {"amount": amount, "axial": axial_back, "phase_deg": phase_deg + 180.0},
+    ]
+
+
+def dynamic_unbalance(
+    static_amount: float, couple_amount: float, axial_front: float, axial_back: float,
+    static_axial: float | None = None, static_phase_deg: float = 0.0, couple_phase_deg: float = 90.0,
+) -> list[dict]:
+    """A static unbalance plus a couple (the general rigid-rotor unbalance)."""
+    return static_unbalance(static_amount, static_axial, static_phase_deg) + couple_unbalance(
+        couple_amount, axial_front, axial_back, couple_phase_deg
+    )
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class Peak:
+    """A local maximum of an amplitude curve (0-peak), on the speed grid."""
+
+    output: str
+    direction: str
+    speed: float  # rad/s
+    amplitude: float  # 0-peak, m (or rad, N)
+
+    @property
+    def speed_rpm(self) -> float:
+        """The peak's speed, rpm."""
+        return self.speed * RPM_PER_RAD_S
+
+
+class UnbalanceResponse:
+    """Steady-state unbalance response over a set of speeds.
+
+    Attributes
+    ----------
+    speeds : (k,) float, rad/s
+    q : (k, 6) complex, 0-peak amplitudes of [x, y, z, α, β, γ] (m, rad)
+    support_forces : (k, n, 3) complex, N: force each support transmits to the cabinet (springs
+        K·T(r)·X first, then dampers iω·H·T(r)·X, file order; names in ``support_names``)
+    total_force : (k, 3) complex, N: Σ of the support forces
+    total_moment : (k, 3) complex, N·m: Σ rᵢ × Fᵢ about the tub's centre of mass O
+    """
+
+    def __init__(self, machine, speeds: np.ndarray, d: dict, unbalances=None):
+        self.machine = machine
+        self.machine_name = machine.name
+        self.speeds = speeds
+        self.q = d["q"]
+        self.support_forces = d["support_forces"]
+        self.total_force = d["total_force"]
+        self.total_moment = d["total_moment"]
+        self.support_names = machine.support_names
+        self.paper_projection = machine.uses_paper_projection
+        self.unbalances = unbalances
+
+    def __repr__(self) -> str:
+        return (f"<UnbalanceResponse {self.machine_name!r}: {len(self.speeds)} speeds "
+                f"{self.speeds_rpm.min():.0f}–{self.speeds_rpm.max():.0f} rpm>")
+
+    @property
+    def speeds_rpm(self) -> np.ndarray:
+        """The speeds, rpm."""
+        return self.speeds * RPM_PER_RAD_S
+
+    def at(self, point) -> np.ndarray:
+        """Complex 0-peak amplitude (k, 3), m, of a tub point: a probe name or [x, y, z] (m).
+
+        T(r)·X = u + ψ × r.
+        """
+        r = self.machine.point(point)
+        u, psi = self.q[:, :3], self.q[:, 3:]
+        return u + np.cross(psi, r[None, :])
+
+    def _curves(self, output) -> tuple[np.ndarray, list[str], str]:
+        """Complex curves (k, m), their direction names and the output's label."""
+        if output is None or (isinstance(output, str) and output == "q"):
+            return self.q, list(COORDINATES), "q"
+        if isinstance(output, str) and output in COORDINATES:
+            j = COORDINATES.index(output)
+            return self.q[:, j:j + 1], [output], output
+        if isinstance(output, str) and output in ("support_force", "total_force"):
+            return self.total_force, list(DIRECTIONS), "total support force"
+        if isinstance(output, str) and output == "total_moment":
+            return self.total_moment, list(DIRECTIONS), "total support moment"
+        if isinstance(output, str) and output in self.support_names:
+            i = self.support_names.index(output)
+            return self.support_forces[:, i, :], list(DIRECTIONS), f"force of {output}"
+        label = output if isinstance(output, str) else f"point {np.round(self.machine.point(output), 4).tolist()}"
+        return self.at(output), list(DIRECTIONS), label
+
+    def amplitude(self, output="q", peak_to_peak: bool = False) -> np.ndarray:
+        """Real amplitude |X| per speed and direction (0-peak; ×2 with ``peak_to_peak=True``).
+
+        ``output``: "q" (k, 6), a coordinate name ("x" … "gamma") (k, 1), a probe name or [x, y, z]
+        (k, 3), a support name, "total_force" or "total_moment" (k, 3).
+        """
+        c, _, _ = self._curves(output)
+        return np.abs(c) * (2.0 if peak_to_peak else 1.0)
+
+    def phase_deg(self, output="q") -> np.ndarray:
+        """Phase of each complex amplitude, degrees: q(t) = |X| cos(ωt + phase), θ(0) = 0."""
+        c, _, _ = self._curves(output)
+        return np.degrees(np.angle(c))
+
+    def peaks(self, output="q", min_prominence: float = 0.05) -> list[Peak]:
+        """Local maxima of each direction's 0-peak amplitude on the speed grid (speed and size),
+        ignoring bumps smaller than ``min_prominence`` × that curve's largest value. A maximum at
+        either end of the speed range is not a resonance peak and is not reported."""
+        c, names, label = self._curves(output)
+        a = np.abs(c)
+        order = np.argsort(self.speeds, kind="stable")
+        w, a = self.speeds[order], a[order]
+        out = []
+        for j, name in enumerate(names):
+            y = a[:, j]
+            top = y.max() if y.size else 0.0
+            if not top > 0:
+                continue
+            for i in range(1, len(y) - 1):
+                if y[i] > y[i - 1] and y[i] >= y[i + 1]:
+                    left = y[: i + 1].min()
+                    right = y[i:].min()
+                    if y[i] - max(left, right) >= min_prominence * top:
+                        out.append(Peak(label, name, float(w[i]), float(y[i])))
+        return out
+
+    def max(self, output="q") -> tuple[np.ndarray, np.ndarray]:
+        """Largest 0-peak amplitude per direction and the speed (rad/s) where it occurs."""
+        c, _, _ = self._curves(output)
+        a = np.abs(c)
+        i = np.argmax(a, axis=0)
+        return a[i, np.arange(a.shape[1])], self.speeds[i]
+
+    # ------------------------------------------------------------------------- plots
+    def plot(self, output="q", *, directions: Sequence[str] | None = None, log: bool = False,
+             phase: bool = True, peak_to_peak: bool = False, label: str | None = None, axes=None,
+             title: str | None = None):
+        """Amplitude (mm or mrad; N for forces) and phase (deg) against rpm.
+
+        ``output`` as in :meth:`amplitude`; ``directions`` selects curves (e.g. ["y"] or
+        ["alpha", "gamma"]); ``log`` uses a log amplitude axis; ``axes`` (amplitude, phase) draws
+        onto existing axes (for several variants on one plot, with ``label`` in the legend).
+        Returns the Figure.
+        """
+        from . import plotting
+
+        c, names, out_label = self._curves(output)
+        sel = [i for i, n in enumerate(names) if directions is None or n in directions]
+        if directions is not None and not sel:
+            raise ArgumentError(f"directions: none of {list(directions)} in {names}")
+        if axes is None:
+            fig, ax = plotting.new_figure(2 if phase else 1, 1, sharex=True, height=5.6 if phase else 3.8)
+            ax = list(np.atleast_1d(ax))
+        else:
+            ax = list(np.atleast_1d(axes))
+            fig = ax[0].figure
+        is_force = "force" in out_label
+        is_moment = "moment" in out_label
+        x = self.speeds_rpm
+        for i in sel:
+            n = names[i]
+            rot = n in ("alpha", "beta", "gamma")
+            scale = 1.0 if (is_force or is_moment) else 1e3
+            lab = COORDINATE_LABELS[COORDINATES.index(n)] if n in COORDINATES else n
+            if label is not None:
+                lab = f"{label}: {lab}" if len(sel) > 1 else label
+            color = plotting.COORD_COLORS.get(n) if label is None else None
+            style = "--" if rot and output in (None, "q") else "-"
+            ax[0].plot(x, np.abs(c[:, i]) * scale * (2 if peak_to_peak else 1), style, color=color, lw=1.4, label=lab)
+            if phase and len(ax) > 1:
+                ax[1].plot(x, np.degrees(np.angle(c[:, i])), style, color=color, lw=1.0, label=lab)
+        kind = "peak-to-peak" if peak_to_peak else "0-peak"
+        if is_force:
+            unit = "N"
+        elif is_moment:
+            unit = "N·m"
+        elif output in (None, "q") or (isinstance(output, str) and output in COORDINATES and output in ("alpha", "beta", "gamma")):
+            unit = "mm, mrad"
+        else:
+            unit = "mm"
+        ax[0].set_ylabel(f"amplitude, {kind} [{unit}]", fontsize=9)
+        if log:
+            ax[0].set_yscale("log")
+        else:
+            ax[0].set_ylim(bottom=0)
+        if phase and len(ax) > 1:
+            ax[1].set_ylabel("phase [deg]", fontsize=9)
+            ax[1].set_ylim(-180, 180)
+            ax[1].set_yticks([-180, -90, 0, 90, 180])
+        ax[-1].set_xlabel("drum speed [rpm]", fontsize=9)
+        ax[0].legend(fontsize=8, ncol=3 if len(sel) > 3 else 1, loc="best")
+        if axes is None:
+            note = " (paper projection)" if self.paper_projection else ""
+            plotting.title(fig, self.machine_name + note, title or f"Unbalance response: {out_label}")
+        return fig
+
+    def plot_polar(self, point="front edge top", direction: str | None = None, title: str | None = None):
+        """Polar (Nyquist-style) plot of a point's complex amplitude as speed rises: one curve per
+        direction (or only ``direction``), mm, with rpm marks. Returns the Figure."""
+        from . import plotting
+
+        c, names, label = self._curves(point)
+        sel = [i for i, n in enumerate(names) if direction is None or n == direction]
+        if not sel:
+            raise ArgumentError(f"direction: expected one of {names}, got {direction!r}")
+        fig, ax = plotting.new_figure(1, 1, width=5.6, height=5.6)
+        scale = 1.0 if "force" in label or "moment" in label else 1e3
+        unit = "N" if scale == 1.0 else "mm"
+        rpm = self.speeds_rpm
+        for i in sel:
+            z = c[:, i] * scale
+            color = plotting.COORD_COLORS.get(names[i])
+            ax.plot(z.real, z.imag, color=color, lw=1.4, label=names[i])
+            marks = np.unique(np.linspace(0, len(z) - 1, 7).astype(int))
+            ax.plot(z.real[marks], z.imag[marks], "o", color=color, ms=3)
+            for k in marks[1:]:
+                ax.annotate(f"{rpm[k]:.0f}", (z.real[k], z.imag[k]), fontsize=7, color=color,
+                            xytext=(3, 3), textcoords="offset points")
+        ax.axhline(0, color="#7f8c8d", lw=0.6)
+        ax.axvline(0, color="#7f8c8d", lw=0.6)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(f"Re, 0-peak [{unit}]", fontsize=9)
+        ax.set_ylabel(f"Im, 0-peak [{unit}]", fontsize=9)
+        ax.legend(fontsize=8)
+        plotting.title(fig, self.machine_name, title or f"Polar response: {label} (marks in rpm)")
+        return fig
+
+
+def compare(responses: Iterable[UnbalanceResponse], labels: Iterable[str], output="q", *,
+            direction: str, log: bool = False, phase: bool = False, title: str | None = None):
+    """Several responses (variants) on one axes: ``direction``'s amplitude (and phase) against rpm,
+    one line per response, with a legend. Returns the Figure."""
+    from . import plotting
+
+    responses, labels = list(responses), list(labels)
+    if len(responses) != len(labels) or not responses:
+        raise ArgumentError("labels: need one label per response (and at least one response)")
+    fig, ax = plotting.new_figure(2 if phase else 1, 1, sharex=True, height=5.6 if phase else 4.2)
+    ax = list(np.atleast_1d(ax))
+    for k, (r, lab) in enumerate(zip(responses, labels)):
+        c, names, out_label = r._curves(output)
+        if direction not in names:
+            raise ArgumentError(f"direction: expected one of {names}, got {direction!r}")
+        j = names.index(direction)
+        rot = direction in ("alpha", "beta", "gamma")
+        scale = 1.0 if "force" in out_label or "moment" in out_label else 1e3
+        color = plotting.COLORS[k % len(plotting.COLORS)]
+        ax[0].plot(r.speeds_rpm, np.abs(c[:, j]) * scale, color=color, lw=1.4, label=lab)
+        if phase:
+            ax[1].plot(r.speeds_rpm, np.degrees(np.angle(c[:, j])), color=color, lw=1.0)
+    first = responses[0]
+    _, _, out_label = first._curves(output)
+    unit = "N" if "force" in out_label else ("mrad" if direction in ("alpha", "beta", "gamma") else "mm")
+    sym = COORDINATE_LABELS[COORDINATES.index(direction)] if direction in COORDINATES else direction
+    ax[0].set_ylabel(f"{sym} amplitude, 0-peak [{unit}]", fontsize=9)
+    if log:
+        ax[0].set_yscale("log")
+    else:
+        ax[0].set_ylim(bottom=0)
+    if phase:
+        ax[1].set_ylabel("phase [deg]", fontsize=9)
+        ax[1].set_ylim(-180, 180)
+        ax[1].set_yticks([-180, -90, 0, 90, 180])
+    ax[-1].set_xlabel("drum speed [rpm]", fontsize=9)
+    ax[0].legend(fontsize=8, ncol=2 if len(responses) > 5 else 1)
+    note = " (paper projection)" if first.paper_projection else ""
+    plotting.title(fig, first.machine_name + note, title or f"{out_label}: {sym}")
+    return fig
+
+
+def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResponse:
+    """Steady-state response of ``machine`` at ``speeds`` (rad/s, finite, ≥ 0).
+
+    ``unbalances`` replaces the machine's ``[[unbalance]]`` list: a list of dicts with ``amount``
+    (kg·m, or ``mass`` kg and ``radius`` m), ``axial`` (m, default the drum's centre) and
+    ``phase_deg``; see :func:`static_unbalance`, :func:`couple_unbalance`,
+    :func:`dynamic_unbalance`. Raises :class:`ArgumentError` for bad arguments and
+    :class:`NumericalError` when a speed hits an undamped resonance exactly.
+    """
+    w = as_speeds(speeds)
+    tup = None if unbalances is None else _unbalance_tuples(unbalances)
+    d = _core.unbalance_response(machine._native, w, tup)
+    return UnbalanceResponse(machine, w, d, unbalances)
+
+
+__all__ = [
+    "UnbalanceResponse", "Peak", "unbalance_response", "compare", "static_unbalance", "couple_unbalance",
+    "dynamic_unbalance", "as_speeds",
+]

@@ -1,0 +1,436 @@
+"""Many variants × many speeds, reduced on the fly: grid sweeps and Monte Carlo.
+
+Variants are assembled and solved in Rust in chunks on all cores (one call per run, never one per
+variant). Each variant's result depends only on the variant, so the results are bitwise the same
+whatever the chunk size or the number of threads.
+
+Paths are those of :meth:`tubdrum.Machine.with_changes`:
+
+- in :func:`sweep`, ``[*]`` changes every entry of the list alike (exactly ``with_changes``);
+- in :func:`monte_carlo`, ``[*]`` draws every entry *that sets the field in the scenario*
+  independently (production tolerances); entries that leave it out (e.g. the door bellows, given by
+  ``components``, under ``spring[*].stiffness``) are left alone.
+
+Engines: ``client=None`` runs in-process. A ``dask.distributed`` client will run the same blocks
+as tasks (issue 10); the hook is :func:`_evaluate`, which is what each task will call.
+
+>>> import numpy as np, tubdrum
+>>> m = tubdrum.reference_machine()
+>>> sw = m.sweep({"drum.center": [0.0, 0.09]}, tubdrum.rpm(np.linspace(50, 1200, 200)))
+>>> sw.values.shape
+(2, 3)
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from . import _core
+from .errors import ArgumentError
+from .harmonic import DIRECTIONS, as_speeds
+from .units import COORDINATES, RPM_PER_RAD_S
+
+#: Samples per random block of :func:`monte_carlo`: part of the definition of the random stream
+#: (block b draws from ``SeedSequence(seed).spawn(n_blocks)[b]``), not of the computation.
+MC_BLOCK = 4096
+
+
+def _output_args(machine, output):
+    """(output name for Rust, point or None, direction names, label)."""
+    if isinstance(output, str):
+        if output == "q":
+            return "q", None, list(COORDINATES), "q"
+        if output not in machine.probes:
+            raise ArgumentError(f"output: no probe named {output!r}; the machine's probes are "
+                                f"{sorted(machine.probes)}, or use \"q\" or [x, y, z]")
+        return output, None, list(DIRECTIONS), output
+    try:
+        p = machine.point(output)
+    except ArgumentError:
+        raise ArgumentError(f"output: expected a probe name, \"q\" or [x, y, z] (m), got {output!r}") from None
+    return "q", [float(v) for v in p], list(DIRECTIONS), f"point {p.tolist()}"
+
+
+def _reduce_args(reduce):
+    """(mode, speed) for Rust."""
+    if reduce is None:
+        return "full", 0.0
+    if isinstance(reduce, str):
+        if reduce == "max":
+            return "max", 0.0
+        raise ArgumentError(f"reduce: unknown reduction {reduce!r}; allowed: \"max\", a speed in rad/s "
+                            f"(or (\"at\", speed)), or None to keep every speed")
+    if isinstance(reduce, tuple) and len(reduce) == 2 and reduce[0] == "at":
+        reduce = reduce[1]
+    if isinstance(reduce, (int, float, np.floating, np.integer)) and not isinstance(reduce, bool):
+        w = float(reduce)
+        if not (math.isfinite(w) and w >= 0):
+            raise ArgumentError(f"reduce: the speed must be finite and >= 0 rad/s, got {w}")
+        return "at", w
+    raise ArgumentError(f"reduce: expected \"max\", a speed in rad/s, (\"at\", speed) or None, got {reduce!r}")
+
+
+def _plain(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def _evaluate(machine, paths, speeds, output, point, mode, at, *, grid=None, rows=None, samples=None,
+              chunk=0, threads=None, max_bytes=1e9):
+    """One Rust call over a block of variants: what a Dask task will run (issue 10)."""
+    return _core.sweep(machine._native, list(paths), speeds, output=output, point=point, reduce=mode, at=at,
+                       grid=grid, rows=rows, samples=samples, chunk=int(chunk), threads=threads,
+                       max_bytes=float(max_bytes))
+
+
+def _check_engine(client, chunk, threads):
+    if client is not None:
+        raise NotImplementedError(
+            "client: running on a dask.distributed cluster arrives with issue 10; use client=None "
+            "(in-process, all cores). Each block will become a task calling tubdrum.sweep._evaluate."
+        )
+    if not (isinstance(chunk, (int, np.integer)) and chunk >= 0):
+        raise ArgumentError(f"chunk: expected an integer >= 0 (0: default), got {chunk!r}")
+    if threads is not None and not (isinstance(threads, (int, np.integer)) and threads >= 1):
+        raise ArgumentError(f"threads: expected an integer >= 1 or None, got {threads!r}")
+
+
+class SweepResult:
+    """Reduced results of :func:`sweep` or :func:`monte_carlo`.
+
+    Attributes
+    ----------
+    variants : list of dict (path -> value), in evaluation order
+    values : (n, d) float, 0-peak amplitude per direction (m, or rad for α β γ): the maximum over
+        ``speeds`` (reduce="max") or the value at one speed; (n, k, d) complex with reduce=None
+    at_speed : (n, d) float, rad/s, where each maximum occurs (the evaluation speed for a value at
+        a speed; None with reduce=None)
+    directions : the d direction names ("x", "y", "z", or the six coordinates for output="q")
+    """
+
+    def __init__(self, machine, variants, speeds, output_label, directions, reduce, d, paths):
+        self.machine_name = machine.name
+        self.paper_projection = machine.uses_paper_projection
+        self.variants = variants
+        self.speeds = speeds
+        self.output = output_label
+        self.directions = directions
+        self.reduce = reduce
+        self.paths = list(paths)
+        if "full" in d:
+            self.values = d["full"]
+            self.at_speed = None
+        else:
+            self.values = d["values"]
+            self.at_speed = d["at_speed"]
+
+    def __len__(self) -> int:
+        return len(self.values)
+
+    def __repr__(self) -> str:
+        return f"<SweepResult {len(self)} variants, output {self.output!r}, reduce={self.reduce!r}>"
+
+    @property
+    def at_speed_rpm(self):
+        """``at_speed`` in rpm."""
+        return None if self.at_speed is None else self.at_speed * RPM_PER_RAD_S
+
+    def column(self, direction: str) -> np.ndarray:
+        """The values of one direction, (n,)."""
+        if direction not in self.directions:
+            raise ArgumentError(f"direction: expected one of {self.directions}, got {direction!r}")
+        return self.values[:, self.directions.index(direction)]
+
+    def plot(self, path: str | None = None, *, directions=None, title: str | None = None):
+        """Reduced amplitude (mm / mrad) against one changed path (the first by default); with a
+        second path in a grid, one line per value of it. Returns the Figure."""
+        from . import plotting
+
+        if self.at_speed is None:
+            raise ArgumentError("plot: reduce=None keeps every speed; plot a reduced sweep instead")
+        path = path or (self.paths[0] if self.paths else None)
+        if path not in self.paths:
+            raise ArgumentError(f"path: expected one of {self.paths}, got {path!r}")
+        others = [p for p in self.paths if p != path]
+        x = np.array([float(np.ravel(v[path])[0]) for v in self.variants])
+        keys = [tuple(str(v[p]) for p in others) for v in self.variants]
+        groups = list(dict.fromkeys(keys))
+        dirs = directions or self.directions
+        fig, ax = plotting.new_figure(1, 1)
+        for gi, g in enumerate(groups[:8]):
+            idx = np.array([k == g for k in keys])
+            order = np.argsort(x[idx])
+            for di, dname in enumerate(dirs):
+                y = self.column(dname)[idx][order] * 1e3
+                lab = dname if not others else f"{dname}, " + ", ".join(f"{p}={s}" for p, s in zip(others, g))
+                ax.plot(x[idx][order], y, "-o", ms=3, lw=1.3,
+                        color=plotting.COLORS[(gi * len(dirs) + di) % len(plotting.COLORS)], label=lab)
+        what = "max over speeds" if self.reduce == "max" else f"at {self.reduce}"
+        ax.set_xlabel(path, fontsize=9)
+        ax.set_ylabel(f"amplitude, 0-peak [mm / mrad] ({what})", fontsize=9)
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=7)
+        plotting.title(fig, self.machine_name, title or f"Sweep: {self.output}")
+        return fig
+
+
+class MonteCarloResult(SweepResult):
+    """Results of :func:`monte_carlo`: ``samples`` maps each drawn path to its (n,) values."""
+
+    def __init__(self, *args, samples: dict, seed, **kw):
+        super().__init__(*args, **kw)
+        self.samples = samples
+        self.seed = seed
+
+    def percentile(self, p) -> np.ndarray:
+        """Percentile(s) ``p`` (0–100) of the reduced amplitude per direction: (d,) or (len(p), d)."""
+        return np.percentile(self._real(), p, axis=0)
+
+    def exceed_probability(self, limit_m) -> np.ndarray:
+        """Fraction of samples whose reduced amplitude exceeds ``limit_m`` (m), per direction (d,)."""
+        lim = float(limit_m)
+        if not math.isfinite(lim):
+            raise ArgumentError(f"limit_m: must be a finite number, got {limit_m!r}")
+        return np.mean(self._real() > lim, axis=0)
+
+    def _real(self):
+        if self.at_speed is None:
+            raise ArgumentError("reduce=None keeps complex amplitudes; percentiles need a reduction")
+        return self.values
+
+
+# ----------------------------------------------------------------------------- sweep
+def sweep(machine, changes, speeds, output="front edge top", reduce="max", client=None, *,
+          chunk: int = 0, threads: int | None = None, max_bytes: float = 1e9) -> SweepResult:
+    """Evaluates variants of ``machine`` at ``speeds`` (rad/s), reduced on the fly.
+
+    Parameters
+    ----------
+    changes : dict path -> list of values (grid of all combinations, first path slowest), or a list
+        of dicts path -> value (explicit variants). ``[*]`` changes every entry alike.
+    speeds : array of rad/s (not used when ``reduce`` is a speed).
+    output : probe name, ``"q"`` (six coordinates) or [x, y, z] (m).
+    reduce : ``"max"`` (maximum over speeds, with ``.at_speed``), a speed in rad/s (or
+        ``("at", speed)``: the amplitude there), or ``None`` (every complex amplitude, (n, k, d);
+        refused with :class:`ResourceError` when above ``max_bytes``).
+    client : None (in-process); a Dask client comes with issue 10.
+    chunk : variants per parallel task (0: default); threads : private pool size (None: all cores,
+        or ``RAYON_NUM_THREADS``). Neither changes the results.
+    """
+    _check_engine(client, chunk, threads)
+    out, point, directions, label = _output_args(machine, output)
+    mode, at = _reduce_args(reduce)
+    w = as_speeds([at] if mode == "at" and speeds is None else speeds)
+    if isinstance(changes, Mapping):
+        paths = list(changes)
+        if not paths:
+            raise ArgumentError("changes: give at least one path -> list of values")
+        grid = []
+        for p in paths:
+            if not isinstance(p, str):
+                raise ArgumentError(f"changes: paths must be strings, got {p!r}")
+            v = changes[p]
+            vals = [_plain(x) for x in (v.tolist() if isinstance(v, np.ndarray) else v)] \
+                if isinstance(v, (list, tuple, np.ndarray, range)) else None
+            if vals is None:
+                raise ArgumentError(f"changes[{p!r}]: expected a list of values, got {v!r}")
+            if not vals:
+                raise ArgumentError(f"changes[{p!r}]: the list of values is empty")
+            grid.append(vals)
+        variants = [dict(zip(paths, combo)) for combo in itertools.product(*grid)]
+        d = _evaluate(machine, paths, w, out, point, mode, at, grid=grid, chunk=chunk, threads=threads,
+                      max_bytes=max_bytes)
+    elif isinstance(changes, Sequence) and not isinstance(changes, str):
+        variants = [dict(v) for v in changes]
+        if not variants:
+            raise ArgumentError("changes: the list of variants is empty")
+        paths = list(dict.fromkeys(p for v in variants for p in v))
+        for i, v in enumerate(variants):
+            if set(v) != set(paths):
+                raise ArgumentError(f"changes[{i}]: every variant must set the same paths {paths}")
+        rows = [[_plain(v[p]) for p in paths] for v in variants]
+        d = _evaluate(machine, paths, w, out, point, mode, at, rows=rows, chunk=chunk, threads=threads,
+                      max_bytes=max_bytes)
+    else:
+        raise ArgumentError(f"changes: expected a dict path -> values or a list of dicts, got {type(changes).__name__}")
+    red = "max" if mode == "max" else (None if mode == "full" else at)
+    return SweepResult(machine, variants, w, label, directions, red, d, paths)
+
+
+# ----------------------------------------------------------------------------- Monte Carlo
+_PATH_ALL = re.compile(r"^(\w+)\[\*\]\.(.+)$")
+
+
+def _base_value(tree, path: str):
+    """The value at a concrete path in the scenario dict, or raise KeyError."""
+    cur = tree
+    for part in path.split("."):
+        m = re.match(r"^(\w+)((?:\[\d+\])*)$", part)
+        if not m:
+            raise KeyError(path)
+        cur = cur[m.group(1)]
+        for idx in re.findall(r"\[(\d+)\]", m.group(2)):
+            cur = cur[int(idx)]
+    return cur
+
+
+def _expand(tree, path: str) -> list[str]:
+    m = _PATH_ALL.match(path)
+    if not m:
+        if "[*]" in path:
+            raise ArgumentError(f"distributions[{path!r}]: [*] is supported on a top-level list, e.g. \"spring[*].stiffness\"")
+        return [path]
+    lst, rest = m.group(1), m.group(2)
+    entries = tree.get(lst, [])
+    out = []
+    for i, _ in enumerate(entries):
+        p = f"{lst}[{i}].{rest}"
+        try:
+            _base_value(tree, p)
+            out.append(p)
+        except (KeyError, IndexError, TypeError):
+            pass
+    if not out:
+        raise ArgumentError(f"distributions[{path!r}]: no {lst} entry sets {rest!r}; name entries explicitly")
+    return out
+
+
+def _draw(rng, dist, n, path, base):
+    name = dist[0] if isinstance(dist, (tuple, list)) and dist else None
+    args = list(dist[1:]) if name else []
+
+    def nums(k):
+        try:
+            v = [float(a) for a in args]
+        except (TypeError, ValueError):
+            v = []
+        if len(v) != k or not all(math.isfinite(x) for x in v):
+            raise ArgumentError(f"distributions[{path!r}]: ({name!r}, ...) needs {k} finite number(s), got {args!r}")
+        return v
+
+    if name == "uniform":
+        lo, hi = nums(2)
+        if hi < lo:
+            raise ArgumentError(f"distributions[{path!r}]: uniform needs lo <= hi, got ({lo}, {hi})")
+        return rng.uniform(lo, hi, n)
+    if name == "normal":
+        mu, sd = nums(2)
+        if sd < 0:
+            raise ArgumentError(f"distributions[{path!r}]: normal needs sd >= 0, got {sd}")
+        return rng.normal(mu, sd, n)
+    if name == "normal_relative":
+        (rel,) = nums(1)
+        if rel < 0:
+            raise ArgumentError(f"distributions[{path!r}]: normal_relative needs rel_sd >= 0, got {rel}")
+        if not isinstance(base, (int, float)) or isinstance(base, bool):
+            raise ArgumentError(f"distributions[{path!r}]: normal_relative needs a numeric value in the scenario, got {base!r}")
+        return base * (1.0 + rel * rng.standard_normal(n))
+    if name == "choice":
+        if len(args) != 1 or not isinstance(args[0], (list, tuple, np.ndarray)) or len(args[0]) == 0:
+            raise ArgumentError(f"distributions[{path!r}]: (\"choice\", [values...]) needs a non-empty list")
+        return rng.integers(0, len(args[0]), n)
+    raise ArgumentError(f"distributions[{path!r}]: expected (\"uniform\", lo, hi), (\"normal\", mu, sd), "
+                        f"(\"normal_relative\", rel_sd) or (\"choice\", [values]), got {dist!r}")
+
+
+def monte_carlo(machine, samples, distributions, speeds, output="front edge top", reduce="max", seed=0,
+                client=None, *, chunk: int = 0, threads: int | None = None,
+                max_bytes: float = 1e9) -> MonteCarloResult:
+    """Random variants of ``machine``: each path drawn from its distribution, evaluated at
+    ``speeds`` (rad/s) and reduced as in :func:`sweep`.
+
+    ``distributions`` maps a path to ``("uniform", lo, hi)``, ``("normal", mu, sd)``,
+    ``("normal_relative", rel_sd)`` (the scenario's value × (1 + rel_sd·N(0, 1))) or
+    ``("choice", [v1, v2, ...])``. ``[*]`` draws every entry that sets the field independently.
+    The same ``seed`` gives the same samples and values, bit for bit, whatever ``chunk``,
+    ``threads`` or (issue 10) the client: block b of :data:`MC_BLOCK` samples draws from
+    ``numpy.random.SeedSequence(seed).spawn(n_blocks)[b]``, columns in the order given.
+    """
+    _check_engine(client, chunk, threads)
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise ArgumentError(f"samples: expected an integer >= 1, got {samples!r}")
+    if not isinstance(distributions, Mapping) or not distributions:
+        raise ArgumentError("distributions: expected a non-empty dict path -> distribution tuple")
+    try:
+        seq = np.random.SeedSequence(seed)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"seed: expected a non-negative integer, got {seed!r}") from None
+    out, point, directions, label = _output_args(machine, output)
+    mode, at = _reduce_args(reduce)
+    w = as_speeds([at] if mode == "at" and speeds is None else speeds)
+    tree = machine.to_dict()
+    cols: list[tuple[str, Any]] = []
+    for p, dist in distributions.items():
+        if not isinstance(p, str):
+            raise ArgumentError(f"distributions: paths must be strings, got {p!r}")
+        for q in _expand(tree, p):
+            try:
+                base = _base_value(tree, q)
+            except (KeyError, IndexError, TypeError):
+                base = None
+            cols.append((q, dist, base))
+    n = int(samples)
+    n_blocks = -(-n // MC_BLOCK)
+    children = seq.spawn(n_blocks)
+    columns = {q: [] for q, _, _ in cols}
+    for b, child in enumerate(children):
+        rng = np.random.Generator(np.random.PCG64(child))
+        size = min(MC_BLOCK, n - b * MC_BLOCK)
+        for q, dist, base in cols:
+            columns[q].append(_draw(rng, dist, size, q, base))
+    drawn = {q: np.concatenate(v) for q, v in columns.items()}
+    paths = [q for q, _, _ in cols]
+    numeric = True
+    values_by_path = {}
+    for q, dist, _ in cols:
+        if dist[0] == "choice":
+            opts = list(dist[1])
+            if all(isinstance(o, (int, float, np.integer, np.floating)) and not isinstance(o, bool) for o in opts):
+                values_by_path[q] = np.asarray(opts, dtype=float)[drawn[q]]
+            else:
+                numeric = False
+                values_by_path[q] = np.array([_plain(o) for o in opts], dtype=object)[drawn[q]]
+        else:
+            values_by_path[q] = drawn[q].astype(float)
+    if numeric:
+        mat = np.ascontiguousarray(np.column_stack([values_by_path[q] for q in paths]), dtype=float)
+        d = _evaluate(machine, paths, w, out, point, mode, at, samples=mat, chunk=chunk, threads=threads,
+                      max_bytes=max_bytes)
+    else:
+        rows = [[_plain(values_by_path[q][i]) for q in paths] for i in range(n)]
+        d = _evaluate(machine, paths, w, out, point, mode, at, rows=rows, chunk=chunk, threads=threads,
+                      max_bytes=max_bytes)
+    variants = _LazyVariants(paths, values_by_path, n)
+    red = "max" if mode == "max" else (None if mode == "full" else at)
+    return MonteCarloResult(machine, variants, w, label, directions, red, d, paths,
+                            samples=values_by_path, seed=seed)
+
+
+class _LazyVariants(Sequence):
+    """The drawn variants as dicts, built on access (10⁵ dicts are not built unless asked)."""
+
+    def __init__(self, paths, values, n):
+        self._paths, self._values, self._n = paths, values, n
+
+    def __len__(self):
+        return self._n
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self._n))]
+        if i < 0:
+            i += self._n
+        if not 0 <= i < self._n:
+            raise IndexError(i)
+        return {p: _plain(self._values[p][i]) for p in self._paths}
+
+
+__all__ = ["sweep", "monte_carlo", "SweepResult", "MonteCarloResult", "MC_BLOCK"]
