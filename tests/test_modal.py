@@ -285,6 +285,14 @@ def test_connectivity_against_numpy_and_terms(ref, ref_dict):
     assert "spread" in c2.table()
 
 
+def test_undamped_gyroscopic_machine_is_not_flagged_unstable():
+    # Re λ = 0 exactly for D = 0; the computed ±1e-16·|λ| must not read as an instability.
+    m = tubdrum.Machine.from_dict(rotor_dict())
+    cb = m.campbell(np.linspace(0.0, 500.0, 51))
+    assert not cb.unstable.any()
+    assert not m.modes(300.0).any_unstable and "UNSTABLE" not in m.modes(300.0).table()
+
+
 # ----------------------------------------------------------------------------- rigid bodies
 def test_rigid_body_modes_flagged():
     d = {

@@ -31,6 +31,9 @@ TWO_PI = 2.0 * np.pi
 #: |whirl index| below which an orbit is a straight line ("none"); the same value as the Rust
 #: ``tubdrum::modal::WHIRL_TOLERANCE``.
 WHIRL_TOLERANCE = 1e-2
+#: Re λ > STABILITY_TOLERANCE·|λ| is unstable; below it Re λ is rounding noise (an undamped
+#: gyroscopic system has Re λ = 0 exactly). The same value as the Rust constant.
+STABILITY_TOLERANCE = 1e-10
 _SOLVERS = ("schur", "faer")
 
 
@@ -242,7 +245,7 @@ class GyroscopicModes:
     whirl_index : (n,) signed share of kinetic energy in circular whirl about Y, in [−1, 1]
     energy : (6, n) kinetic-energy share per coordinate, M_jj |φ_j|² / Σ M_kk |φ_k|²
     dominant : list of the coordinate names with the largest share
-    unstable : (n,) bool, Re λ > 0 (reported, never hidden)
+    unstable : (n,) bool, Re λ > 1e-10·|λ| (reported, never hidden; below that Re λ is rounding)
     overdamped : (r,) real eigenvalues (1/s): overdamped pairs (< 0), divergence (> 0)
     zero_eigenvalues : int, rigid-body eigenvalues λ ≈ 0 (two per free coordinate)
     """
@@ -279,12 +282,13 @@ class GyroscopicModes:
 
     @property
     def unstable(self) -> np.ndarray:
-        return self.eigenvalues.real > 0
+        return self.eigenvalues.real > STABILITY_TOLERANCE * np.abs(self.eigenvalues)
 
     @property
     def any_unstable(self) -> bool:
-        """True when any eigenvalue, oscillatory or real, has Re λ > 0."""
-        return bool(self.unstable.any() or (self.overdamped > 0).any())
+        """True when any eigenvalue, oscillatory or real, has Re λ > 0 (beyond rounding)."""
+        scale = max(np.abs(self.eigenvalues).max(initial=0.0), np.abs(self.overdamped).max(initial=0.0))
+        return bool(self.unstable.any() or (self.overdamped > STABILITY_TOLERANCE * scale).any())
 
     @property
     def speed_rpm(self) -> float:
@@ -300,7 +304,7 @@ class GyroscopicModes:
                          f"  {self.whirl[k]:<9} {self.dominant[k]:<8}  {_energy_text(self.energy[:, k], 3)}{flag}")
         if self.overdamped.size:
             lines.append("overdamped / real eigenvalues [1/s]: " + ", ".join(f"{v:.4g}" for v in self.overdamped)
-                         + ("  (a positive one diverges: UNSTABLE)" if (self.overdamped > 0).any() else ""))
+                         + ("  (a positive one diverges: UNSTABLE)" if self.any_unstable and not self.unstable.any() else ""))
         if self.zero_eigenvalues:
             lines.append(f"rigid-body (zero) eigenvalues: {self.zero_eigenvalues}")
         return "\n".join(lines)
@@ -434,8 +438,9 @@ class Campbell:
 
     @property
     def unstable(self) -> np.ndarray:
-        """(k, n) Re λ > 0."""
-        return self.eigenvalues.real > 0
+        """(k, n) Re λ > 0 beyond rounding (STABILITY_TOLERANCE·|λ|)."""
+        with np.errstate(invalid="ignore"):
+            return self.eigenvalues.real > STABILITY_TOLERANCE * np.abs(self.eigenvalues)
 
     def table(self) -> str:
         """The critical speeds as a readable table."""

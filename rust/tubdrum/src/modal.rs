@@ -32,6 +32,9 @@ pub const ZERO_TOLERANCE: f64 = 1e-6;
 pub const REAL_TOLERANCE: f64 = 1e-12;
 /// Eigenvalues closer than tolerance·|λ| share one null space (a cluster gets distinct shapes).
 pub const CLUSTER_TOLERANCE: f64 = 1e-8;
+/// Re λ > tolerance·|λ| counts as unstable. Below it Re λ is rounding noise (an undamped
+/// gyroscopic system has Re λ = 0 exactly but computes to ±1e-16·|λ|); ζ is still reported.
+pub const STABILITY_TOLERANCE: f64 = 1e-10;
 /// Relative tolerance of the critical-speed refinement (bracket width / ω).
 pub const CRITICAL_SPEED_RTOL: f64 = 1e-12;
 
@@ -117,9 +120,9 @@ impl Mode {
     pub fn damping_ratio(&self) -> f64 {
         -self.eigenvalue.re / self.eigenvalue.norm()
     }
-    /// Re λ > 0: the mode grows.
+    /// Re λ > 0 (beyond rounding, [`STABILITY_TOLERANCE`]·|λ|): the mode grows.
     pub fn unstable(&self) -> bool {
-        self.eigenvalue.re > 0.0
+        self.eigenvalue.re > STABILITY_TOLERANCE * self.eigenvalue.norm()
     }
     /// Whirl sense.
     pub fn whirl(&self) -> Whirl {
@@ -156,9 +159,10 @@ pub struct GyroscopicModes {
 }
 
 impl GyroscopicModes {
-    /// True when any eigenvalue has Re λ > 0 (an oscillatory mode or a real divergence).
+    /// True when any eigenvalue has Re λ > 0 beyond rounding (an oscillatory mode or a real divergence).
     pub fn unstable(&self) -> bool {
-        self.modes.iter().any(Mode::unstable) || self.real_eigenvalues.iter().any(|r| *r > 0.0)
+        let scale = self.modes.iter().map(|m| m.eigenvalue.norm()).chain(self.real_eigenvalues.iter().map(|r| r.abs())).fold(0.0, f64::max);
+        self.modes.iter().any(Mode::unstable) || self.real_eigenvalues.iter().any(|r| *r > STABILITY_TOLERANCE * scale)
     }
 }
 

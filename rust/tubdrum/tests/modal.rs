@@ -258,3 +258,27 @@ components = [0.0, 0.0, 8000.0]
     assert_eq!(gm.zero_eigenvalues, 6);
     assert_eq!(gm.modes.len(), 3);
 }
+
+#[test]
+fn unstable_modes_are_reported_not_hidden() {
+    // Negative damping D = −0.2·M (no scenario can give it: a direct matrix test) makes every mode
+    // grow: at rest λ = 0.1 ± i·√(ω_n² − 0.01); at speed the skew G leaves the trace alone, so
+    // Σ Re λ over the six = −½·tr(M⁻¹·D) = 0.6. All six must come out flagged, none dropped. The
+    // undamped rotor, whose Re λ is pure rounding, must not be flagged.
+    let m = Machine::reference().unwrap();
+    let mass = m.model.mass_matrix();
+    let sys = ModalSystem::from_matrices(&mass, &(mass * -0.2), &m.model.gyroscopic(1.0), &m.model.stiffness_matrix()).unwrap();
+    let gm = sys.modes(30.0, Solver::Schur).unwrap();
+    assert_eq!(gm.modes.len(), 6);
+    assert!(gm.modes.iter().all(|md| md.unstable() && md.damping_ratio() < 0.0));
+    assert!(gm.unstable());
+    let sum: f64 = gm.modes.iter().map(|md| md.eigenvalue.re).sum();
+    assert!((sum - 0.6).abs() < 1e-9, "{sum}");
+    for md in &sys.modes(0.0, Solver::Schur).unwrap().modes {
+        assert!((md.eigenvalue.re - 0.1).abs() < 1e-9, "{}", md.eigenvalue);
+    }
+    let rotor = ModalSystem::new(&Machine::from_toml_str(ROTOR).unwrap()).unwrap();
+    for omega in [0.0, 100.0, 1000.0] {
+        assert!(!rotor.modes(omega, Solver::Schur).unwrap().unstable());
+    }
+}
