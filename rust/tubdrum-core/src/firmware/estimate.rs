@@ -26,16 +26,23 @@
 //! - `ill_conditioned`: cond(R) > `max_condition` — the data cannot separate the two planes
 //!   (one sensor position, one direction, one speed, planes too close). The returned estimate is
 //!   then the static-only fit at the mid-plane (U_a = U_b = S/2), which is what the data can tell.
-//! - `near_resonance`: some measurement's sensitivity |d ln(Hⱼₚ/ω^{2+k})/d ln ω| exceeds
-//!   `max_sensitivity`. For one degree of freedom this is 0 well below, 2 well above and 1/ζ at
-//!   resonance; since a relative stiffness error ε moves the natural frequencies by ε/2, the
-//!   influence coefficients then move by sensitivity·ε/2 (default 4: 5 % stiffness error → 10 %).
+//! - `near_resonance`: some measurement's stiffness sensitivity |d ln Hⱼₚ / d ln κ| (all support
+//!   stiffnesses scaled by κ) exceeds `max_sensitivity`: a relative stiffness error ε of the model
+//!   moves the influence coefficients by about sensitivity·ε. For one degree of freedom it is
+//!   1/|1 − r² + 2iζr| (r = ω/ω_n): 1 well below resonance, → 0 well above, 1/(2ζ) at resonance.
+//!   Default 2 (a 5 % stiffness error moves the influence coefficients by at most 10 %), which for
+//!   light damping flags 0.71 < r < 1.22.
 //! - `low_signal`: the 1σ error of S exceeds |S|/`min_snr` (default 10: amount known to 10 %).
+//! - `poor_fit`: the residual is large (relative residual > `max_residual`) and not explained by
+//!   the measurement noise (fit ratio > [`MAX_FIT_RATIO`]).
 
 use super::{arg, finite_arg, non_negative_arg, positive_arg, cabs, carg, plane_forcing_shape, to_f64, Sensor};
 use crate::error::{ErrorKind, Result};
 use crate::harmonic::HarmonicSystem;
 use crate::{c, Complex, CVec6, Machine, Real};
+
+/// Fit ratio above which a residual is more than noise (3: a 3σ excess).
+pub const MAX_FIT_RATIO: f64 = 3.0;
 
 /// One measured 1× amplitude: which sensor, at what speed, what it read.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,16 +65,19 @@ pub struct EstimateConfig<T> {
     pub planes: [T; 2],
     /// Largest acceptable cond(R) (default 20: a 0.5 % measurement error stays below 10 % in U_p).
     pub max_condition: T,
-    /// Largest acceptable resonance sensitivity (default 4, see the module docs).
+    /// Largest acceptable stiffness sensitivity (default 2, see the module docs).
     pub max_sensitivity: T,
     /// Smallest acceptable |S|/σ_S (default 10).
     pub min_snr: T,
+    /// Largest acceptable relative residual when it is also statistically significant
+    /// (default 0.25, see [`Flags::poor_fit`]).
+    pub max_residual: T,
 }
 
 impl<T: Real> EstimateConfig<T> {
     /// Defaults for planes `planes` (m).
     pub fn new(planes: [T; 2]) -> Self {
-        EstimateConfig { planes, max_condition: c(20.0), max_sensitivity: c(4.0), min_snr: c(10.0) }
+        EstimateConfig { planes, max_condition: c(20.0), max_sensitivity: c(2.0), min_snr: c(10.0), max_residual: c(0.25) }
     }
 
     /// Defaults with the planes at the drum's ends, y_D ± L/2 (L: drum length, m).
@@ -86,6 +96,11 @@ pub struct Flags {
     pub near_resonance: bool,
     /// The unbalance is not clearly above the noise.
     pub low_signal: bool,
+    /// The model does not explain the data: relative residual > `max_residual` and, when the σⱼ
+    /// are given, a fit ratio > [`MAX_FIT_RATIO`] (the residual is not just noise). Typical causes:
+    /// a sensor that barely sees the unbalance, a wrong sensor direction or sign, a speed that was
+    /// not steady, or a model that is not this machine.
+    pub poor_fit: bool,
     /// The uncertainty could not be estimated (exactly two unweighted measurements).
     pub uncertainty_unknown: bool,
 }
@@ -93,7 +108,7 @@ pub struct Flags {
 impl Flags {
     /// No flag set.
     pub fn is_valid(&self) -> bool {
-        !(self.ill_conditioned || self.near_resonance || self.low_signal)
+        !(self.ill_conditioned || self.near_resonance || self.low_signal || self.poor_fit)
     }
 }
 
@@ -125,7 +140,7 @@ pub struct UnbalanceEstimate<T: Real> {
     pub fit_ratio: T,
     /// cond(R) of the weighted influence matrix.
     pub condition: T,
-    /// Largest resonance sensitivity over the measurements.
+    /// Largest stiffness sensitivity |d ln H/d ln κ| over the measurements.
     pub sensitivity: T,
     /// Number of measurements used.
     pub measurements: usize,
@@ -159,26 +174,23 @@ pub fn influence<T: Real>(
     Ok(h)
 }
 
-/// |d ln(H_p/ω^{2+k})/d ln ω| by central differences with step δ = ε^{1/3} (max over p).
-fn sensitivity<T: Real>(sys: &HarmonicSystem<T>, shapes: &[CVec6<T>; 2], sensor: &Sensor<T>, omega: T) -> Result<T> {
+/// Stiffness sensitivity max_p |d ln H_p / d ln κ| with A → κ·A, by central differences with
+/// relative step δ = 4·ε^{1/3} (ε of `T`).
+fn sensitivity<T: Real>(sys: &HarmonicSystem<T>, shapes: &[CVec6<T>; 2], sensor: &Sensor<T>, omega: T, h: &[Complex<T>; 2]) -> Result<T> {
     let delta = T::default_epsilon().powf(c(1.0 / 3.0)) * c::<T>(4.0);
-    let (wl, wh) = (omega * (T::one() - delta), omega * (T::one() + delta));
-    let lo = influence(sys, shapes, sensor, wl)?;
-    let hi = influence(sys, shapes, sensor, wh)?;
-    let k = c::<T>(2.0 + sensor.quantity.order() as f64);
+    let mut lo_sys = *sys;
+    lo_sys.stiffness *= T::one() - delta;
+    let mut hi_sys = *sys;
+    hi_sys.stiffness *= T::one() + delta;
+    let lo = influence(&lo_sys, shapes, sensor, omega)?;
+    let hi = influence(&hi_sys, shapes, sensor, omega)?;
     let mut worst = T::zero();
     for p in 0..2 {
-        let (al, ah) = (cabs(lo[p]), cabs(hi[p]));
-        if !(al > T::zero() && ah > T::zero()) {
+        let a = cabs(h[p]);
+        if !(a > T::zero()) {
             continue;
         }
-        // ln H = ln|H| + i·arg H; the phase difference wrapped to (−π, π]
-        let mut dphi = carg(hi[p]) - carg(lo[p]);
-        dphi -= T::two_pi() * ((dphi + T::pi()) / T::two_pi()).floor();
-        let dlnw = (wh / wl).ln();
-        let re = (ah / al).ln() / dlnw - k;
-        let im = dphi / dlnw;
-        let s = re.hypot(im);
+        let s = cabs(hi[p] - lo[p]) / (a * delta * c::<T>(2.0));
         if s > worst {
             worst = s;
         }
@@ -254,7 +266,7 @@ impl<T: Real> Qr2<T> {
 /// Errors: `measurements` Missing (empty); `measurements.speed` NonFinite/NonPositive;
 /// `measurements.amplitude` NonFinite; `measurements.sigma` NonFinite/Negative, or OutOfRange
 /// when some but not all σⱼ are 0; `planes` NonFinite, or OutOfRange when y_a = y_b;
-/// `max_condition`, `max_sensitivity`, `min_snr` NonFinite/NonPositive; and the steady-state
+/// `max_condition`, `max_sensitivity`, `min_snr`, `max_residual` NonFinite/NonPositive; and the steady-state
 /// solver's `Singular` at a measurement speed that hits an undamped resonance exactly.
 pub fn estimate_unbalance<T: Real>(
     machine: &Machine<T>,
@@ -274,6 +286,7 @@ pub fn estimate_unbalance<T: Real>(
     positive_arg("max_condition", cfg.max_condition)?;
     positive_arg("max_sensitivity", cfg.max_sensitivity)?;
     positive_arg("min_snr", cfg.min_snr)?;
+    positive_arg("max_residual", cfg.max_residual)?;
     let mut n_zero = 0usize;
     for m in measurements {
         positive_arg("measurements.speed", m.speed)?;
@@ -300,7 +313,7 @@ pub fn estimate_unbalance<T: Real>(
         let h = influence(&sys, &shapes, &m.sensor, m.speed)?;
         let w = if weighted { T::one() / m.sigma } else { T::one() };
         qr.add(h[0] * w, h[1] * w, m.amplitude * w);
-        let s = sensitivity(&sys, &shapes, &m.sensor, m.speed)?;
+        let s = sensitivity(&sys, &shapes, &m.sensor, m.speed, &h)?;
         if s > worst_sens {
             worst_sens = s;
         }
@@ -393,6 +406,7 @@ pub fn estimate_unbalance<T: Real>(
     }
     let relative_residual = if qr.yy > T::zero() { (ss / qr.yy).sqrt() } else { T::zero() };
     let fit_ratio = if weighted && dof > 0 { (ss / c::<T>(dof as f64)).sqrt() } else { T::zero() };
+    flags.poor_fit = relative_residual > cfg.max_residual && (!weighted || fit_ratio > c::<T>(MAX_FIT_RATIO));
     Ok(UnbalanceEstimate {
         planes: cfg.planes,
         plane_amounts: [ua, ub],

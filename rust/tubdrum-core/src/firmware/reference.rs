@@ -37,10 +37,9 @@ fn components(attach: [f64; 3], c: [f64; 3]) -> ElementSpec {
     ElementSpec { attach, components: Some(c), ..ElementSpec::default() }
 }
 
-/// The reference machine with the file's unbalance replaced by one unbalance of `amount` kg·m in
-/// plane `axial` (m) at phase `phase_deg` (degrees); the file's is (0.185, 0.0, 0.0). Probe 0 is
-/// the front edge top.
-pub fn reference_machine<T: Real>(amount: f64, axial: f64, phase_deg: f64) -> Result<Machine<T>> {
+/// The reference machine's builder with its springs, dampers and probe (front edge top) but no
+/// unbalance yet: add any set of unbalances, then `build()`.
+pub fn reference_builder<T: Real>() -> Result<MachineBuilder<T>> {
     let tub = TubSpec { mass: 48.2, inertia: [[1.58, 0.0, 0.0], [0.0, 2.17, 0.0], [0.0, 0.0, 1.58]] };
     let drum = DrumSpec {
         mass: 12.5,
@@ -51,7 +50,6 @@ pub fn reference_machine<T: Real>(amount: f64, axial: f64, phase_deg: f64) -> Re
         radius: Some(DRUM_RADIUS),
     };
     let mut b = MachineBuilder::<T>::new(&tub, &drum)?;
-    b.add_unbalance(&UnbalanceSpec { amount: Some(amount), axial: Some(axial), phase_deg, ..UnbalanceSpec::default() })?;
     b.add_spring(&inclined([-0.20, -0.025882, 0.22], 6000.0, 1200.0, 75.0, -1.0))?;
     b.add_spring(&inclined([0.20, -0.025882, 0.22], 6000.0, 1200.0, 75.0, 1.0))?;
     b.add_spring(&components([0.0, 0.20, 0.05], [401.924, 3000.0, 1500.0]))?;
@@ -59,5 +57,14 @@ pub fn reference_machine<T: Real>(amount: f64, axial: f64, phase_deg: f64) -> Re
     b.add_damper(&inclined([0.15, -0.060810, -0.25], 175.0, 0.0, 70.0, -1.0))?;
     b.add_damper(&components([0.0, 0.20, 0.05], [36.397, 150.0, 100.0]))?;
     b.add_probe(FRONT_EDGE_TOP)?;
+    Ok(b)
+}
+
+/// The reference machine with the file's unbalance replaced by one unbalance of `amount` kg·m in
+/// plane `axial` (m) at phase `phase_deg` (degrees); the file's is (0.185, 0.0, 0.0). Probe 0 is
+/// the front edge top.
+pub fn reference_machine<T: Real>(amount: f64, axial: f64, phase_deg: f64) -> Result<Machine<T>> {
+    let mut b = reference_builder::<T>()?;
+    b.add_unbalance(&UnbalanceSpec { amount: Some(amount), axial: Some(axial), phase_deg, ..UnbalanceSpec::default() })?;
     Ok(b.build())
 }
