@@ -223,7 +223,7 @@ def _critical_rows(cb, units):
     if details is not None:
         for c in details:
             rows.append({units.key("speed"): float(units.from_rad_s(c.speed)), "speed_rad_s": float(c.speed),
-                         "mode": int(c.mode), "whirl": str(c.whirl), "damping_ratio": float(c.damping_ratio),
+                         "mode": int(c.mode) + 1, "branch_index": int(c.mode), "whirl": str(c.whirl), "damping_ratio": float(c.damping_ratio),
                          "harmonic": int(getattr(c, "harmonic", 1))})
     else:
         for w in np.asarray(cb.critical_speeds):

@@ -204,7 +204,7 @@ def _campbell_section(m) -> str:
     out = _img(cb.plot(), "Campbell diagram")
     rows = []
     for c in getattr(cb, "critical", []) or []:
-        rows.append([f"{c.speed * 30 / np.pi:.1f}", f"{c.speed / (2 * np.pi):.3f}", c.mode, c.whirl, f"{c.damping_ratio:.3f}"])
+        rows.append([f"{c.speed * 30 / np.pi:.1f}", f"{c.speed / (2 * np.pi):.3f}", c.mode + 1, c.whirl, f"{c.damping_ratio:.3f}"])
     if rows:
         out += _table(["critical speed [rpm]", "[Hz]", "mode", "whirl", "ζ"], rows, 0)
     else:
