@@ -181,17 +181,25 @@ class Profile:
 
 @dataclass(frozen=True)
 class Envelope:
-    """Maximum 0-peak amplitude per drum revolution at a point, against the instantaneous speed.
+    """Vibration amplitude per drum revolution at a tub point, against the instantaneous speed.
+
+    Revolution j holds the output samples with 2πj ≤ θ < 2π(j+1); the last, incomplete revolution
+    is left out. Per revolution and direction:
+
+    - ``amplitude`` = (max u − min u)/2, the 0-peak amplitude of the oscillation (directly
+      comparable with the steady-state 0-peak amplitude |T(r)·X(ω)|; a quasi-static offset such as
+      the tilt from the drive reaction −J_p·ω̇ does not count);
+    - ``excursion`` = max |u|, the largest distance from the rest position (for clearances).
 
     Attributes
     ----------
-    point : (3,) float, m — the tub point
+    point : (3,) float, m
     t : (n,) float, s — mid-time of each revolution
     speed : (n,) float, rad/s — mean drum speed during the revolution
-    amplitude : (n, 3) float, m — max |u_x|, |u_y|, |u_z| within the revolution
-    magnitude : (n,) float, m — max |u| within the revolution
-    peak, peak_speed, peak_time : the largest ``magnitude``, and the speed (rad/s) and time (s) where it occurs
-    samples_per_revolution : float — the fewest output samples in a revolution (the sampled maximum
+    amplitude, excursion : (n, 3) float, m — per direction x, y, z
+    peak, peak_speed, peak_time, peak_direction : the largest ``amplitude`` (m) over revolutions and
+        directions, the speed (rad/s) and time (s) of its revolution, and its direction ("x", "y", "z")
+    samples_per_revolution : float — the fewest output samples in a revolution (a sampled maximum
         can miss the true one by up to 1 − cos(π/N) relative)
     """
 
@@ -201,10 +209,11 @@ class Envelope:
     t: np.ndarray
     speed: np.ndarray
     amplitude: np.ndarray
-    magnitude: np.ndarray
+    excursion: np.ndarray
     peak: float
     peak_speed: float
     peak_time: float
+    peak_direction: str
     samples_per_revolution: float
     _machine: object = field(repr=False, default=None)
 
@@ -227,8 +236,14 @@ class Envelope:
         else:
             fig = ax.figure
         rpm = self.speed_rpm
+        # run-up (speed rising or held) solid, coast-down (falling) dash-dotted; NaN breaks the lines
+        falling = np.r_[False, np.diff(self.speed) < 0]
         for j, lab in enumerate("xyz"):
-            ax.plot(rpm, 1e3 * self.amplitude[:, j], color=COLORS[j], lw=1.3, label=f"run-up, {lab}")
+            a = 1e3 * self.amplitude[:, j]
+            ax.plot(rpm, np.where(falling, np.nan, a), color=COLORS[j], lw=1.3, label=f"run-up, {lab}")
+            if falling.any():
+                ax.plot(rpm, np.where(falling, a, np.nan), color=COLORS[j], lw=1.0, ls="-.", alpha=0.7,
+                        label=f"coast-down, {lab}")
         if steady_state and self._machine is not None and len(rpm):
             lo, hi = float(np.min(self.speed)), float(np.max(self.speed))
             w = np.linspace(max(lo, 1e-3), max(hi, 1e-2), 600)
@@ -237,7 +252,11 @@ class Envelope:
                 ax.plot(w * RPM_PER_RAD_S, 1e3 * np.abs(u[:, j]), color=COLORS[j], ls="--", lw=1.0,
                         alpha=0.8, label=f"steady state, {lab}")
         ax.plot([self.peak_speed_rpm], [1e3 * self.peak], "v", color="k", ms=6,
-                label=f"peak |u| {1e3 * self.peak:.2f} mm at {self.peak_speed_rpm:.0f} rpm")
+                label=f"run-up peak {1e3 * self.peak:.2f} mm ({self.peak_direction}) at {self.peak_speed_rpm:.0f} rpm")
+        if steady_state and self._machine is not None and len(rpm):
+            i, j = np.unravel_index(int(np.argmax(np.abs(u))), u.shape)
+            ax.plot([w[i] * RPM_PER_RAD_S], [1e3 * abs(u[i, j])], "^", color="0.35", ms=6,
+                    label=f"steady-state peak {1e3 * abs(u[i, j]):.2f} mm ({'xyz'[j]}) at {w[i] * RPM_PER_RAD_S:.0f} rpm")
         ax.set_xlabel("drum speed [rpm]")
         ax.set_ylabel("0-peak amplitude per revolution [mm]")
         ax.set_xlim(left=0)
@@ -325,25 +344,32 @@ class TransientResult:
         return self.qdot[:, :3] + np.cross(self.qdot[:, 3:], r)
 
     def envelope(self, point=None) -> Envelope:
-        """Maximum amplitude per drum revolution against the speed in that revolution (default point:
-        the machine's first probe). Revolution j holds the samples with 2πj ≤ θ < 2π(j+1)."""
+        """Vibration amplitude per drum revolution against the speed in that revolution (default point:
+        the machine's first probe): see :class:`Envelope`."""
         label, r = self._point(point)
         u = self.q[:, :3] + np.cross(self.q[:, 3:], r)
         rev = np.floor(self.theta / _TWO_PI).astype(np.int64)
         starts = np.flatnonzero(np.r_[True, rev[1:] != rev[:-1]])
-        counts = np.diff(np.r_[starts, len(rev)])
-        amp = np.maximum.reduceat(np.abs(u), starts, axis=0)
-        mag = np.maximum.reduceat(np.linalg.norm(u, axis=1), starts)
-        spd = np.add.reduceat(self.speed, starts) / counts
-        tm = np.add.reduceat(self.t, starts) / counts
-        norm = np.linalg.norm(u, axis=1)
-        i = int(np.argmax(norm))
-        full = counts[1:-1] if len(counts) > 2 else counts
-        return Envelope(self.machine_name, label, r, tm, spd, amp, mag, float(norm[i]), float(self.speed[i]),
-                        float(self.t[i]), float(np.min(full)), self._machine)
+        if len(starts) > 1:  # leave out the last, incomplete revolution
+            n_keep = starts[-1]
+            u, rev_t, rev_w = u[:n_keep], self.t[:n_keep], self.speed[:n_keep]
+            starts = starts[:-1]
+        else:
+            rev_t, rev_w = self.t, self.speed
+        counts = np.diff(np.r_[starts, len(rev_t)])
+        hi = np.maximum.reduceat(u, starts, axis=0)
+        lo = np.minimum.reduceat(u, starts, axis=0)
+        amp = 0.5 * (hi - lo)
+        exc = np.maximum(np.abs(hi), np.abs(lo))
+        spd = np.add.reduceat(rev_w, starts) / counts
+        tm = np.add.reduceat(rev_t, starts) / counts
+        i, j = np.unravel_index(int(np.argmax(amp)), amp.shape)
+        return Envelope(self.machine_name, label, r, tm, spd, amp, exc, float(amp[i, j]), float(spd[i]),
+                        float(tm[i]), "xyz"[j], float(np.min(counts)), self._machine)
 
     def peak(self, point=None) -> tuple[float, float]:
-        """(largest |u| at the point over the run, m; drum speed when it occurs, rad/s)."""
+        """(largest 0-peak amplitude per revolution at the point in any direction, m; the drum speed
+        of that revolution, rad/s): :attr:`Envelope.peak` and :attr:`Envelope.peak_speed`."""
         e = self.envelope(point)
         return e.peak, e.peak_speed
 
@@ -357,12 +383,24 @@ class TransientResult:
         fig, axes = new_figure(3, 1, height=7.2, sharex=True)
         for j, lab in enumerate("xyz"):
             axes[0].plot(self.t, 1e3 * u[:, j], color=COLORS[j], lw=0.7, label=f"u_{lab}")
-        axes[0].set_ylabel(f"displacement [mm]")
+        axes[0].set_ylabel("displacement [mm]")
         axes[0].legend(fontsize=8, ncol=3, loc="upper right")
         fmag = np.linalg.norm(self.support_forces, axis=2)
-        for s, name in enumerate(self.support_names):
-            axes[1].plot(self.t, fmag[:, s], color=COLORS[s % len(COLORS)], lw=0.7, label=name)
-        axes[1].set_ylabel("support force |F| [N]")
+        names = list(self.support_names)
+        ns = self._machine.n_springs
+        kinds = ["spring"] * ns + ["damper"] * (len(names) - ns)
+        # per-revolution maximum (a raw trace at 1200 rpm is a solid band)
+        rev = np.floor(self.theta / _TWO_PI).astype(np.int64)
+        starts = np.flatnonzero(np.r_[True, rev[1:] != rev[:-1]])
+        fmax = np.maximum.reduceat(fmag, starts, axis=0)
+        tmid = np.add.reduceat(self.t, starts) / np.diff(np.r_[starts, len(self.t)])
+        styles = ["-"] * ns + ["--"] * (len(names) - ns)
+        for s_, name in enumerate(names):
+            lab = name if names.count(name) == 1 else f"{name} ({kinds[s_]})"
+            axes[1].plot(tmid, fmax[:, s_], color=COLORS[s_ % ns if s_ >= ns and ns else s_ % len(COLORS)],
+                         ls=styles[s_], lw=1.1, label=lab)
+        axes[1].set_ylim(bottom=0)
+        axes[1].set_ylabel("support force |F|,\nmax per revolution [N]")
         axes[1].legend(fontsize=7, ncol=3, loc="upper right")
         axes[2].plot(self.t, self.speed_rpm, color="k", lw=1.2)
         axes[2].set_ylabel("drum speed [rpm]")
