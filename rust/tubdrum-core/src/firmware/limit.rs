@@ -13,16 +13,20 @@
 //!
 //! A top speed ω_top is allowed when
 //! - at the top (the dwell, a steady state): e(ω_top) ≤ clearance and f(ω_top) ≤ force limit;
-//! - through the resonance passage of the ramp 0 → ω_top: margin·e(ω) ≤ clearance and
-//!   margin·f(ω) ≤ force limit for every ω < ω_top, with each local maximum of e between grid
-//!   points refined by golden-section search, so a narrow resonance peak is not stepped over.
+//! - through the resonance passage of the ramp 0 → ω_top: e(ω) ≤ clearance and f(ω) ≤ force
+//!   limit for every ω < ω_top, and at each local maximum (a resonance peak, refined between grid
+//!   points by golden-section search so a narrow peak is not stepped over)
+//!   margin·e ≤ clearance and margin·f ≤ force limit.
 //!
 //! Passage margin: the response on a ramp through a resonance stays below the steady-state peak
-//! (the lag of a finite run-up lowers and delays the peak, Lewis 1932), except for the free
-//! vibration left behind by the passage and the ω̇ terms of the forcing; the default margin 1.1
-//! covers those on the reference machine's run-ups (checked on the time model in
-//! `rust/tubdrum-core/tests/firmware_limit.rs`). [`super::twin::ramp_peak`] runs the fixed-step
-//! model over a planned ramp when a tighter answer is wanted.
+//! (the lag of a finite run-up lowers and delays the peak), except for the free vibration the
+//! passage leaves behind, the ω̇ terms of the forcing and the drive reaction −J_p·ω̇ on β
+//! (MODEL.md, "Forcing"). On the reference machine the time model's peak over the steady-state
+//! peak is 0.70–1.07 for run-ups to 1200 rpm lasting 10–80 s (ω̇ ≤ 12.6 rad/s²), so the default
+//! margin 1.1 covers those (`rust/tubdrum-core/tests/firmware_limit.rs` checks it). Faster ramps
+//! are not covered: a 5 s run-up gives 1.17 and a 2 s one 2.5 (the drive reaction J_p·ω̇ rolls
+//! the tub); for those, or for a tighter answer, run [`super::twin::ramp_peak`] on the planned
+//! ramp.
 //!
 //! The allowed top speed is the highest grid speed below the first violation. Advice:
 //! [`Advice::Proceed`] when it is the requested top speed, [`Advice::ReducedSpeed`] when it is
@@ -189,42 +193,44 @@ pub fn safe_top_speed<T: Real>(machine: &Machine<T>, shape: &CVec6<T>, spec: &Li
     // the last two grid points (speed, excursion, force); ω = 0 is at rest
     let mut p2 = (z, z, z);
     let mut p1 = (z, z, z);
-    for i in 1..=n {
+    'scan: for i in 1..=n {
         let w = if i == n { spec.top_speed } else { dw * c::<T>(i as f64) };
         let (e, f) = eval(w)?;
-        // A local maximum of e at the previous grid point: refine it in [ω₂, ω].
-        let mut refined = (p1.1, p1.0);
+        // Local maxima at the previous grid point, refined in [ω₂, ω]: the resonance peaks of
+        // the passage, which get the margin. (value, speed, limit, which constraint)
+        let mut peaks = [(z, z, z, Constraint::None); 2];
         if i >= 2 && p1.1 >= p2.1 && p1.1 >= e {
-            refined = golden_max(|s| eval(s).map(|v| v.0), p2.0, w, (p1.0, p1.1))?;
+            let (v, at) = golden_max(|s| eval(s).map(|v| v.0), p2.0, w, (p1.0, p1.1))?;
+            peaks[0] = (v, at, spec.clearance, Constraint::ExcursionInPassage);
         }
-        // A refined peak below ω₁ belongs to the passage to ω₁, which is then not allowed.
-        if refined.1 < p1.0 && refined.0 * margin > spec.clearance {
-            allowed = p2.0;
-            at_top = (p2.1, p2.2);
-            limited_by = Constraint::ExcursionInPassage;
-            violation = refined.1;
+        if i >= 2 && p1.2 >= p2.2 && p1.2 >= f {
+            let (v, at) = golden_max(|s| eval(s).map(|v| v.1), p2.0, w, (p1.0, p1.2))?;
+            peaks[1] = (v, at, spec.force_limit, Constraint::ForceInPassage);
+        }
+        for &(v, at, lim, what) in peaks.iter() {
+            if what != Constraint::None && v * margin > lim {
+                limited_by = what;
+                violation = at;
+                // a peak below ω₁ is in the passage to ω₁ as well: then ω₂ is the last safe top
+                if at < p1.0 {
+                    allowed = p2.0;
+                    at_top = (p2.1, p2.2);
+                }
+                break 'scan;
+            }
+        }
+        // the dwell at ω, without margin
+        if e > spec.clearance || f > spec.force_limit {
+            limited_by = if e > spec.clearance { Constraint::ExcursionAtTop } else { Constraint::ForceAtTop };
+            violation = w;
             break;
         }
-        // Passage over [ω₁, ω) with margin, then the dwell at ω without.
-        let (seg_e, seg_at) = if refined.0 > p1.1 { refined } else { (p1.1, p1.0) };
-        let check = if seg_e * margin > spec.clearance {
-            Some((Constraint::ExcursionInPassage, seg_at))
-        } else if p1.2 * margin > spec.force_limit {
-            Some((Constraint::ForceInPassage, p1.0))
-        } else if e > spec.clearance {
-            Some((Constraint::ExcursionAtTop, w))
-        } else if f > spec.force_limit {
-            Some((Constraint::ForceAtTop, w))
-        } else {
-            None
-        };
-        if let Some((what, at)) = check {
-            limited_by = what;
-            violation = at;
-            break;
-        }
-        if seg_e > peak.0 {
-            peak = (seg_e, seg_at);
+        for &(v, at, _, what) in peaks.iter() {
+            match what {
+                Constraint::ExcursionInPassage if v > peak.0 => peak = (v, at),
+                Constraint::ForceInPassage if v > fpeak.0 => fpeak = (v, at),
+                _ => {}
+            }
         }
         if e > peak.0 {
             peak = (e, w);
