@@ -6,7 +6,9 @@ whatever the chunk size or the number of threads.
 
 Paths are those of :meth:`tubdrum.Machine.with_changes`:
 
-- in :func:`sweep`, ``[*]`` changes every entry of the list alike (exactly ``with_changes``);
+- in :func:`sweep`, ``[*]`` changes alike every entry of the list that sets the field (and every
+  entry when none does, which is ``with_changes``): so ``spring[*].rotation_deg`` turns the two
+  angled springs of the reference machine and leaves its door bellows (``components``) alone;
 - in :func:`monte_carlo`, ``[*]`` draws every entry *that sets the field in the scenario*
   independently (production tolerances); entries that leave it out (e.g. the door bellows, given by
   ``components``, under ``spring[*].stiffness``) are left alone.
@@ -215,7 +217,8 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
     Parameters
     ----------
     changes : dict path -> list of values (grid of all combinations, first path slowest), or a list
-        of dicts path -> value (explicit variants). ``[*]`` changes every entry alike.
+        of dicts path -> value (explicit variants). ``[*]`` changes every entry that sets the
+        field alike.
     speeds : array of rad/s (not used when ``reduce`` is a speed).
     output : probe name, ``"q"`` (six coordinates) or [x, y, z] (m).
     reduce : ``"max"`` (maximum over speeds, with ``.at_speed``), a speed in rad/s (or

@@ -2,7 +2,8 @@
 //! samples).
 //!
 //! A variant is the base scenario with values assigned to change paths (the paths of
-//! [`crate::Scenario::with_changes`]). Paths are compiled once: a numeric field that the core
+//! [`crate::Scenario::with_changes`]; `list[*].field` sets every entry that sets `field` alike,
+//! see [`expand_all`]). Paths are compiled once: a numeric field that the core
 //! builder validates (masses, inertias of the drum, positions, constants, angles, unbalances,
 //! probe points) becomes a direct patch of the parsed specs, so building a variant costs a copy of
 //! a few specs and one pass through [`tubdrum_core::MachineBuilder`] (full validation, no TOML).
@@ -420,7 +421,48 @@ fn numbers_of(v: &Value, width: usize) -> Option<[f64; 3]> {
 /// One column (path) compiled against the base scenario.
 struct Column {
     path: String,
+    /// Concrete paths the column sets (a `[*]` path expanded, see [`expand_all`]).
+    subpaths: Vec<String>,
     fields: Option<Vec<Field>>,
+}
+
+/// `list[*].field...` → the entries of `list` that set `field` in the scenario, all alike; when no
+/// entry sets it, the path is kept as it is (then `with_changes` sets it on every entry).
+///
+/// Why: on a machine that mixes element forms (the reference's door bellows is given by
+/// `components`), `spring[*].rotation_deg` or `spring[*].stiffness` would otherwise give the
+/// bellows a field its form does not allow.
+pub fn expand_all(sc: &Scenario, path: &str) -> Vec<String> {
+    let segs = match parse_path(path) {
+        Ok(s) => s,
+        Err(_) => return vec![path.to_string()],
+    };
+    if let (Some(PathSeg::Key(list)), Some(PathSeg::All), Some(PathSeg::Key(field))) = (segs.first(), segs.get(1), segs.get(2)) {
+        if let Some(Value::Array(items)) = sc.source.get(list) {
+            let idx: Vec<usize> = items
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| matches!(v, Value::Table(t) if t.contains_key(field)))
+                .map(|(i, _)| i)
+                .collect();
+            if !idx.is_empty() {
+                return idx.into_iter().map(|i| path.replacen("[*]", &format!("[{i}]"), 1)).collect();
+            }
+        }
+    }
+    vec![path.to_string()]
+}
+
+fn column(sc: &Scenario, path: &str) -> Column {
+    let subpaths = expand_all(sc, path);
+    let mut fields = Some(Vec::new());
+    for p in &subpaths {
+        match (compile(sc, p), fields.as_mut()) {
+            (Some(f), Some(all)) => all.extend(f),
+            _ => fields = None,
+        }
+    }
+    Column { path: path.to_string(), subpaths, fields }
 }
 
 impl Column {
@@ -526,12 +568,14 @@ impl Plan<'_> {
             other => other,
         };
         if slow {
-            let changes: Vec<(String, Value)> = (0..self.columns.len())
-                .map(|c| {
-                    let w = self.columns[c].fields.as_ref().and_then(|f| f.first()).map(|f| f.width()).unwrap_or(1);
-                    (self.columns[c].path.clone(), prepared_value(&self.value(i, c), w))
-                })
-                .collect();
+            let mut changes: Vec<(String, Value)> = Vec::new();
+            for (c, col) in self.columns.iter().enumerate() {
+                let w = col.fields.as_ref().and_then(|f| f.first()).map(|f| f.width()).unwrap_or(1);
+                let v = prepared_value(&self.value(i, c), w);
+                for p in &col.subpaths {
+                    changes.push((p.clone(), v.clone()));
+                }
+            }
             let sc = self.base.scenario.with_changes(&changes).map_err(wrap)?;
             *scratch = Specs::of(&sc);
         }
@@ -557,7 +601,7 @@ pub fn sweep(
     max_bytes: f64,
 ) -> Result<SweepResult> {
     let sc = &base.scenario;
-    let columns: Vec<Column> = paths.iter().map(|p| Column { path: p.clone(), fields: compile(sc, p) }).collect();
+    let columns: Vec<Column> = paths.iter().map(|p| column(sc, p)).collect();
     // Validate every path once up front (so a typo fails before any work, with the path's own error).
     for c in &columns {
         if c.fields.is_none() {
