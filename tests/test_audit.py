@@ -19,6 +19,17 @@ from tubdrum.errors import ArgumentError
 
 RULES = ["1", "2", "3", "4a", "4b", "5a", "5b"]
 
+def fine_peak(native, point, speeds, n=2001):
+    """Independent peak: a fine grid between the neighbours of every local maximum of the coarse curve."""
+    amp, _ = _core.response_curves(native, list(point), speeds)
+    best = 0.0
+    for i in range(len(amp)):
+        if (i == 0 or amp[i] >= amp[i - 1]) and (i + 1 == len(amp) or amp[i] >= amp[i + 1]):
+            fine = np.linspace(speeds[max(i - 1, 0)], speeds[min(i + 1, len(speeds) - 1)], n)
+            best = max(best, float(np.max(_core.response_curves(native, list(point), fine)[0])))
+    return best
+
+
 
 def rot(axis, deg):
     t = math.radians(deg)
@@ -221,11 +232,9 @@ def test_costs_are_recomputed_from_the_corrected_machines(ref):
         amp, force = _core.response_curves(r.corrected_machine._native, au.probe_point.tolist(), speeds)
         # the reported peak is the grid maximum refined between grid points
         assert np.max(amp) <= r.cost.peak_amplitude_corrected_m * (1 + 1e-12)
-        # a fine grid between the coarse maximum's neighbours finds the same peak
-        i = int(np.argmax(amp))
-        fine = np.linspace(speeds[max(i - 1, 0)], speeds[min(i + 1, len(speeds) - 1)], 4001)
-        famp, _ = _core.response_curves(r.corrected_machine._native, au.probe_point.tolist(), fine)
-        assert np.max(famp) == pytest.approx(r.cost.peak_amplitude_corrected_m, rel=1e-4)
+        # fine grids around every local maximum find the same peak
+        peak = fine_peak(r.corrected_machine._native, au.probe_point.tolist(), speeds)
+        assert peak == pytest.approx(r.cost.peak_amplitude_corrected_m, rel=1e-4)
         assert np.max(force) <= r.cost.peak_force_corrected_n * (1 + 1e-12)
     amp0, _ = _core.response_curves(ref._native, au.probe_point.tolist(), speeds)
     assert np.max(amp0) <= au.peak_amplitude_m * (1 + 1e-12)

@@ -24,6 +24,17 @@ BUDGET = dict(maxiter=6, popsize=5, seed=0, polish_maxfev=40)
 def result():
     return optimize(tubdrum.reference_machine(), VARY, "peak_amplitude", **BUDGET)
 
+def fine_peak(native, point, speeds, n=2001):
+    """Independent peak: a fine grid between the neighbours of every local maximum of the coarse curve."""
+    amp, _ = _core.response_curves(native, list(point), speeds)
+    best = 0.0
+    for i in range(len(amp)):
+        if (i == 0 or amp[i] >= amp[i - 1]) and (i + 1 == len(amp) or amp[i] >= amp[i + 1]):
+            fine = np.linspace(speeds[max(i - 1, 0)], speeds[min(i + 1, len(speeds) - 1)], n)
+            best = max(best, float(np.max(_core.response_curves(native, list(point), fine)[0])))
+    return best
+
+
 
 def test_reduces_the_objective_and_respects_bounds(result):
     assert result.after["peak_amplitude_m"] < result.before["peak_amplitude_m"]
@@ -45,17 +56,14 @@ def test_reduces_the_objective_and_respects_bounds(result):
 def test_after_is_recomputed_from_the_returned_machine(result):
     m = result.machine
     pt = m.probes["front edge top"]
-    amp, force = _core.response_curves(m._native, pt.tolist(), result.speeds)
+    amp, force = _core.response_curves(m._native, pt.tolist(), result.verify_speeds)
     assert np.max(amp) <= result.after["peak_amplitude_m"] * (1 + 1e-12)
-    i = int(np.argmax(amp))
-    s = result.speeds
-    fine = np.linspace(s[max(i - 1, 0)], s[min(i + 1, len(s) - 1)], 4001)
-    famp, _ = _core.response_curves(m._native, pt.tolist(), fine)
-    assert np.max(famp) == pytest.approx(result.after["peak_amplitude_m"], rel=1e-4)
+    peak = fine_peak(m._native, pt.tolist(), result.verify_speeds)
+    assert peak == pytest.approx(result.after["peak_amplitude_m"], rel=1e-4)
     assert np.mean(amp) == pytest.approx(result.after["mean_amplitude_m"], rel=1e-12)
     assert amp[-1] == pytest.approx(result.after["top_speed_amplitude_m"], rel=1e-12)
     # the audit of the returned machine agrees on the peak (independent code path)
-    au = m.audit(speeds=result.speeds)
+    au = m.audit(speeds=result.verify_speeds)
     assert au.peak_amplitude_m == pytest.approx(result.after["peak_amplitude_m"], rel=1e-9)
     assert result.objective_after == pytest.approx(result.after["peak_amplitude_m"] / result.before["peak_amplitude_m"])
 
@@ -119,3 +127,26 @@ def test_weighted_objective():
 def test_bad_arguments(vary, kwargs, exc, word):
     with pytest.raises(exc, match=word):
         optimize(tubdrum.reference_machine(), vary, **kwargs)
+
+
+def test_regression_resonance_hidden_between_grid_points():
+    """An optimum once put a lightly damped resonance between two of the optimiser's 200 grid
+    speeds: the grid-max-only refinement reported 8.45 mm where the machine reaches 22.4 mm.
+    Every local maximum is now refined, so the 200-speed figure matches a fine scan."""
+    m = tubdrum.reference_machine().with_changes({
+        "spring[0].attach[2]": 0.10441, "spring[1].attach[2]": 0.10441,
+        "spring[0].attach[1]": 0.046973, "spring[1].attach[1]": 0.046973,
+        "damper[0].attach[1]": 0.095018, "damper[1].attach[1]": 0.095018,
+        "damper[0].attach[2]": -0.12518, "damper[1].attach[2]": -0.12518,
+        "spring[0].angle_deg": 85.775, "spring[1].angle_deg": 85.775,
+        "damper[0].angle_deg": 70.961, "damper[1].angle_deg": 70.961,
+    })
+    lo, hi = m.speed_range
+    coarse = np.linspace(hi / 200.0, hi, 200)
+    pt = m.probes["front edge top"]
+    r = _core.evaluate_layouts(m._native, [], np.zeros((1, 0)), np.array([pt]), coarse, True, False)
+    truth = fine_peak(m._native, pt.tolist(), np.linspace(hi / 200.0, hi, 1600), n=201)
+    assert float(r["peak_amplitude"][0, 0]) == pytest.approx(truth, rel=1e-4)
+    # the grid alone misses it badly: this is what the refinement is for
+    grid, _ = _core.response_curves(m._native, pt.tolist(), coarse)
+    assert np.max(grid) < 0.7 * truth

@@ -27,8 +27,9 @@ lower over the speed range" compares this kind of figure), ``top_speed_amplitude
 ``peak_force_n``, ``max_natural_hz`` (undamped, at rest) and ``max_probe_amplitude_m`` (largest
 peak of all probes, on the grid).
 
-The reported before/after figures are recomputed from the returned machines on the speed grid,
-with the peaks refined between grid points.
+The reported before/after figures are recomputed from the returned machines on a grid four times
+finer than the optimiser's, with every local peak refined between grid points, so an optimum that
+hides a resonance between the optimiser's grid speeds shows up in the "after" figures.
 
 >>> import tubdrum
 >>> from tubdrum.optimize import optimize
@@ -151,7 +152,8 @@ class OptimizationResult:
     generations: int
     rust_calls: int
     seconds: float
-    speeds: np.ndarray = field(repr=False)
+    speeds: np.ndarray = field(repr=False)  #: the optimiser's speed grid, rad/s
+    verify_speeds: np.ndarray = field(repr=False, default=None)  #: 4x finer grid of before/after, rad/s
     message: str = ""
 
     @property
@@ -216,9 +218,9 @@ class OptimizationResult:
 
         fig, (a1, a2) = new_figure(1, 2, width=11.0, height=4.2)
         pt = self.start.point(self.probe) if self.probe in self.start.probes else np.zeros(3)
-        rpm = self.speeds * 30.0 / math.pi
+        rpm = self.verify_speeds * 30.0 / math.pi
         for m, label, col, ls in ((self.start, "before", COLORS[6], "--"), (self.machine, "after", COLORS[0], "-")):
-            amp, force = _core.response_curves(m._native, pt.tolist(), self.speeds)
+            amp, force = _core.response_curves(m._native, pt.tolist(), self.verify_speeds)
             a1.plot(rpm, amp * 1e3, color=col, ls=ls, lw=1.8, label=label)
             a2.plot(rpm, force, color=col, ls=ls, lw=1.8, label=label)
         a1.set_xlabel("drum speed (rpm)")
@@ -345,7 +347,9 @@ def optimize(
     need_modes = "max_resonance_rpm" in cons
 
     t0 = time.perf_counter()
-    before = _figures(machine, probe_point, speeds)
+    # before/after are verified on a grid 4x finer than the optimiser's (same range)
+    verify = np.linspace(speeds[0], speeds[-1], 4 * speeds.size - 3)
+    before = _figures(machine, probe_point, verify)
     ref = {k: before[_KEY[k]] for k in weights}
     wsum = sum(weights.values())
     stats = {"evals": 0, "calls": 0}
@@ -387,7 +391,7 @@ def optimize(
         if pr.fun < f_best:
             x_best, f_best = np.clip(np.asarray(pr.x), [b[0] for b in bounds], [b[1] for b in bounds]), float(pr.fun)
     best = machine.with_changes({p: float(x_best[c]) for p, c in zip(flat_paths, cols)})
-    after = _figures(best, probe_point, speeds)
+    after = _figures(best, probe_point, verify)
     seconds = time.perf_counter() - t0
     feasible = True
     if "max_resonance_rpm" in cons:
@@ -411,6 +415,7 @@ def optimize(
         rust_calls=stats["calls"],
         seconds=seconds,
         speeds=speeds,
+        verify_speeds=verify,
         message=str(res.message),
     )
 

@@ -10,7 +10,8 @@
 //!   "amplitude" and "force" mean below: 0-to-peak, in the worst direction.
 //!
 //! "Peak over the operating range" is the maximum over the given speed grid, refined by a golden
-//! section search between the grid neighbours of the largest sample. Candidates are evaluated in
+//! section search between the grid neighbours of every local maximum of the grid (so a lightly
+//! damped resonance between two grid speeds is not missed because another peak is higher). Candidates are evaluated in
 //! parallel (rayon); nothing here holds the GIL or knows Python.
 
 use super::{elastic_geometry, geometry, rotation_onto, Geometry};
@@ -108,36 +109,58 @@ fn golden_max(mut a: f64, mut b: f64, f: &dyn Fn(f64) -> Result<f64>) -> Result<
             x2 = a + r * (b - a);
             f2 = f(x2)?;
         }
-        if (b - a) <= 1e-10 * b {
+        if (b - a) <= 1e-7 * b {
             break;
         }
     }
     Ok(if f1 > f2 { (x1, f1) } else { (x2, f2) })
 }
 
-fn refine(speeds: &[f64], i: usize, grid: f64, f: &dyn Fn(f64) -> Result<f64>) -> Result<(f64, f64)> {
-    let a = speeds[i.saturating_sub(1)];
-    let b = speeds[(i + 1).min(speeds.len() - 1)];
-    if b > a {
-        let (x, v) = golden_max(a, b, f)?;
-        if v > grid {
-            return Ok((x, v));
+/// Most local maxima of a sampled curve that are refined (largest first).
+pub const MAX_REFINED_PEAKS: usize = 8;
+
+/// Refines every local maximum of the sampled curve `values` (at most [`MAX_REFINED_PEAKS`],
+/// largest first) by golden section between its grid neighbours: a lightly damped resonance
+/// that falls between two grid speeds still lifts one of them above its neighbours, and is found
+/// there even when another peak is higher on the grid. Returns the highest (speed, value).
+fn refine_local_maxima(speeds: &[f64], values: &[f64], f: &dyn Fn(f64) -> Result<f64>) -> Result<(f64, f64)> {
+    let n = values.len();
+    let mut cand: Vec<usize> = (0..n)
+        .filter(|&i| (i == 0 || values[i] >= values[i - 1]) && (i + 1 == n || values[i] >= values[i + 1]))
+        .collect();
+    cand.sort_by(|&a, &b| values[b].partial_cmp(&values[a]).unwrap_or(core::cmp::Ordering::Equal));
+    cand.truncate(MAX_REFINED_PEAKS);
+    let mut best = (speeds[0], f64::NEG_INFINITY);
+    for i in cand {
+        let a = speeds[i.saturating_sub(1)];
+        let b = speeds[(i + 1).min(n - 1)];
+        let (mut w, mut v) = (speeds[i], values[i]);
+        if b > a {
+            let (x, fx) = golden_max(a, b, f)?;
+            if fx > v {
+                w = x;
+                v = fx;
+            }
+        }
+        if v > best.1 {
+            best = (w, v);
         }
     }
-    Ok((speeds[i], grid))
+    Ok(best)
 }
 
 /// Peak amplitudes at `points` (m, tub axes) and the peak cabinet force of the system `sys` over
-/// `speeds` (rad/s, strictly increasing); `refine` polishes the first point's peak and the force
-/// peak between grid points.
+/// `speeds` (rad/s, strictly increasing); `refine_peaks` polishes the first point's peak and the
+/// force peak between grid points around every local maximum of the grid.
 pub fn metrics(sys: &HarmonicSystem<f64>, points: &[Vec3<f64>], speeds: &[f64], refine_peaks: bool) -> Result<Metrics> {
     check_speeds(speeds)?;
     let np = points.len();
     let mut peak = vec![0.0f64; np];
     let mut at = vec![speeds[0]; np];
-    let mut idx = vec![0usize; np];
     let mut top = vec![0.0f64; np];
-    let (mut fpeak, mut fat, mut fidx, mut ftop) = (0.0f64, speeds[0], 0usize, 0.0);
+    let (mut fpeak, mut fat, mut ftop) = (0.0f64, speeds[0], 0.0);
+    let mut curve0 = Vec::with_capacity(if refine_peaks { speeds.len() } else { 0 });
+    let mut fcurve = Vec::with_capacity(if refine_peaks { speeds.len() } else { 0 });
     for (i, &w) in speeds.iter().enumerate() {
         let x = solve(sys, w)?;
         for (k, r) in points.iter().enumerate() {
@@ -145,7 +168,9 @@ pub fn metrics(sys: &HarmonicSystem<f64>, points: &[Vec3<f64>], speeds: &[f64], 
             if a > peak[k] {
                 peak[k] = a;
                 at[k] = w;
-                idx[k] = i;
+            }
+            if k == 0 && refine_peaks {
+                curve0.push(a);
             }
             if i + 1 == speeds.len() {
                 top[k] = a;
@@ -155,7 +180,9 @@ pub fn metrics(sys: &HarmonicSystem<f64>, points: &[Vec3<f64>], speeds: &[f64], 
         if f > fpeak {
             fpeak = f;
             fat = w;
-            fidx = i;
+        }
+        if refine_peaks {
+            fcurve.push(f);
         }
         if i + 1 == speeds.len() {
             ftop = f;
@@ -164,14 +191,18 @@ pub fn metrics(sys: &HarmonicSystem<f64>, points: &[Vec3<f64>], speeds: &[f64], 
     if refine_peaks && speeds.len() > 1 {
         if let Some(r0) = points.first() {
             let amp = |w: f64| solve(sys, w).map(|x| orbit_peak(&point_amplitude(&x, r0)));
-            let (w, v) = refine(speeds, idx[0], peak[0], &amp)?;
-            at[0] = w;
-            peak[0] = v;
+            let (w, v) = refine_local_maxima(speeds, &curve0, &amp)?;
+            if v >= peak[0] {
+                at[0] = w;
+                peak[0] = v;
+            }
         }
         let force = |w: f64| solve(sys, w).map(|x| orbit_peak(&cabinet_force(sys, w, &x)));
-        let (w, v) = refine(speeds, fidx, fpeak, &force)?;
-        fat = w;
-        fpeak = v;
+        let (w, v) = refine_local_maxima(speeds, &fcurve, &force)?;
+        if v >= fpeak {
+            fat = w;
+            fpeak = v;
+        }
     }
     Ok(Metrics {
         peak_amplitude: peak,
