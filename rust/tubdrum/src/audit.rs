@@ -107,7 +107,7 @@ pub fn principal_frame(s: &Mat3<f64>, reference: &Mat3<f64>) -> Result<Principal
     }
     const PERMS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
     let mut best: Option<(f64, Mat3<f64>, [usize; 3])> = None;
-    for perm in PERMS {
+    'perms: for perm in PERMS {
         let mut axes = Mat3::zeros();
         for k in 0..3 {
             let e: Vec3<f64> = reference.column(k).into_owned();
@@ -138,8 +138,9 @@ pub fn principal_frame(s: &Mat3<f64>, reference: &Mat3<f64>) -> Result<Principal
                 }
             }
             let n = a.norm();
-            if !(n > 0.0) {
-                return Err(Error::Numerical("principal axes: degenerate eigenvectors".into()));
+            if !(n > 1e-8) {
+                // this assignment leaves an eigenspace without a direction: not a valid match
+                continue 'perms;
             }
             a /= n;
             if a.dot(&e) < 0.0 {
