@@ -32,6 +32,7 @@
 use crate::error::{ErrorKind, Item, ModelError, Result};
 use crate::model::Machine;
 use crate::profile::Profile;
+use crate::assembly::{ALPHA, GAMMA};
 use crate::{c, Mat6, Real, Vec6};
 use nalgebra::{LU, U6};
 
@@ -94,6 +95,9 @@ pub struct Stepper<'a, T: Real> {
     mass: Mat6<T>,
     stiffness: Mat6<T>,
     damping: Mat6<T>,
+    polar: T,
+    /// S₀ = (1 − α_m)·M + (1 − α_f)·(γh·D + βh²·A), the speed-independent part of S, for the current h.
+    base: Mat6<T>,
     cache: Option<(T, T, LU<T, U6, U6>)>,
 }
 
@@ -110,7 +114,7 @@ impl<'a, T: Real> Stepper<'a, T> {
         if !(h > T::zero()) {
             return Err(ModelError::new(Item::Argument, "step", ErrorKind::NonPositive, f64::NAN));
         }
-        Ok(Stepper {
+        let mut st = Stepper {
             machine,
             profile,
             scheme,
@@ -118,8 +122,18 @@ impl<'a, T: Real> Stepper<'a, T> {
             mass: machine.mass_matrix(),
             stiffness: machine.stiffness_matrix(),
             damping: machine.damping_matrix(),
+            polar: machine.drum_polar_inertia,
+            base: Mat6::zeros(),
             cache: None,
-        })
+        };
+        st.base = st.base_matrix();
+        Ok(st)
+    }
+
+    fn base_matrix(&self) -> Mat6<T> {
+        let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
+        let h = self.h;
+        self.mass * (T::one() - am) + (self.damping * (gamma * h) + self.stiffness * (beta * h * h)) * (T::one() - af)
     }
 
     /// The step, s.
@@ -127,18 +141,20 @@ impl<'a, T: Real> Stepper<'a, T> {
         self.h
     }
 
-    /// C(t) = G(ω) + D and K(t) = A + ω̇·K_ω̇ at speed ω and acceleration ω̇.
-    fn c_k(&self, omega: T, omegadot: T) -> (Mat6<T>, Mat6<T>) {
-        let cm = self.damping + self.machine.gyroscopic(omega);
-        let km = self.stiffness + self.machine.k_omegadot() * omegadot;
-        (cm, km)
+    /// C(t)·v + K(t)·q = (G(ω) + D)·v + (A + ω̇·K_ω̇)·q, with G and K_ω̇ applied by their entries
+    /// (G[α,γ] = −J_p·ω, G[γ,α] = J_p·ω, K_ω̇[α,γ] = −J_p).
+    fn apply_ck(&self, omega: T, omegadot: T, v: &Vec6<T>, q: &Vec6<T>) -> Vec6<T> {
+        let mut r = self.damping * v + self.stiffness * q;
+        let jw = self.polar * omega;
+        r[ALPHA] -= jw * v[GAMMA] + self.polar * omegadot * q[GAMMA];
+        r[GAMMA] += jw * v[ALPHA];
+        r
     }
 
     /// r(t; q, q̇) = C(t)·q̇ + K(t)·q − Q(t).
     fn residual(&self, t: T, q: &Vec6<T>, qdot: &Vec6<T>) -> Vec6<T> {
         let s = self.profile.state(t);
-        let (cm, km) = self.c_k(s.omega, s.omegadot);
-        cm * qdot + km * q - self.machine.forcing(s.theta, s.omega, s.omegadot)
+        self.apply_ck(s.omega, s.omegadot, qdot, q) - self.machine.forcing(s.theta, s.omega, s.omegadot)
     }
 
     /// The state at t₀ with q, q̇ given and q̈ from the equations of motion: M·q̈ = −r(t₀; q, q̇).
@@ -158,18 +174,21 @@ impl<'a, T: Real> Stepper<'a, T> {
         let t1 = self.profile.snap_to_knot(s.t + h, tol);
         // the step's own segment at t₁ (left limit), so a step ending on a knot keeps its ω̇
         let sp = self.profile.state_left(t1);
-        let (c1, k1) = self.c_k(sp.omega, sp.omegadot);
         let q1 = self.machine.forcing(sp.theta, sp.omega, sp.omegadot);
         // predictors: d₁ = d̃ + βh²·a₁, v₁ = ṽ + γh·a₁
         let dt = s.q + s.qdot * h + s.qddot * (h * h * (c::<T>(0.5) - beta));
         let vt = s.qdot + s.qddot * (h * (one - gamma));
-        let mut b = -(self.mass * s.qddot) * am - (c1 * vt + k1 * dt - q1) * (one - af);
+        let mut b = -(self.mass * s.qddot) * am - (self.apply_ck(sp.omega, sp.omegadot, &vt, &dt) - q1) * (one - af);
         if af != T::zero() {
             b -= self.residual(s.t, &s.q, &s.qdot) * af;
         }
         let reuse = matches!(&self.cache, Some((w, wd, _)) if *w == sp.omega && *wd == sp.omegadot);
         if !reuse {
-            let sm = self.mass * (one - am) + (c1 * (gamma * h) + k1 * (beta * h * h)) * (one - af);
+            // S = S₀ + (1 − α_f)·(γh·G(ω) + βh²·ω̇·K_ω̇): two entries
+            let mut sm = self.base;
+            let jp = self.polar * (one - af);
+            sm[(ALPHA, GAMMA)] -= jp * (gamma * h * sp.omega + beta * h * h * sp.omegadot);
+            sm[(GAMMA, ALPHA)] += jp * gamma * h * sp.omega;
             self.cache = Some((sp.omega, sp.omegadot, LU::new(sm)));
         }
         let a1 = match &self.cache {
@@ -194,6 +213,7 @@ impl<'a, T: Real> Stepper<'a, T> {
             return Err(ModelError::new(Item::Argument, "step", ErrorKind::NonPositive, f64::NAN));
         }
         self.h = h;
+        self.base = self.base_matrix();
         self.cache = None;
         Ok(())
     }
