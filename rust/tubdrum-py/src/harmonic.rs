@@ -40,13 +40,16 @@ fn unbalance_response<'py>(
     let (q, forces, tf, tm, n) = run(py, move || {
         let r = tubdrum::harmonic::unbalance_response(&m, &w, specs.as_deref())?;
         let k = r.q.len();
-        let n = r.model.springs().len() + r.model.dampers().len();
-        let q = Array2::from_shape_fn((k, 6), |(i, j)| r.q[i][j]);
-        let f = r.support_forces();
-        let forces = Array3::from_shape_fn((k, n, 3), |(i, e, d)| f[i * n + e][d]);
-        let (tf, tm) = r.transmitted();
-        let tf = Array2::from_shape_fn((k, 3), |(i, d)| tf[i][d]);
-        let tm = Array2::from_shape_fn((k, 3), |(i, d)| tm[i][d]);
+        let s = r.supports();
+        let n = s.n;
+        let mut flat = Vec::with_capacity(k * 6);
+        for x in &r.q {
+            flat.extend_from_slice(x.as_slice());
+        }
+        let q = Array2::from_shape_vec((k, 6), flat).map_err(|_| shape_err("q"))?;
+        let forces = Array3::from_shape_vec((k, n, 3), s.forces).map_err(|_| shape_err("support_forces"))?;
+        let tf = Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?;
+        let tm = Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?;
         Ok((q, forces, tf, tm, n))
     })?;
     let d = PyDict::new(py);

@@ -121,38 +121,78 @@ impl UnbalanceResponse {
     /// Support-force amplitudes, speed-major: entry `k·n + i` is element i (springs first, then
     /// dampers, file order) at speed k. Spring: Kᵢ·T(rᵢ)·X; damper: iω·Hᵢ·T(rᵢ)·X (N).
     pub fn support_forces(&self) -> Vec<CVec3<f64>> {
-        let n = self.model.springs().len() + self.model.dampers().len();
-        let mut out = Vec::with_capacity(n * self.q.len());
-        for (x, &w) in self.q.iter().zip(&self.speeds) {
-            for (kind, e) in self.model.supports() {
-                let is_damper = matches!(kind, tubdrum_core::element::ElementKind::Damper);
-                out.push(tubdrum_core::Machine::element_force_amplitude(e, is_damper, w, x));
-            }
-        }
-        out
+        let s = self.supports();
+        s.forces.chunks_exact(3).map(|c| CVec3::new(c[0], c[1], c[2])).collect()
     }
 
     /// Total force ΣFᵢ (N) and moment Σ rᵢ × Fᵢ about O (N·m) transmitted to the cabinet, per speed.
     pub fn transmitted(&self) -> (Vec<CVec3<f64>>, Vec<CVec3<f64>>) {
-        let forces = self.support_forces();
-        let n = self.model.springs().len() + self.model.dampers().len();
-        let attach: Vec<Vec3<f64>> = self.model.supports().map(|(_, e)| e.attach).collect();
-        let zero = CVec3::from_element(Complex::new(0.0, 0.0));
-        let mut total_f = Vec::with_capacity(self.q.len());
-        let mut total_m = Vec::with_capacity(self.q.len());
-        for k in 0..self.q.len() {
-            let (mut f, mut m) = (zero, zero);
-            for (i, r) in attach.iter().enumerate() {
-                let fi = forces[k * n + i];
-                f += fi;
-                // r × F with real r
-                m += CVec3::new(fi[2] * r.y - fi[1] * r.z, fi[0] * r.z - fi[2] * r.x, fi[1] * r.x - fi[0] * r.y);
-            }
-            total_f.push(f);
-            total_m.push(m);
-        }
-        (total_f, total_m)
+        let s = self.supports();
+        let v = |a: &[Complex<f64>]| a.chunks_exact(3).map(|c| CVec3::new(c[0], c[1], c[2])).collect();
+        (v(&s.total_force), v(&s.total_moment))
     }
+
+    /// Every support force and the totals in one pass (parallel over speeds), as flat arrays.
+    pub fn supports(&self) -> SupportAmplitudes {
+        let elems: Vec<(bool, Vec3<f64>, tubdrum_core::Mat3<f64>)> = self
+            .model
+            .supports()
+            .map(|(kind, e)| (matches!(kind, tubdrum_core::element::ElementKind::Damper), e.attach, e.tensor))
+            .collect();
+        let n = elems.len();
+        let k = self.q.len();
+        let zero = Complex::new(0.0, 0.0);
+        let mut forces = vec![zero; k * n * 3];
+        let mut tf = vec![zero; k * 3];
+        let mut tm = vec![zero; k * 3];
+        let chunk = SPEED_CHUNK;
+        self.q
+            .par_chunks(chunk)
+            .zip(self.speeds.par_chunks(chunk))
+            .zip(forces.par_chunks_mut((chunk * n * 3).max(1)))
+            .zip(tf.par_chunks_mut(chunk * 3).zip(tm.par_chunks_mut(chunk * 3)))
+            .for_each(|(((q, w), f), (tf, tm))| {
+                for (s, (x, &omega)) in q.iter().zip(w).enumerate() {
+                    let (mut sf, mut sm) = ([zero; 3], [zero; 3]);
+                    for (i, (is_damper, r, t)) in elems.iter().enumerate() {
+                        let u = point_amplitude(x, r);
+                        let factor = if *is_damper { Complex::new(0.0, omega) } else { Complex::new(1.0, 0.0) };
+                        let mut fi = [zero; 3];
+                        for (a, o) in fi.iter_mut().enumerate() {
+                            *o = (u[0] * t[(a, 0)] + u[1] * t[(a, 1)] + u[2] * t[(a, 2)]) * factor;
+                        }
+                        if let Some(dst) = f.get_mut((s * n + i) * 3..(s * n + i) * 3 + 3) {
+                            dst.copy_from_slice(&fi);
+                        }
+                        for a in 0..3 {
+                            sf[a] += fi[a];
+                        }
+                        // r × F with real r
+                        sm[0] += fi[2] * r.y - fi[1] * r.z;
+                        sm[1] += fi[0] * r.z - fi[2] * r.x;
+                        sm[2] += fi[1] * r.x - fi[0] * r.y;
+                    }
+                    if let (Some(a), Some(b)) = (tf.get_mut(s * 3..s * 3 + 3), tm.get_mut(s * 3..s * 3 + 3)) {
+                        a.copy_from_slice(&sf);
+                        b.copy_from_slice(&sm);
+                    }
+                }
+            });
+        SupportAmplitudes { n, forces, total_force: tf, total_moment: tm }
+    }
+}
+
+/// Support forces of a response as flat arrays (speed-major), N and N·m.
+#[derive(Clone, Debug)]
+pub struct SupportAmplitudes {
+    /// Number of support elements (springs, then dampers).
+    pub n: usize,
+    /// k × n × 3 complex force amplitudes, N.
+    pub forces: Vec<Complex<f64>>,
+    /// k × 3: ΣFᵢ, N.
+    pub total_force: Vec<Complex<f64>>,
+    /// k × 3: Σ rᵢ × Fᵢ about O, N·m.
+    pub total_moment: Vec<Complex<f64>>,
 }
 
 /// The steady-state unbalance response of `machine` at `speeds` (rad/s, finite, ≥ 0), for its own
