@@ -272,7 +272,8 @@ def cmd_frf(args) -> int:
     else:
         _emit_json(out)
     if args.plot:
-        _save_plot(r.plot(points[0]) if points else r.plot(), args.plot, "response", args.svg)
+        _save_plot(r.plot(points[0]), args.plot, "response", args.svg)
+        _save_plot(r.plot("total_force", title="Total force transmitted to the cabinet"), args.plot, "support_force", args.svg)
     return 0
 
 
@@ -294,23 +295,25 @@ def cmd_simulate(args) -> int:
     point = _point_arg(m, args.point) or (next(iter(m.probes)) if m.probes else [0.0, 0.0, 0.0])
     tr = m.simulate(profile, t_end, method=args.method)
     env = tr.envelope(point)
-    k = int(np.argmax(env.amplitude))
     out = {"name": m.name, "method": tr.method, "t_end_s": float(t_end), "samples": int(len(tr.t)),
            "point": point if isinstance(point, str) else list(point),
-           "peak_amplitude_mm": float(env.amplitude[k] * 1e3),
-           "peak_at_" + units.key("speed"): float(units.from_rad_s(env.speed[k]))}
+           "peak_amplitude_mm": float(env.peak * 1e3), "peak_direction": env.peak_direction,
+           "peak_at_" + units.key("speed"): float(units.from_rad_s(env.peak_speed)),
+           "max_excursion_mm": float(np.max(env.excursion) * 1e3)}
     if args.json:
         _emit_json(out)
     else:
         print(f"{m.name}\nTime integration from rest to t = {t_end:g} s ({tr.method}, {len(tr.t)} samples)")
-        print(f"  largest excursion at {out['point']}: {out['peak_amplitude_mm']:.3f} mm at "
-              f"{out['peak_at_' + units.key('speed')]:.1f} {units.label}")
+        print(f"  largest amplitude at {out['point']} (half peak-to-peak per revolution): "
+              f"{out['peak_amplitude_mm']:.3f} mm ({env.peak_direction}) at {out['peak_at_' + units.key('speed')]:.1f} {units.label}")
+        print(f"  largest excursion from rest: {out['max_excursion_mm']:.3f} mm")
     if args.csv:
         q = tr.at(point)
         _write_csv(args.csv, "simulation", ["t_s", units.key("speed"), "x_mm", "y_mm", "z_mm"],
                    [tr.t, units.from_rad_s(tr.speed)] + [q[:, j] * 1e3 for j in range(3)])
     if args.plot:
         _save_plot(tr.plot(point), args.plot, "simulation", args.svg)
+        _save_plot(tr.plot_envelope(point), args.plot, "envelope", args.svg)
     return 0
 
 
@@ -416,13 +419,17 @@ def cmd_paper(args) -> int:
 
     m = None if args.file in (None, "reference") else _machine(args.file)
     outdir = Path(args.output)
-    written = run_studies(outdir, machine=m)
+    res = run_studies(outdir, machine=m)
     if args.json:
-        _emit_json({"output_dir": str(outdir), "files": [str(p) for p in written]})
+        _emit_json({"output_dir": str(outdir), **res})
     else:
-        print(f"paper studies written to {outdir}/ ({len(written)} files)")
-        for p in written:
+        print(f"The paper's studies on {res['machine']} (paper projection; the geometry is assumed, see geometry.txt)")
+        print(f"written to {outdir}/ ({len(res['files'])} files):")
+        for p in res["files"]:
             print(f"  {p}")
+        print("findings:")
+        for k, v in res["findings"].items():
+            print(f"  {k}: {v}")
     return 0
 
 

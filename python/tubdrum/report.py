@@ -27,7 +27,7 @@ h1{font-size:1.7em;margin-bottom:.1em}h2{border-bottom:2px solid #1f4e79;padding
 td,th{border:1px solid #d5d8dc;padding:.25em .6em;text-align:right}th{background:#eaf2f8}td.l,th.l{text-align:left}
 img{max-width:100%;height:auto;border:1px solid #e5e8e8;margin:.4em 0}.fail{background:#fdedec;border-left:4px solid #c0392b;padding:.5em 1em}
 .pass{color:#1e8449;font-weight:600}.miss{color:#c0392b;font-weight:600}.note{background:#fef9e7;border-left:4px solid #d4ac0d;padding:.5em 1em}
-pre{background:#f4f6f7;padding:.6em;overflow-x:auto;font-size:.85em}.kpi{display:flex;gap:1em;flex-wrap:wrap}.kpi div{background:#eaf2f8;padding:.6em 1em;border-radius:6px}
+pre{background:#f4f6f7;padding:.6em;overflow-x:auto;font-size:.85em;white-space:pre-wrap}.kpi{display:flex;gap:1em;flex-wrap:wrap}.kpi div{background:#eaf2f8;padding:.6em 1em;border-radius:6px}
 .kpi b{display:block;font-size:1.3em;color:#1f4e79}
 """
 
@@ -61,7 +61,8 @@ def _table(header, rows, left_cols=1) -> str:
 
 def _matrix_table(a, name) -> str:
     labels = list(COORDINATE_LABELS)
-    rows = [[labels[i]] + [f"{v:.4g}" for v in a[i]] for i in range(6)]
+    tiny = 1e-12 * float(np.abs(a).max() or 1.0)
+    rows = [[labels[i]] + [f"{(v if abs(v) > tiny else 0.0):.4g}" for v in a[i]] for i in range(6)]
     return f"<h4>{_esc(name)}</h4>" + _table([""] + labels, rows)
 
 
@@ -83,9 +84,10 @@ def demo_summary(m) -> dict:
     crit = np.asarray(cb.critical_speeds)
     probe = next(iter(m.probes), None)
     r = m.unbalance_response(speeds)
-    amp = np.abs(r.at(probe if probe is not None else [0.0, 0.0, 0.0]))
-    mag = np.sqrt((amp**2).sum(axis=1))
-    k = int(np.argmax(mag))
+    amp = np.abs(r.at(probe if probe is not None else [0.0, 0.0, 0.0]))  # (k, 3) 0-peak per direction
+    k, j = np.unravel_index(int(np.argmax(amp)), amp.shape)
+    mag = amp[:, j]
+    axis = "xyz"[j]
     au = m.audit()
     lines = [f"tubdrum demo — {m.name}", ""]
     lines.append(f"  mass {m.total_mass:.1f} kg, {len(m.support_names)} supports, speed range "
@@ -94,7 +96,7 @@ def demo_summary(m) -> dict:
                  + ", ".join(f"{f:.2f}" for f in um.frequencies_hz) + " Hz")
     lines.append("  critical speeds (1x unbalance): " + (", ".join(f"{w * 30 / np.pi:.0f}" for w in crit) or "none") + " rpm")
     where = probe or "tub centre"
-    lines.append(f"  peak amplitude at {where}: {mag[k] * 1e3:.2f} mm (0-peak) at {speeds[k] * 30 / np.pi:.0f} rpm; "
+    lines.append(f"  peak amplitude at {where}: {mag[k] * 1e3:.2f} mm (0-peak, {axis}) at {speeds[k] * 30 / np.pi:.0f} rpm; "
                  f"{mag[-1] * 1e3:.2f} mm at {speeds[-1] * 30 / np.pi:.0f} rpm")
     lines.append("  layout audit (the paper's requirements):")
     for rule in au.rules:
@@ -105,6 +107,7 @@ def demo_summary(m) -> dict:
         "critical_speeds_rpm": (crit * 30 / np.pi).tolist(),
         "peak_amplitude_mm": float(mag[k] * 1e3),
         "peak_amplitude_point": where,
+        "peak_amplitude_direction": axis,
         "peak_at_rpm": float(speeds[k] * 30 / np.pi),
         "audit": [{"rule": r_.name, "passed": bool(r_.passed)} for r_ in au.rules],
         "text": "\n".join(lines),
@@ -192,10 +195,10 @@ def _modes_section(m) -> str:
     rows = [[k + 1, f"{f:.4f}", f"{60 * f:.1f}", dom, "rigid body" if rb else ""]
             for k, (f, dom, rb) in enumerate(zip(um.frequencies_hz, um.dominant_coordinates(), um.rigid_body))]
     out = "<p>Undamped modes at rest, A φ = λ M φ:</p>" + _table(["mode", "f [Hz]", "f [rpm]", "dominant", ""], rows, 1)
+    out += _img(um.plot(), "undamped mode shapes")
     cm = m.modes(top_speed(m))
     out += f"<p>Damped gyroscopic modes at the top speed {m.speed_range_rpm[1]:.0f} rpm:</p><pre>{_esc(cm.table())}</pre>"
-    if hasattr(cm, "plot"):
-        out += _img(cm.plot(), "mode shapes")
+    out += f"<p>Connectivity (how strongly the six motions are coupled):</p><pre>{_esc(m.connectivity().table())}</pre>"
     return out
 
 
@@ -224,8 +227,7 @@ def _response_section(m) -> str:
             k = int(np.argmax(amp[:, j]))
             rows.append([ax, f"{amp[k, j] * 1e3:.3f}", f"{r.speeds[k] * 30 / np.pi:.0f}", f"{amp[-1, j] * 1e3:.3f}"])
         out.append(_table([f"{p}", "peak [mm]", "at [rpm]", "at top speed [mm]"], rows, 1))
-    if hasattr(r, "plot_support_forces"):
-        out.append(_img(r.plot_support_forces(), "support forces"))
+    out.append(_img(r.plot("total_force", title="Total force transmitted to the cabinet"), "total support force"))
     f = np.abs(r.support_forces)
     fmag = np.sqrt((f**2).sum(axis=2))
     rows = [[n, f"{fmag[:, i].max():.1f}", f"{fmag[-1, i]:.1f}"] for i, n in enumerate(m.support_names)]
@@ -239,14 +241,14 @@ def _runup_section(m) -> str:
     profile = Profile.from_machine(m)
     tr = m.simulate(profile, profile.duration)
     p = next(iter(m.probes), [0.0, 0.0, 0.0])
-    out = [f"<p>Run-up from rest along the file's profile ({_esc(tr.method)}), point {_esc(p)}.</p>"]
-    if hasattr(tr, "plot_envelope"):
-        out.append(_img(tr.plot_envelope(p), "run-up envelope"))
-    else:
-        out.append(_img(tr.plot(p), "run-up"))
+    out = [f"<p>Run-up from rest along the file's profile ({_esc(tr.method)}, {profile.duration:g} s to "
+           f"{profile.max_speed * 30 / np.pi:.0f} rpm), at {_esc(p)}: the envelope (half peak-to-peak per "
+           f"revolution) against the instantaneous speed, over the steady-state response.</p>"]
+    out.append(_img(tr.plot_envelope(p), "run-up envelope"))
+    out.append(_img(tr.plot_orbit(p), "orbit"))
     env = tr.envelope(p)
-    k = int(np.argmax(env.amplitude))
-    out.append(f"<p>Largest excursion {env.amplitude[k] * 1e3:.2f} mm at {env.speed[k] * 30 / np.pi:.0f} rpm.</p>")
+    out.append(f"<p>Largest amplitude during the run-up {env.peak * 1e3:.2f} mm ({_esc(env.peak_direction)}) at "
+               f"{env.peak_speed * 30 / np.pi:.0f} rpm; largest excursion from rest {np.max(env.excursion) * 1e3:.2f} mm.</p>")
     return "".join(out)
 
 
@@ -260,7 +262,7 @@ def _audit_section(m) -> str:
                     f'<td class="l">{_esc(r.explanation)}</td></tr>')
     table = ('<table><tr><th class="l">requirement</th><th>verdict</th><th>value</th><th>limit</th>'
              '<th class="l">explanation</th></tr>' + "".join(rows) + "</table>")
-    return table + (_img(au.plot(), "audit drawing") if hasattr(au, "plot") else "")
+    return table + _img(au.plot(), "audit drawing") + f"<pre>{_esc(au.summary())}</pre>"
 
 
 def _fmt_rule_value(v, rule):
