@@ -194,3 +194,47 @@ def test_sweep_and_mc_bad_inputs(ref):
         ref.monte_carlo(5, {"probe[*].stiffness": ("normal_relative", 0.1)}, W)
     with pytest.raises(tubdrum.ArgumentError, match="normal_relative"):
         ref.monte_carlo(5, {"drum.radius": ("normal_relative", 0.1), "unbalance[0].axial": ("normal_relative", 0.1)}, W)
+
+
+FAST_PATHS = [
+    ("tub.mass", [40.0, 55.0]),
+    ("drum.mass", [5.0, 12.0]),
+    ("drum.inertia.transverse", [0.1, 0.3]),
+    ("drum.inertia.polar", [0.2, 0.9]),
+    ("drum.axis", [[0.01, -0.02], [0.0, 0.03]]),
+    ("drum.axis[1]", [-0.01, 0.02]),
+    ("drum.center", [-0.05, 0.07]),
+    ("unbalance[1].amount", [0.05, 0.2]),
+    ("unbalance[*].axial", [-0.03, 0.06]),
+    ("unbalance[0].phase_deg", [10, 200.0]),
+    ("spring[0].stiffness", [2000.0, 7000.0]),
+    ("spring[0].lateral_stiffness", [0.0, 300.0]),
+    ("spring[0].anchor", [[0.1, 0.1, 0.9], [-0.2, 0.0, 0.8]]),
+    ("spring[0].anchor[2]", [0.7, 1.0]),
+    ("spring[1].angle_deg", [45.0, 80.0]),
+    ("spring[1].splay", [-1.0, 1.0]),
+    ("spring[1].rotation_deg", [-5.0, 4.0]),
+    ("spring[2].components", [[100.0, 200.0, 300.0], [900.0, 800.0, 700.0]]),
+    ("spring[2].components[1]", [150.0, 2500.0]),
+    ("spring[*].attach[0]", [-0.1, 0.12]),
+    ("damper[1].attach", [[0.1, 0.2, -0.2], [-0.1, -0.1, 0.1]]),
+    ("damper[0].damping", [50.0, 400.0]),
+    ("probe[0].point", [[0.1, 0.2, 0.3], [0.0, -0.2, 0.25]]),
+    ("probe[0].point[1]", [0.1, 0.4]),
+]
+
+
+@pytest.mark.parametrize("path, values", FAST_PATHS)
+def test_every_fast_path_field_equals_with_changes(path, values):
+    """Each compiled spec patch gives exactly the machine with_changes builds (random machine
+    with anchors, angles and components)."""
+    from conftest import random_machine_dict
+
+    d = random_machine_dict(np.random.default_rng(5))
+    d["probe"] = [{"name": "p", "point": [0.05, 0.1, 0.2]}]
+    m = tubdrum.Machine.from_dict(d)
+    w = np.linspace(1.0, 120.0, 60)
+    sw = m.sweep({path: values}, w, output="p")
+    vals, at = loop_max(m, sw.variants, w, "p")
+    np.testing.assert_allclose(sw.values, vals, rtol=1e-12)
+    np.testing.assert_array_equal(sw.at_speed, at)

@@ -304,9 +304,13 @@ class UnbalanceResponse:
             z = c[:, i] * scale
             color = plotting.COORD_COLORS.get(names[i])
             ax.plot(z.real, z.imag, color=color, lw=1.4, label=names[i])
-            marks = np.unique(np.linspace(0, len(z) - 1, 7).astype(int))
+            # marks evenly spaced along the curve (arc length), so they spread over the loops
+            # instead of piling up where the response hardly moves
+            arc = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(z)))])
+            targets = np.linspace(0.0, arc[-1], 9)[1:]
+            marks = np.unique(np.searchsorted(arc, targets).clip(0, len(z) - 1))
             ax.plot(z.real[marks], z.imag[marks], "o", color=color, ms=3)
-            for k in marks[1:]:
+            for k in marks:
                 ax.annotate(f"{rpm[k]:.0f}", (z.real[k], z.imag[k]), fontsize=7, color=color,
                             xytext=(3, 3), textcoords="offset points")
         ax.axhline(0, color="#7f8c8d", lw=0.6)

@@ -154,8 +154,15 @@ fn to_f64<T: Real>(v: T) -> f64 {
     v.to_subset().unwrap_or(f64::NAN)
 }
 
-/// Speeds solved together by [`SteadyStateKernel`] (structure of arrays across speeds).
+/// Speeds solved together by [`SteadyStateKernel`] (structure of arrays across speeds): 4 on the
+/// baseline x86-64 target (SSE2, two f64 per register; 4 measured as fast as 8 and faster than 2),
+/// 8 when the build enables AVX2 (e.g. `-C target-cpu=x86-64-v3`: about 1.5× faster per speed).
+/// The lane count does not change any result: every lane runs the same IEEE operations.
+#[cfg(not(target_feature = "avx2"))]
 pub const LANES: usize = 4;
+/// Speeds solved together by [`SteadyStateKernel`] (AVX2 build: 8).
+#[cfg(target_feature = "avx2")]
+pub const LANES: usize = 8;
 
 /// A lane whose pivot is below this fraction of its column's largest entry is re-solved with
 /// partial pivoting (threshold pivoting: bounds the multipliers by 1/`PIVOT_THRESHOLD`).

@@ -453,6 +453,12 @@ pub fn expand_all(sc: &Scenario, path: &str) -> Vec<String> {
     vec![path.to_string()]
 }
 
+/// Whether `path` (with `[*]` expanded as in [`expand_all`]) takes the fast path of compiled spec
+/// patches on this scenario (a diagnostic: both paths give the same machine).
+pub fn is_fast_path(sc: &Scenario, path: &str) -> bool {
+    column(sc, path).fields.is_some()
+}
+
 fn column(sc: &Scenario, path: &str) -> Column {
     let subpaths = expand_all(sc, path);
     let mut fields = Some(Vec::new());
