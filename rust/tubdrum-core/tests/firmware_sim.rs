@@ -18,6 +18,7 @@ use tubdrum_core::{Complex, Machine, Vec6};
 pub struct Rng(pub u64);
 
 impl Rng {
+    /// Uniform in (0, 1).
     pub fn uniform(&mut self) -> f64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
@@ -25,6 +26,7 @@ impl Rng {
         let v = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
         ((v >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     }
+    /// Standard normal.
     pub fn normal(&mut self) -> f64 {
         let (u1, u2) = (self.uniform(), self.uniform());
         (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
@@ -75,6 +77,8 @@ pub struct Dwell {
 }
 
 impl Dwell {
+    /// The default dwell at `speed` (rad/s): 24 revolutions, ±2 % ripple, 5 % noise, 128
+    /// samples per revolution, 4-revolution blocks, 4096-count encoder.
     pub fn at(speed: f64) -> Self {
         Dwell {
             speed,

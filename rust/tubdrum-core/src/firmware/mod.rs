@@ -17,6 +17,14 @@
 //! 4. [`twin::Twin`]: the fixed-step generalized-α model driven by the measured speed (a digital
 //!    twin), and [`twin::ramp_peak`] to check a planned ramp on the time model.
 //!
+//! Measured on the reference machine (tests in `rust/tubdrum-core/tests/firmware_*.rs`, costs
+//! from `benches/benches/firmware.rs` on the x86-64 development host):
+//! - estimation from a time simulation with ±2 % speed ripple, 5 % noise and a 4096-count
+//!   encoder, 4 accelerometers at 300 and 400 rpm, 27 cases: worst errors 0.23 % in amount,
+//!   0.10° in phase, 0.3 mm in plane; one estimate from 16 measurements ≈ 0.1 ms;
+//! - safe top speed over 400 speeds ≈ 0.6–0.7 ms; demodulation ≈ 70 ns per sample (f32);
+//! - twin step 0.2–0.7 µs ([`twin`]).
+//!
 //! Phase convention (MODEL.md): the drum angle θ(t) = ∫ω dt, an unbalance with phase φ points
 //! along ρ = (cos(θ+φ), 0, −sin(θ+φ)), and a 1× quantity is written q(t) = Re(X·e^{iθ}). The
 //! demodulator returns Y₁ in this same convention, so a measured Y₁ is directly comparable with

@@ -16,9 +16,14 @@
 //! The effective matrix S = (1 − α_m)·M + (1 − α_f)·(γh·C + βh²·K) is refactored only when ω or
 //! ω̇ change; a constant-speed dwell factors once.
 //!
-//! Cost per step (host, x86-64, f64 and f32; `benches/benches/firmware.rs`): see the crate's
-//! issue-9 notes; the work is one 6×6 matrix–vector set (≈ 250 flops) plus, when the speed
-//! changed, one 6×6 LU (≈ 150 flops more).
+//! Cost per step, measured with `cargo bench -p tubdrum-benches --bench firmware` on the shared
+//! x86-64 development host (criterion medians; a Cortex-M4F at 168 MHz will be of order 50–100×
+//! slower per flop): constant speed (LU reused) 0.32 µs in f32, 0.23 µs in f64; a ramp (the 6×6
+//! LU refactored every step) 0.65 µs in f32, 0.61 µs in f64. The work is a few 6×6
+//! matrix–vector products (≈ 250 flops), plus ≈ 150 flops for the LU when ω or ω̇ changed.
+//!
+//! In `f32`, pass θ wrapped to [0, 2π) and compute t from a step counter: accumulating t or θ
+//! in f32 loses ≈ ε·t per step, which becomes a phase error ω·δt over a long run.
 
 use super::{arg, finite_arg, positive_arg, to_f64};
 use crate::assembly::point_transfer;
