@@ -45,5 +45,31 @@ pytest: build
 
 test: build rust-test nostd pytest
 
+# Benchmarks (issue 8): own environment for the optional comparison tools (never needed by `make test`),
+# brief criterion runs, then benches/compare.py regenerates BENCHMARKS.md. A few minutes on 2 cores.
+BENCH_VENV := .venv-bench
+BENCH_PY := $(BENCH_VENV)/bin/python
+BENCH_STAMP := $(BENCH_VENV)/.deps-stamp
+BENCH_LOG := benches/out/criterion.log
+CRITERION_FLAGS := --warm-up-time 0.3 --measurement-time 1 --noplot
+
+$(BENCH_STAMP):
+	$(PYTHON) -m venv $(BENCH_VENV)
+	$(BENCH_PY) -m pip install --quiet --upgrade pip
+	$(BENCH_PY) -m pip install --quiet "numpy>=1.24" "scipy>=1.10" numba mujoco "plotly<6" ross-rotordynamics
+	$(BENCH_PY) -m pip install --quiet exudyn || echo "exudyn did not install: BENCHMARKS.md will say so"
+	echo "$(abspath python)" > $$($(BENCH_PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/tubdrum-src.pth
+	touch $(BENCH_STAMP)
+
+bench: build $(BENCH_STAMP)
+	mkdir -p benches/out
+	uptime | tee $(BENCH_LOG)
+	for b in core modal harmonic transient audit; do \
+	  cargo bench -p tubdrum-benches --bench $$b -- $(CRITERION_FLAGS) 2>&1 | tee -a $(BENCH_LOG) | grep -E 'time:' ; \
+	done
+	set -o pipefail; $(BENCH_PY) -W ignore benches/compare.py --markdown BENCHMARKS.md --criterion-log $(BENCH_LOG) 2>&1 \
+	  | grep -v -i -E 'refprop|coolprop|librefprop|ALTERNATIVE_REFPROP|Neither found|add location|In case you|to find instructions|_warnings.warn|^$$' \
+	  | tee benches/out/compare.log
+
 clean:
 	rm -rf $(VENV) target rust/firmware-example/target tubdrum-demo
