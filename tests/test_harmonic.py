@@ -218,3 +218,21 @@ def test_plots(ref, tmp_path):
     fig = r.plot("q", directions=["y"], label="base")
     ref.with_changes({"drum.center": 0.09}).unbalance_response(W).plot("q", directions=["y"], label="y_D 90", axes=fig.axes)
     assert len(fig.axes[0].get_legend_handles_labels()[1]) == 2
+
+
+@pytest.mark.parametrize("seed", range(10, 35))
+def test_backward_stable_on_random_machines(seed):
+    """Componentwise backward error max|Z·X − F| / (|Z|·|X| + |F|) stays at rounding level on random
+    machines (full inertia, offset drum, anchors/angles/components, several unbalances), over a speed
+    range that crosses every resonance: independent of how X was computed."""
+    rng = np.random.default_rng(seed)
+    m = tubdrum.Machine.from_dict(random_machine_dict(rng, n_springs=int(rng.integers(3, 6)), n_dampers=int(rng.integers(1, 4))))
+    w = np.geomspace(0.05, 400.0, 300)
+    x = m.unbalance_response(w).q
+    mat = m.matrices()
+    G1 = m.matrices(speed=1.0).G
+    Z = mat.A[None] - (w**2)[:, None, None] * mat.M[None] + 1j * w[:, None, None] * (w[:, None, None] * G1[None] + mat.D[None])
+    F = (w**2)[:, None] * m.forcing(1.0)[None]
+    res = np.abs(np.einsum("kij,kj->ki", Z, x) - F)
+    scale = np.einsum("kij,kj->ki", np.abs(Z), np.abs(x)) + np.abs(F)
+    assert np.max(res / scale) < 1e-13

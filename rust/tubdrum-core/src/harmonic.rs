@@ -349,14 +349,14 @@ impl<T: Real> SteadyStateKernel<T> {
                     let tjk = tri(j, k);
                     for l in 0..LANES {
                         let (ur, ui) = (zr[tjk][l], zi[tjk][l]);
-                        zr[tij][l] = zr[tij][l] - (lr[l] * ur - li[l] * ui);
-                        zi[tij][l] = zi[tij][l] - (lr[l] * ui + li[l] * ur);
+                        zr[tij][l] -= lr[l] * ur - li[l] * ui;
+                        zi[tij][l] -= lr[l] * ui + li[l] * ur;
                     }
                 }
                 for l in 0..LANES {
                     let (ur, ui) = (br[k][l], bi[k][l]);
-                    br[i][l] = br[i][l] - (lr[l] * ur - li[l] * ui);
-                    bi[i][l] = bi[i][l] - (lr[l] * ui + li[l] * ur);
+                    br[i][l] -= lr[l] * ur - li[l] * ui;
+                    bi[i][l] -= lr[l] * ui + li[l] * ur;
                 }
             }
         }
@@ -403,8 +403,8 @@ impl<T: Real> SteadyStateKernel<T> {
                 let t = tri(j, k);
                 for l in 0..LANES {
                     let (ur, ui) = (zr[t][l], zi[t][l]);
-                    sr[l] = sr[l] - (ur * yr[j][l] - ui * yi[j][l]);
-                    si[l] = si[l] - (ur * yi[j][l] + ui * yr[j][l]);
+                    sr[l] -= ur * yr[j][l] - ui * yi[j][l];
+                    si[l] -= ur * yi[j][l] + ui * yr[j][l];
                 }
             }
             for l in 0..LANES {

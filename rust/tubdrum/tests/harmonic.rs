@@ -210,3 +210,26 @@ fn support_forces_balance_the_tub_in_the_quasi_static_limit() {
     assert!((forces[0] - expect).norm() < 1e-12 * expect.norm());
     let _ = Vec3::<f64>::zeros();
 }
+
+#[test]
+fn a_zero_pivot_falls_back_to_the_pivoted_solve() {
+    // Undamped reference machine at the speed where Z[x,x] = a11 − ω²·m11 vanishes: the
+    // unpivoted elimination cannot use that pivot, the system itself is regular (x couples to β).
+    let m = Machine::reference()
+        .unwrap()
+        .with_changes(&[
+            ("damper[0].damping".into(), toml::Value::Float(0.0)),
+            ("damper[1].damping".into(), toml::Value::Float(0.0)),
+            ("damper[2].components".into(), toml::Value::Array(vec![toml::Value::Float(0.0); 3])),
+        ])
+        .unwrap();
+    let (a, ms) = (m.model.stiffness_matrix(), m.model.mass_matrix());
+    let w = (a[(0, 0)] / ms[(0, 0)]).sqrt();
+    let kernel = SteadyStateKernel::new(&m.model);
+    assert_eq!(kernel.fallback_count(&[w]), 1);
+    assert_eq!(kernel.fallback_count(&[0.5 * w]), 0);
+    let x = kernel.response(w).unwrap();
+    let sys = HarmonicSystem::new(&m.model);
+    assert_eq!(x, sys.response(w).unwrap());
+    assert!(residual(&sys, w, &x) < 1e-13);
+}
