@@ -99,6 +99,9 @@ pub struct Stepper<'a, T: Real> {
     /// S₀ = (1 − α_m)·M + (1 − α_f)·(γh·D + βh²·A), the speed-independent part of S, for the current h.
     base: Mat6<T>,
     cache: Option<(T, T, LU<T, U6, U6>)>,
+    /// (t₀, k, t_k): the step count since t₀ and the last time produced, so that t_k = t₀ + k·h is
+    /// computed without accumulating s.t + h (which drifts by ~k·ε·t in f32 over long runs).
+    clock: (T, u64, T),
 }
 
 fn singular(field: &'static str) -> ModelError {
@@ -125,6 +128,7 @@ impl<'a, T: Real> Stepper<'a, T> {
             polar: machine.drum_polar_inertia,
             base: Mat6::zeros(),
             cache: None,
+            clock: (T::zero(), 0, c::<T>(f64::NAN)),
         };
         st.base = st.base_matrix();
         Ok(st)
@@ -171,7 +175,10 @@ impl<'a, T: Real> Stepper<'a, T> {
         let one = T::one();
         // a step that ends a rounding error off a knot ends on it
         let tol = T::default_epsilon() * c::<T>(64.0) * (s.t.abs() + h);
-        let t1 = self.profile.snap_to_knot(s.t + h, tol);
+        // t₁ = t₀ + (k+1)·h while the caller keeps stepping the state this stepper produced
+        let (t0, k) = if s.t == self.clock.2 { (self.clock.0, self.clock.1 + 1) } else { (s.t, 1) };
+        let t1 = self.profile.snap_to_knot(t0 + h * c::<T>(k as f64), tol);
+        self.clock = if t1 == t0 + h * c::<T>(k as f64) { (t0, k, t1) } else { (t1, 0, t1) };
         // the step's own segment at t₁ (left limit), so a step ending on a knot keeps its ω̇
         let sp = self.profile.state_left(t1);
         let q1 = self.machine.forcing(sp.theta, sp.omega, sp.omegadot);
@@ -215,6 +222,7 @@ impl<'a, T: Real> Stepper<'a, T> {
         self.h = h;
         self.base = self.base_matrix();
         self.cache = None;
+        self.clock = (T::zero(), 0, c::<T>(f64::NAN));
         Ok(())
     }
 
