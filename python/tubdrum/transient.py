@@ -298,6 +298,9 @@ class TransientResult:
     method : str — the integrator used ("exact", "dopri5", "newmark", "generalized-alpha")
     step : float or None — the fixed step, s
     n_steps, n_rejected, n_rhs : int — work counters
+    linearity_ratio : float — J_p·max|ω̇| / min(a₄₄, a₆₆): the run-up term K_ω̇ relative to the
+        tilt stiffness. MODEL.md: where it approaches 1 the linear model itself loses accuracy.
+    warnings : list of str — e.g. when ``linearity_ratio`` exceeds 0.1
     """
 
     machine_name: str
@@ -317,6 +320,8 @@ class TransientResult:
     n_rhs: int
     profile: Profile
     _machine: object = field(repr=False, default=None)
+    linearity_ratio: float = 0.0
+    warnings: list = field(default_factory=list)
 
     @property
     def speed_rpm(self) -> np.ndarray:
@@ -515,5 +520,26 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         n_rhs=int(d["n_rhs"]),
         profile=profile,
         _machine=machine,
+        **_linearity(machine, d["accel"]),
     )
+
+
+#: ``linearity_ratio`` above which a run-up result carries a warning.
+LINEARITY_WARNING = 0.1
+
+
+def _linearity(machine, accel) -> dict:
+    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (MODEL.md, "Run-up terms")."""
+    mat = machine.matrices()
+    jp = float(-machine.matrices(accel=1.0).A[3, 5] + mat.A[3, 5])  # K_ω̇[α,γ] = −J_p
+    tilt = float(min(mat.A[3, 3], mat.A[5, 5]))
+    wdot = float(np.max(np.abs(accel))) if np.size(accel) else 0.0
+    ratio = jp * wdot / tilt if tilt > 0 else (np.inf if jp * wdot > 0 else 0.0)
+    warnings = []
+    if ratio > LINEARITY_WARNING:
+        warnings.append(
+            f"J_p·|ω̇| = {jp * wdot:.3g} N·m is {ratio:.0%} of the tilt stiffness min(a44, a66) = {tilt:.3g} N·m/rad: "
+            "the run-up term K_ω̇ is of the order of geometric terms the linear model drops (MODEL.md), "
+            "so this result loses accuracy")
+    return {"linearity_ratio": float(ratio), "warnings": warnings}
 
