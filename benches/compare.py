@@ -363,6 +363,7 @@ print(json.dumps({{"t": statistics.median(ts)}}))
 
 
 def bench_scaling(m, repeat, quick):
+    RESULTS["uptime_scaling"] = sh("uptime")
     print("scaling (sweep of drum.center variants, max over speeds; subprocesses with RAYON_NUM_THREADS):")
     grid = [(100, 1000), (1000, 1000), (10000, 1000), (1000, 100), (1000, 10000)]
     if quick:
@@ -524,6 +525,10 @@ def write_markdown(path, crit_log, wall):
             L.append(f"| {kind} | {n} | {k} | {fmt_t(t1)} | {fmt_t(t2)} | {su} | {per} |")
         L.append("")
         L += _linearity_text(keyed)
+        L += [f"Load when this section started: `{R.get('uptime_scaling', 'not recorded in this run; see the load before and after above')}`. A 2-thread speed-up near 1× means "
+              "the second core was busy (other engineers compiling); the 10⁴-speed unbalance response above, "
+              "measured in-process at another moment, shows the thread speed-up when a core is free "
+              "(1 thread vs all cores in its table).", ""]
     if R["errors"]:
         L += ["## Problems", ""] + [f"- {e}" for e in R["errors"]] + [""]
     Path(path).write_text("\n".join(L) + "\n")
@@ -534,9 +539,18 @@ def _linearity_text(keyed):
     sw = {(n, k): d.get(2) or d.get(1) for (kind, n, k), d in keyed.items() if kind == "sweep"}
     per = [1e9 * t / (n * k) for (n, k), t in sw.items() if t and n * k >= 1e5]
     if per:
-        out.append(f"Linearity: from 10⁵ to {max(n * k for n, k in sw):.0e} variant-speeds the cost per variant-speed "
+        out.append(f"Linearity: from 10⁵ to {max(n * k for n, k in sw):.1e} variant-speeds the cost per variant-speed "
                    f"stays within {min(per):.0f} … {max(per):.0f} ns (2 threads), i.e. the sweep is linear in "
                    "variants × speeds; below that the fixed per-call cost shows.")
+        out.append("")
+    ur = sorted((k, d.get(1)) for (kind, n, k), d in keyed.items() if kind == "unbalance_response" and d.get(1))
+    if len(ur) >= 2:
+        (k0, t0), (k1, t1) = ur[0], ur[-1]
+        out.append(f"`unbalance_response` (every speed kept, with support forces) is *not* linear in the number of "
+                   f"speeds: {1e9 * t0 / k0:.0f} ns per speed at {k0} speeds, {1e9 * t1 / k1:.0f} ns at {k1} (1 thread). "
+                   f"At {k1} speeds its outputs are ≈{k1 * (6 + 6 * 3 + 6) * 16 / 1e6:.0f} MB of complex arrays, so the "
+                   "growth is allocation and memory traffic, not arithmetic; the reduced sweep, which keeps nothing "
+                   "per speed, stays flat.")
         out.append("")
     return out
 
@@ -551,7 +565,8 @@ def _runup_text():
         cases = {c["case"]: c["error"] for c in dg["cases"]}
         out += ["**MuJoCo disagrees with tubdrum by several per cent, and that is physics, not integration error** "
                 "(MuJoCo's self-convergence between steps is far smaller; see its notes). MuJoCo integrates the exact "
-                "nonlinear multibody model; the linear model (and the paper) drops terms of first order in the motion:",
+                "nonlinear multibody model; the linear model (and the paper) drops terms whose size relative to the "
+                "response is of first order in the motion (products of the motion with the forces):",
                 "",
                 "- *tendon geometry*: a 0.5 m tendon turns as the tub moves (relative effect ≈ amplitude / length). "
                 f"With 5000 m tendons the difference falls to {cases.get('tendons 5000 m (no tendon geometry)', float('nan')):.1e}.",
@@ -562,7 +577,7 @@ def _runup_text():
                 "— equal to that yaw angle, as expected of a term first order in β.",
                 "- *the rotating unbalance*: in MuJoCo the drum's centre of mass really circles at e = U/m₂ = 14.8 mm "
                 "(time-varying inertia of order m₂·e, dropped by MODEL.md) and the unbalance force follows the tub's "
-                "rotation (a follower force U·ω²·ψ, also second order in the linear sense). "
+                "rotation (a follower force U·ω²·ψ). "
                 + (f"With the unbalance applied as the linear model's force on a balanced drum the difference is "
                    f"{cases['tendons 5000 m, unbalance as applied force (balanced drum)']:.1e}, so the rotating centre "
                    "of mass is a minor part and the follower/rotation terms at 12.7 mm peak amplitude the larger."
@@ -583,9 +598,14 @@ def main():
     ap.add_argument("--json", default=str(HERE / "out" / "compare.json"))
     ap.add_argument("--markdown", default=None)
     ap.add_argument("--criterion-log", default=None)
+    ap.add_argument("--from-json", default=None, help="only regenerate the markdown from a saved run")
     ap.add_argument("--only", default=None, help="comma list: binding,unbalance,campbell,ross,runup,scaling")
     args = ap.parse_args()
     repeat = args.repeat or (3 if args.quick else 7)
+    if args.from_json:
+        RESULTS.update(json.loads(Path(args.from_json).read_text()))
+        write_markdown(args.markdown or "BENCHMARKS.md", args.criterion_log, RESULTS.get("wall_s", 0.0))
+        return
     only = set(args.only.split(",")) if args.only else None
     want = lambda s: only is None or s in only
     t0 = time.perf_counter()
