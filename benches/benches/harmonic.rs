@@ -1,7 +1,9 @@
 //! Criterion benchmarks of the steady-state unbalance response on the reference machine.
 //!
 //! - `harmonic/kernel_10k_speeds_1core`: the batched core kernel, 10 000 speeds, one thread
-//!   (divide by 10 000 for ns per speed);
+//!   (divide by 10 000 for ns per speed), compiled for the baseline target (SSE2, 4 lanes);
+//! - `harmonic/kernel_10k_speeds_1core_best_simd`: the same through the host's runtime dispatch
+//!   (AVX2 + FMA where present, 8 lanes), which every host call uses;
 //! - `harmonic/pivoted_10k_speeds_1core`: the partially pivoted scalar solve, same speeds (the
 //!   first version, for the ratio);
 //! - `harmonic/unbalance_response_10k`: the host call (rayon across speed chunks);
@@ -28,6 +30,16 @@ fn bench(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("kernel_10k_speeds_1core", |b| {
         b.iter(|| kernel.solve_into(black_box(&w), black_box(&mut out)))
+    });
+    struct Solve<'a>(&'a SteadyStateKernel<f64>, &'a [f64], &'a mut [CVec6<f64>]);
+    impl tubdrum::harmonic::LanesOp for Solve<'_> {
+        type Output = Result<(), tubdrum_core::ModelError>;
+        fn run<const L: usize>(self) -> Self::Output {
+            self.0.solve_into_lanes::<L>(self.1, self.2)
+        }
+    }
+    g.bench_function("kernel_10k_speeds_1core_best_simd", |b| {
+        b.iter(|| tubdrum::harmonic::with_best_simd(Solve(&kernel, black_box(&w), black_box(&mut out))))
     });
     let sys = HarmonicSystem::new(&m.model);
     g.bench_function("pivoted_10k_speeds_1core", |b| {

@@ -279,55 +279,56 @@ impl<T: Real> SteadyStateKernel<T> {
         &self.system
     }
 
-    /// Solves [`LANES`] speeds at once. Writes X (original order) to `out` and returns, per lane,
+    /// Solves `L` speeds at once. Writes X (original order) to `out` and returns, per lane,
     /// whether the unpivoted elimination must be replaced by the pivoted solve.
     #[inline(always)]
-    fn solve_lanes(&self, w: &[T; LANES], out: &mut [CVec6<T>; LANES]) -> [bool; LANES] {
+    fn solve_lanes<const L: usize>(&self, w: &[T; L], out: &mut [CVec6<T>; L]) -> [bool; L] {
+        const { assert!(L > 0) };
         let z = T::zero();
-        let mut w2 = [z; LANES];
-        for l in 0..LANES {
+        let mut w2 = [z; L];
+        for l in 0..L {
             w2[l] = w[l] * w[l];
         }
         // Ẑ = â − ω²·m̂ + iω·d̂ (symmetric part, packed lower triangle)
-        let mut zr = [[z; LANES]; NTRI];
-        let mut zi = [[z; LANES]; NTRI];
+        let mut zr = [[z; L]; NTRI];
+        let mut zi = [[z; L]; NTRI];
         for t in 0..NTRI {
-            for l in 0..LANES {
+            for l in 0..L {
                 zr[t][l] = self.a[t] - w2[l] * self.m[t];
                 zi[t][l] = w[l] * self.d[t];
             }
         }
-        let mut br = [[z; LANES]; NDOF];
-        let mut bi = [[z; LANES]; NDOF];
+        let mut br = [[z; L]; NDOF];
+        let mut bi = [[z; L]; NDOF];
         for k in 0..NDOF {
-            for l in 0..LANES {
+            for l in 0..L {
                 br[k][l] = self.f_re[k] * w2[l];
                 bi[k][l] = self.f_im[k] * w2[l];
             }
         }
         // Scale of |Ẑ| per lane for the singularity test.
-        let mut bad = [false; LANES];
-        let mut tol2 = [z; LANES];
-        let mut sc2 = [z; LANES];
-        for l in 0..LANES {
+        let mut bad = [false; L];
+        let mut tol2 = [z; L];
+        let mut sc2 = [z; L];
+        for l in 0..L {
             let sc = self.amax + w2[l] * (self.mmax + self.jp.abs()) + w[l] * self.dmax;
             let t = sc * self.tiny;
             tol2[l] = t * t;
             sc2[l] = sc * sc;
         }
-        let mut inv_r = [[z; LANES]; 4];
-        let mut inv_i = [[z; LANES]; 4];
+        let mut inv_r = [[z; L]; 4];
+        let mut inv_i = [[z; L]; 4];
         for k in 0..4 {
             let p = tri(k, k);
-            let mut colmax = [z; LANES];
+            let mut colmax = [z; L];
             for i in k + 1..NDOF {
                 let t = tri(i, k);
-                for l in 0..LANES {
+                for l in 0..L {
                     let n = zr[t][l] * zr[t][l] + zi[t][l] * zi[t][l];
                     colmax[l] = if n > colmax[l] { n } else { colmax[l] };
                 }
             }
-            for l in 0..LANES {
+            for l in 0..L {
                 let (pr, pi) = (zr[p][l], zi[p][l]);
                 let n = pr * pr + pi * pi;
                 bad[l] |= !(n >= self.tau2 * colmax[l] && n > tol2[l]);
@@ -338,22 +339,22 @@ impl<T: Real> SteadyStateKernel<T> {
             for i in k + 1..NDOF {
                 let tik = tri(i, k);
                 // l_ik = Ẑ[i,k] / Ẑ[k,k]
-                let mut lr = [z; LANES];
-                let mut li = [z; LANES];
-                for l in 0..LANES {
+                let mut lr = [z; L];
+                let mut li = [z; L];
+                for l in 0..L {
                     lr[l] = zr[tik][l] * inv_r[k][l] - zi[tik][l] * inv_i[k][l];
                     li[l] = zr[tik][l] * inv_i[k][l] + zi[tik][l] * inv_r[k][l];
                 }
                 for j in k + 1..=i {
                     let tij = tri(i, j);
                     let tjk = tri(j, k);
-                    for l in 0..LANES {
+                    for l in 0..L {
                         let (ur, ui) = (zr[tjk][l], zi[tjk][l]);
                         zr[tij][l] -= lr[l] * ur - li[l] * ui;
                         zi[tij][l] -= lr[l] * ui + li[l] * ur;
                     }
                 }
-                for l in 0..LANES {
+                for l in 0..L {
                     let (ur, ui) = (br[k][l], bi[k][l]);
                     br[i][l] -= lr[l] * ur - li[l] * ui;
                     bi[i][l] -= lr[l] * ui + li[l] * ur;
@@ -362,9 +363,9 @@ impl<T: Real> SteadyStateKernel<T> {
         }
         // Trailing (α, γ) block: [[a, s − g], [s + g, b]], g = i·ω²·ĵp.
         let (ta, tg, ts) = (tri(KA, KA), tri(KG, KG), tri(KG, KA));
-        let mut yr = [[z; LANES]; NDOF];
-        let mut yi = [[z; LANES]; NDOF];
-        for l in 0..LANES {
+        let mut yr = [[z; L]; NDOF];
+        let mut yi = [[z; L]; NDOF];
+        for l in 0..L {
             let (ar, ai) = (zr[ta][l], zi[ta][l]);
             let (cr, ci) = (zr[tg][l], zi[tg][l]);
             let (sr, si) = (zr[ts][l], zi[ts][l]);
@@ -401,13 +402,13 @@ impl<T: Real> SteadyStateKernel<T> {
             let mut si = bi[k];
             for j in k + 1..NDOF {
                 let t = tri(j, k);
-                for l in 0..LANES {
+                for l in 0..L {
                     let (ur, ui) = (zr[t][l], zi[t][l]);
                     sr[l] -= ur * yr[j][l] - ui * yi[j][l];
                     si[l] -= ur * yi[j][l] + ui * yr[j][l];
                 }
             }
-            for l in 0..LANES {
+            for l in 0..L {
                 yr[k][l] = sr[l] * inv_r[k][l] - si[l] * inv_i[k][l];
                 yi[k][l] = sr[l] * inv_i[k][l] + si[l] * inv_r[k][l];
             }
@@ -429,16 +430,27 @@ impl<T: Real> SteadyStateKernel<T> {
     /// Speeds must be finite and ≥ 0 (`speeds`: NonFinite / Negative). At ω = 0, X = 0. A speed at
     /// which Z(ω) is singular (an undamped resonance hit exactly) is an error of kind `Singular`
     /// whose value is that speed (rad/s). `sink` may stop the loop by returning an error.
-    pub fn for_each<F>(&self, speeds: &[T], mut sink: F) -> Result<()>
+    #[inline(always)]
+    pub fn for_each<F>(&self, speeds: &[T], sink: F) -> Result<()>
+    where
+        F: FnMut(usize, T, &CVec6<T>) -> Result<()>,
+    {
+        self.for_each_lanes::<LANES, F>(speeds, sink)
+    }
+
+    /// [`SteadyStateKernel::for_each`] with `L` speeds per batch (any `L` gives the same results,
+    /// bit for bit; a caller compiled for wider SIMD registers may pick a larger `L`).
+    #[inline(always)]
+    pub fn for_each_lanes<const L: usize, F>(&self, speeds: &[T], mut sink: F) -> Result<()>
     where
         F: FnMut(usize, T, &CVec6<T>) -> Result<()>,
     {
         let zero6 = CVec6::from_element(Complex::new(T::zero(), T::zero()));
-        let mut out = [zero6; LANES];
-        let mut w = [T::zero(); LANES];
-        for (chunk_index, chunk) in speeds.chunks(LANES).enumerate() {
+        let mut out = [zero6; L];
+        let mut w = [T::zero(); L];
+        for (chunk_index, chunk) in speeds.chunks(L).enumerate() {
             let last = chunk.len().saturating_sub(1);
-            for l in 0..LANES {
+            for (l, wl) in w.iter_mut().enumerate() {
                 let v = chunk.get(l.min(last)).copied().unwrap_or(T::zero());
                 if !v.is_finite() {
                     return Err(ModelError::new(Item::Argument, "speeds", ErrorKind::NonFinite, to_f64(v)));
@@ -446,9 +458,9 @@ impl<T: Real> SteadyStateKernel<T> {
                 if v < T::zero() {
                     return Err(ModelError::new(Item::Argument, "speeds", ErrorKind::Negative, to_f64(v)));
                 }
-                w[l] = v;
+                *wl = v;
             }
-            let bad = self.solve_lanes(&w, &mut out);
+            let bad = self.solve_lanes::<L>(&w, &mut out);
             for (l, &omega) in chunk.iter().enumerate() {
                 let x = if omega == T::zero() {
                     zero6
@@ -457,15 +469,22 @@ impl<T: Real> SteadyStateKernel<T> {
                 } else {
                     out[l]
                 };
-                sink(chunk_index * LANES + l, omega, &x)?;
+                sink(chunk_index * L + l, omega, &x)?;
             }
         }
         Ok(())
     }
 
     /// Steady-state amplitudes X at `speeds` into `out` (same length; extra entries untouched).
+    #[inline(always)]
     pub fn solve_into(&self, speeds: &[T], out: &mut [CVec6<T>]) -> Result<()> {
-        self.for_each(speeds, |i, _, x| {
+        self.solve_into_lanes::<LANES>(speeds, out)
+    }
+
+    /// [`SteadyStateKernel::solve_into`] with `L` speeds per batch (same results for any `L`).
+    #[inline(always)]
+    pub fn solve_into_lanes<const L: usize>(&self, speeds: &[T], out: &mut [CVec6<T>]) -> Result<()> {
+        self.for_each_lanes::<L, _>(speeds, |i, _, x| {
             if let Some(o) = out.get_mut(i) {
                 *o = *x;
             }
@@ -484,7 +503,7 @@ impl<T: Real> SteadyStateKernel<T> {
             for (l, v) in w.iter_mut().enumerate() {
                 *v = chunk.get(l).copied().unwrap_or(T::one());
             }
-            let bad = self.solve_lanes(&w, &mut out);
+            let bad = self.solve_lanes::<LANES>(&w, &mut out);
             count += bad.iter().zip(chunk).filter(|(b, w)| **b && **w != T::zero()).count();
         }
         count

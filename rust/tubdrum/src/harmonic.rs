@@ -50,6 +50,35 @@ pub fn solve_error(e: ModelError) -> Error {
     }
 }
 
+/// Runs `f` compiled for the best instruction set the CPU offers (AVX2 + FMA where present,
+/// detected once by `pulp`), passing the lane count that suits its registers (8 with 256-bit f64
+/// vectors, else 4). The kernel's arithmetic is the same IEEE operations either way (no FMA
+/// contraction), so the results are bitwise identical on every CPU.
+#[inline(always)]
+pub fn with_best_simd<R, F: LanesOp<Output = R>>(f: F) -> R {
+    struct Op<F>(F);
+    impl<F: LanesOp> pulp::WithSimd for Op<F> {
+        type Output = F::Output;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+            if S::F64_LANES >= 4 {
+                self.0.run::<8>()
+            } else {
+                self.0.run::<4>()
+            }
+        }
+    }
+    pulp::Arch::new().dispatch(Op(f))
+}
+
+/// Work generic over the kernel's lane count (see [`with_best_simd`]).
+pub trait LanesOp {
+    /// What the work returns.
+    type Output;
+    /// Runs with `L` speeds per kernel batch.
+    fn run<const L: usize>(self) -> Self::Output;
+}
+
 /// Solves X(ω) at every speed with the kernel, in parallel over chunks of speeds.
 ///
 /// Deterministic: each speed's result depends only on that speed. The first failing speed (in
@@ -60,7 +89,17 @@ pub fn solve_speeds(kernel: &SteadyStateKernel<f64>, speeds: &[f64]) -> Result<V
     let results: Vec<std::result::Result<(), ModelError>> = speeds
         .par_chunks(SPEED_CHUNK)
         .zip(out.par_chunks_mut(SPEED_CHUNK))
-        .map(|(w, o)| kernel.solve_into(w, o))
+        .map(|(w, o)| {
+            struct Solve<'a>(&'a SteadyStateKernel<f64>, &'a [f64], &'a mut [CVec6<f64>]);
+            impl LanesOp for Solve<'_> {
+                type Output = std::result::Result<(), ModelError>;
+                #[inline(always)]
+                fn run<const L: usize>(self) -> Self::Output {
+                    self.0.solve_into_lanes::<L>(self.1, self.2)
+                }
+            }
+            with_best_simd(Solve(kernel, w, o))
+        })
         .collect();
     for r in results {
         r.map_err(solve_error)?;

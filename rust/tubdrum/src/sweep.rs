@@ -18,7 +18,7 @@
 //! complex amplitude, n × k × dim, only when asked and refused up front when too large).
 
 use crate::error::{Error, Result};
-use crate::harmonic::{check_speeds, point_amplitude, solve_error};
+use crate::harmonic::{check_speeds, point_amplitude, solve_error, with_best_simd, LanesOp};
 use crate::machine::Machine;
 use crate::scenario::{parse_path, PathSeg, Scenario};
 use rayon::prelude::*;
@@ -589,6 +589,89 @@ impl Plan<'_> {
     }
 }
 
+/// What every chunk of variants shares.
+struct ChunkCtx<'a> {
+    plan: &'a Plan<'a>,
+    speeds: &'a [f64],
+    output: &'a Output,
+    full: bool,
+    k: usize,
+    dim: usize,
+    chunk: usize,
+}
+
+/// One chunk of variants: chunk index `c`, its slices of the result arrays.
+struct ChunkOp<'a, 'b> {
+    ctx: &'b ChunkCtx<'a>,
+    c: usize,
+    vals: &'b mut [f64],
+    at: &'b mut [f64],
+    fullbuf: &'b mut [Complex<f64>],
+}
+
+impl LanesOp for ChunkOp<'_, '_> {
+    type Output = Result<()>;
+
+    /// Builds, solves and reduces every variant of the chunk, `L` speeds per kernel batch.
+    #[inline(always)]
+    fn run<const L: usize>(self) -> Result<()> {
+        let ChunkCtx { plan, speeds, output, full, k, dim, chunk } = *self.ctx;
+        let (vals, at, fullbuf) = (self.vals, self.at, self.fullbuf);
+        let mut scratch = plan.base_specs.clone();
+        let first = self.c * chunk;
+        let count = if full { fullbuf.len() / (k * dim).max(1) } else { vals.len() / dim };
+        for v in 0..count {
+            let i = first + v;
+            let model = plan.build(i, &mut scratch)?;
+            let kernel = SteadyStateKernel::new(&model);
+            let point = match output {
+                Output::Q => None,
+                Output::Probe(p) => Some(model.probes().get(*p).copied().unwrap_or_else(Vec3::zeros)),
+                Output::Point(r) => Some(Vec3::new(r[0], r[1], r[2])),
+            };
+            let mut best = [-1.0f64; 6];
+            let mut best_w = [0.0f64; 6];
+            let mut fb = if full { fullbuf.get_mut(v * k * dim..(v + 1) * k * dim) } else { None };
+            kernel
+                .for_each_lanes::<L, _>(speeds, |s, w, x| {
+                    let mut amp = [Complex::new(0.0, 0.0); 6];
+                    match &point {
+                        None => amp.copy_from_slice(x.as_slice()),
+                        Some(r) => {
+                            let u = point_amplitude(x, r);
+                            amp[..3].copy_from_slice(u.as_slice());
+                        }
+                    }
+                    if let Some(buf) = fb.as_deref_mut() {
+                        if let Some(dst) = buf.get_mut(s * dim..(s + 1) * dim) {
+                            dst.copy_from_slice(&amp[..dim]);
+                        }
+                    } else {
+                        for d in 0..dim {
+                            let a2 = amp[d].norm_sqr();
+                            if a2 > best[d] {
+                                best[d] = a2;
+                                best_w[d] = w;
+                            }
+                        }
+                    }
+                    Ok(())
+                })
+                .map_err(|e| match solve_error(e) {
+                    Error::Numerical(m) => Error::Numerical(format!("{m} (in {})", plan.describe(i))),
+                    other => other,
+                })?;
+            if !full {
+                for d in 0..dim {
+                    vals[v * dim + d] = best[d].max(0.0).sqrt();
+                    at[v * dim + d] = best_w[d];
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Evaluates every variant at `speeds` and reduces on the fly.
 ///
 /// `chunk` variants per parallel task (0: default); `threads` runs on a private pool of that many
@@ -695,74 +778,20 @@ pub fn sweep(
         res.values = vec![0.0; n * dim];
         res.at_speed = vec![0.0; n * dim];
     }
+    let ctx = ChunkCtx { plan: &plan, speeds: &eval_speeds, output, full, k, dim, chunk };
     let run = |res: &mut SweepResult| -> Result<()> {
-        let work = |c: usize, vals: &mut [f64], at: &mut [f64], fullbuf: &mut [Complex<f64>]| -> Result<()> {
-            let mut scratch = plan.base_specs.clone();
-            let first = c * chunk;
-            let count = if full { fullbuf.len() / (k * dim) } else { vals.len() / dim };
-            for v in 0..count {
-                let i = first + v;
-                let model = plan.build(i, &mut scratch)?;
-                let kernel = SteadyStateKernel::new(&model);
-                let point = match output {
-                    Output::Q => None,
-                    Output::Probe(p) => Some(model.probes().get(*p).copied().unwrap_or_else(Vec3::zeros)),
-                    Output::Point(r) => Some(Vec3::new(r[0], r[1], r[2])),
-                };
-                let mut best = [-1.0f64; 6];
-                let mut best_w = [0.0f64; 6];
-                let fb = if full { fullbuf.get_mut(v * k * dim..(v + 1) * k * dim) } else { None };
-                let mut fb = fb;
-                kernel
-                    .for_each(&eval_speeds, |s, w, x| {
-                        let mut amp = [Complex::new(0.0, 0.0); 6];
-                        match &point {
-                            None => amp.copy_from_slice(x.as_slice()),
-                            Some(r) => {
-                                let u = point_amplitude(x, r);
-                                amp[..3].copy_from_slice(u.as_slice());
-                            }
-                        }
-                        if let Some(buf) = fb.as_deref_mut() {
-                            if let Some(dst) = buf.get_mut(s * dim..(s + 1) * dim) {
-                                dst.copy_from_slice(&amp[..dim]);
-                            }
-                        } else {
-                            for d in 0..dim {
-                                let a2 = amp[d].norm_sqr();
-                                if a2 > best[d] {
-                                    best[d] = a2;
-                                    best_w[d] = w;
-                                }
-                            }
-                        }
-                        Ok(())
-                    })
-                    .map_err(|e| match solve_error(e) {
-                        Error::Numerical(m) => Error::Numerical(format!("{m} (in {})", plan.describe(i))),
-                        other => other,
-                    })?;
-                if !full {
-                    for d in 0..dim {
-                        vals[v * dim + d] = best[d].max(0.0).sqrt();
-                        at[v * dim + d] = best_w[d];
-                    }
-                }
-            }
-            Ok(())
-        };
         let results: Vec<Result<()>> = if full {
             res.full
                 .par_chunks_mut(chunk * k * dim)
                 .enumerate()
-                .map(|(c, fb)| work(c, &mut [], &mut [], fb))
+                .map(|(c, fb)| with_best_simd(ChunkOp { ctx: &ctx, c, vals: &mut [], at: &mut [], fullbuf: fb }))
                 .collect()
         } else {
             res.values
                 .par_chunks_mut(chunk * dim)
                 .zip(res.at_speed.par_chunks_mut(chunk * dim))
                 .enumerate()
-                .map(|(c, (v, a))| work(c, v, a, &mut []))
+                .map(|(c, (v, a))| with_best_simd(ChunkOp { ctx: &ctx, c, vals: v, at: a, fullbuf: &mut [] }))
                 .collect()
         };
         results.into_iter().collect::<Result<Vec<()>>>().map(|_| ())
