@@ -49,8 +49,7 @@ pub fn to_value(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> Result<Valu
         let mut items = Vec::new();
         for (i, v) in obj.try_iter().map_err(|e| err(e.to_string()))?.enumerate() {
             let v = v.map_err(|e| err(e.to_string()))?;
-            let key = if path.ends_with(']') || path.is_empty() { format!("{path}[{i}]") } else { format!("{path}[{i}]") };
-            items.push(to_value(&v, &key, depth + 1)?);
+            items.push(to_value(&v, &format!("{path}[{i}]"), depth + 1)?);
         }
         return Ok(Value::Array(items));
     }
