@@ -233,3 +233,20 @@ fn a_zero_pivot_falls_back_to_the_pivoted_solve() {
     assert_eq!(x, sys.response(w).unwrap());
     assert!(residual(&sys, w, &x) < 1e-13);
 }
+
+#[test]
+fn the_kernel_runs_in_f32_for_firmware() {
+    let m = Machine::reference().unwrap();
+    let m32 = m.scenario.build_model::<f32>().unwrap();
+    let k32 = SteadyStateKernel::<f32>::new(&m32);
+    let k64 = SteadyStateKernel::<f64>::new(&m.model);
+    for w in [5.0f32, 8.0, 15.0, 60.0, 125.0] {
+        let x32 = k32.response(w).unwrap();
+        let x64 = k64.response(w as f64).unwrap();
+        let scale: f64 = x64.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        for i in 0..6 {
+            let d = Complex::new(x32[i].re as f64, x32[i].im as f64) - x64[i];
+            assert!(d.norm() < 1e-4 * scale, "w = {w}, dof {i}: {d}");
+        }
+    }
+}
