@@ -111,24 +111,14 @@ pub fn solve_speeds(kernel: &SteadyStateKernel<f64>, speeds: &[f64]) -> Result<V
 /// the drum's plane; couple: two entries 180° apart in different planes; dynamic: any set).
 /// Errors name `unbalances[i].field`.
 pub fn model_with_unbalances(machine: &Machine, unbalances: &[UnbalanceSpec]) -> Result<tubdrum_core::Machine<f64>> {
-    let sc = &machine.scenario;
-    let mut b = tubdrum_core::MachineBuilder::<f64>::new(&sc.tub, &sc.drum)?;
-    for u in unbalances {
-        b.add_unbalance(u).map_err(|e| match Error::from_model(e) {
-            Error::Scenario { path, message } => Error::argument(path.replacen("unbalance[", "unbalances[", 1), message),
-            other => other,
-        })?;
-    }
-    for s in &sc.springs {
-        b.add_spring(&s.spec)?;
-    }
-    for d in &sc.dampers {
-        b.add_damper(&d.spec)?;
-    }
-    for p in &sc.probes {
-        b.add_probe(p.point)?;
-    }
-    Ok(b.build())
+    let mut sc = machine.scenario.clone();
+    sc.unbalances = unbalances.to_vec();
+    sc.build_model::<f64>().map_err(|e| match e {
+        Error::Scenario { path, message } if path.starts_with("unbalance[") => {
+            Error::argument(path.replacen("unbalance[", "unbalances[", 1), message)
+        }
+        other => other,
+    })
 }
 
 /// The steady-state response of one machine over a set of speeds.

@@ -515,7 +515,6 @@ struct Plan<'a> {
     samples: &'a [f64],
     kind: u8,
     radix: Vec<usize>,
-    n: usize,
 }
 
 impl Plan<'_> {
@@ -769,7 +768,7 @@ pub fn sweep(
             )));
         }
     }
-    let plan = Plan { base, base_specs: Specs::of(sc), columns, prepared, samples, kind, radix, n };
+    let plan = Plan { base, base_specs: Specs::of(sc), columns, prepared, samples, kind, radix };
     let chunk = if chunk == 0 { DEFAULT_CHUNK } else { chunk };
     let mut res = SweepResult { n, dim, ..Default::default() };
     if full {
@@ -806,6 +805,5 @@ pub fn sweep(
         }
         None => run(&mut res)?,
     }
-    let _ = plan.n;
     Ok(res)
 }
