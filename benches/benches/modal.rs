@@ -1,7 +1,11 @@
 //! Criterion benchmarks of the modal analysis on the reference machine:
-//! - the core's no-heap 12×12 eigenvalues (Schur of the balanced state matrix), one speed;
-//! - the host's modes at one speed with each solver (Schur + null vectors, faer eigendecomposition);
-//! - the Campbell diagram over 1000 speeds (tracking and critical speeds included).
+//! - the core's no-heap 12×12 eigenvalues, one speed: after (`eigen12`: Hessenberg + Francis
+//!   double-shift QR, no Q, `QuadraticPencil::eigenvalues`) and before (nalgebra `Schur::try_new`,
+//!   `QuadraticPencil::eigenvalues_schur`), plus nalgebra's `complex_eigenvalues` (no Q);
+//! - the host's modes at one speed: fixed-capacity `mode_array` (the Campbell path), `modes` with
+//!   each solver (Schur + null vectors, faer eigendecomposition);
+//! - the Campbell diagram over 1000 speeds (tracking and critical speeds included); run with
+//!   `RAYON_NUM_THREADS=1` for the single-thread figure.
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use tubdrum::modal::{campbell, CampbellOptions, ModalSystem, Solver};
@@ -12,10 +16,14 @@ fn bench(c: &mut Criterion) {
     let pencil = QuadraticPencil::of_machine(&m.model).expect("pencil");
     let sys = ModalSystem::new(&m).expect("modal system");
     let w = tubdrum::rpm(800.0);
-    c.bench_function("modal/core_eigenvalues_schur_12x12", |b| b.iter(|| pencil.eigenvalues(black_box(w))));
-    c.bench_function("modal/core_eigenvalues_no_q_12x12", |b| {
+    c.bench_function("modal/core_eigenvalues_eigen12_12x12", |b| b.iter(|| pencil.eigenvalues(black_box(w))));
+    c.bench_function("modal/core_eigenvalues_nalgebra_schur_12x12", |b| {
+        b.iter(|| pencil.eigenvalues_schur(black_box(w)))
+    });
+    c.bench_function("modal/core_eigenvalues_nalgebra_no_q_12x12", |b| {
         b.iter(|| pencil.state_matrix(black_box(w)).complex_eigenvalues())
     });
+    c.bench_function("modal/mode_array", |b| b.iter(|| sys.mode_array(black_box(w))));
     c.bench_function("modal/modes_schur", |b| b.iter(|| sys.modes(black_box(w), Solver::Schur)));
     c.bench_function("modal/modes_faer", |b| b.iter(|| sys.modes(black_box(w), Solver::Faer)));
     let speeds: Vec<f64> = (0..1000).map(|i| tubdrum::rpm(1200.0) * i as f64 / 999.0).collect();

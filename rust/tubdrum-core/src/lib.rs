@@ -20,6 +20,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 
 pub mod assembly;
+pub mod eigen12;
 pub mod element;
 pub mod error;
 pub mod firmware;

@@ -94,7 +94,7 @@ pub type Mat12<T> = nalgebra::SMatrix<T, NSTATE, NSTATE>;
 /// Complex 6×6 matrix (the quadratic pencil evaluated at a complex λ).
 pub type CMat6<T> = nalgebra::Matrix6<crate::Complex<T>>;
 
-/// Most Schur (Francis QR) iterations before [`QuadraticPencil::eigenvalues`] gives up.
+/// Most Schur (Francis QR) iterations before [`QuadraticPencil::eigenvalues_schur`] gives up.
 pub const SCHUR_MAX_ITERATIONS: usize = 2000;
 
 /// The quadratic pencil of the equations of motion in mass-normalised coordinates.
@@ -191,10 +191,38 @@ impl<T: Real> QuadraticPencil<T> {
         out
     }
 
-    /// The twelve eigenvalues λ (1/s) of the quadratic problem at speed ω (rad/s), from the real
-    /// Schur form of the balanced state matrix. Complex pairs come out as exact conjugates; the
-    /// order is the Schur form's (unsorted).
+    /// The balanced state matrix of [`Self::state_matrix`] as row-major rows (the input of
+    /// [`crate::eigen12::eigenvalues`]).
+    pub fn state_rows(&self, omega: T) -> [[T; NSTATE]; NSTATE] {
+        let s = self.scale;
+        let inv_s = T::one() / s;
+        let mut out = [[T::zero(); NSTATE]; NSTATE];
+        for i in 0..NDOF {
+            out[i][NDOF + i] = s;
+            let row = &mut out[NDOF + i];
+            for j in 0..NDOF {
+                row[j] = -self.stiffness[(i, j)] * inv_s;
+                row[NDOF + j] = -(self.damping[(i, j)] + self.gyroscopic_per_speed[(i, j)] * omega);
+            }
+        }
+        out
+    }
+
+    /// The twelve eigenvalues λ (1/s) of the quadratic problem at speed ω (rad/s): Hessenberg
+    /// reduction and Francis double-shift QR of the balanced state matrix, eigenvalues only
+    /// ([`crate::eigen12`], no heap, bounded iterations). Complex pairs come out as exact
+    /// conjugates; the order is the order of deflation (unsorted).
     pub fn eigenvalues(&self, omega: T) -> Result<[crate::Complex<T>; NSTATE]> {
+        if !omega.is_finite() {
+            return Err(ModelError::new(Item::Argument, "speed", ErrorKind::NonFinite, f64::NAN));
+        }
+        crate::eigen12::eigenvalues(&self.state_rows(omega))
+    }
+
+    /// The same eigenvalues from nalgebra's real Schur form (`Schur::try_new`, which also builds
+    /// Q; at most [`SCHUR_MAX_ITERATIONS`]): the previous method, kept as an independent check
+    /// and for benchmarks. Slower than [`Self::eigenvalues`] by about 4×.
+    pub fn eigenvalues_schur(&self, omega: T) -> Result<[crate::Complex<T>; NSTATE]> {
         if !omega.is_finite() {
             return Err(ModelError::new(Item::Argument, "speed", ErrorKind::NonFinite, f64::NAN));
         }
@@ -235,16 +263,25 @@ impl<T: Real> QuadraticPencil<T> {
         let dim = dim.clamp(1, NDOF);
         let zero = crate::Complex::new(T::zero(), T::zero());
         let one = crate::Complex::new(T::one(), T::zero());
-        let mut a = self.reduced_pencil(omega, lambda);
+        // Q̃(λ) as plain rows (fixed-size arrays: no bounds-check-heavy generic indexing).
+        let l2 = lambda * lambda;
+        let mut a = [[zero; NDOF]; NDOF];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                let cij = self.damping[(i, j)] + self.gyroscopic_per_speed[(i, j)] * omega;
+                *v = crate::Complex::new(lambda.re * cij + self.stiffness[(i, j)], lambda.im * cij);
+            }
+            row[i] += l2;
+        }
         let mut col = [0usize, 1, 2, 3, 4, 5];
         let rank = NDOF - dim;
         for k in 0..rank {
             let (mut pi, mut pj, mut best) = (k, k, T::zero());
-            for i in k..NDOF {
-                for j in k..NDOF {
-                    let v = a[(i, j)].norm_sqr();
-                    if v > best {
-                        best = v;
+            for (i, row) in a.iter().enumerate().skip(k) {
+                for (j, v) in row.iter().enumerate().skip(k) {
+                    let m = v.re * v.re + v.im * v.im;
+                    if m > best {
+                        best = m;
                         pi = i;
                         pj = j;
                     }
@@ -253,16 +290,22 @@ impl<T: Real> QuadraticPencil<T> {
             if !(best > T::zero()) {
                 break;
             }
-            a.swap_rows(k, pi);
-            a.swap_columns(k, pj);
-            col.swap(k, pj);
-            let p = a[(k, k)];
-            for i in (k + 1)..NDOF {
-                let f = a[(i, k)] / p;
-                a[(i, k)] = zero;
+            a.swap(k, pi);
+            if pj != k {
+                for row in a.iter_mut() {
+                    row.swap(k, pj);
+                }
+                col.swap(k, pj);
+            }
+            let p = a[k][k];
+            // 1/p = conj(p)/|p|²
+            let inv_p = crate::Complex::new(p.re / best, -p.im / best);
+            let pivot_row = a[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let f = row[k] * inv_p;
+                row[k] = zero;
                 for j in (k + 1)..NDOF {
-                    let akj = a[(k, j)];
-                    a[(i, j)] -= f * akj;
+                    row[j] -= f * pivot_row[j];
                 }
             }
         }
@@ -274,10 +317,11 @@ impl<T: Real> QuadraticPencil<T> {
             for i in (0..rank).rev() {
                 let mut s = zero;
                 for j in (i + 1)..NDOF {
-                    s += a[(i, j)] * x[j];
+                    s += a[i][j] * x[j];
                 }
-                let p = a[(i, i)];
-                x[i] = if p.norm_sqr() > T::zero() { -s / p } else { zero };
+                let p = a[i][i];
+                let pn = p.re * p.re + p.im * p.im;
+                x[i] = if pn > T::zero() { -s * crate::Complex::new(p.re / pn, -p.im / pn) } else { zero };
             }
             let mut v = crate::CVec6::from_element(zero);
             for j in 0..NDOF {

@@ -166,6 +166,49 @@ impl GyroscopicModes {
     }
 }
 
+/// The modes at one speed in fixed-capacity arrays (no heap): what the Campbell diagram and the
+/// critical-speed refinement compute per speed ([`ModalSystem::mode_array`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModeArray {
+    /// Drum speed ω, rad/s.
+    pub speed: f64,
+    /// Oscillatory modes (Im λ > 0), ascending |λ|: the first `n_modes` entries.
+    pub modes: [Mode; NDOF],
+    /// Number of oscillatory modes.
+    pub n_modes: usize,
+    /// Real eigenvalues (1/s), ascending: the first `n_real` entries.
+    pub real_eigenvalues: [f64; NSTATE],
+    /// Number of real eigenvalues.
+    pub n_real: usize,
+    /// Number of zero eigenvalues (as [`GyroscopicModes::zero_eigenvalues`]).
+    pub zero_eigenvalues: usize,
+}
+
+impl ModeArray {
+    fn empty(speed: f64) -> Self {
+        let blank = Mode {
+            eigenvalue: nan_c(),
+            shape: CVec6::from_element(Complex64::new(0.0, 0.0)),
+            whirl_index: f64::NAN,
+            energy: [f64::NAN; NDOF],
+        };
+        ModeArray { speed, modes: [blank; NDOF], n_modes: 0, real_eigenvalues: [f64::NAN; NSTATE], n_real: 0, zero_eigenvalues: 0 }
+    }
+    /// The oscillatory modes.
+    pub fn modes(&self) -> &[Mode] {
+        &self.modes[..self.n_modes]
+    }
+    /// The same as a [`GyroscopicModes`] (allocates).
+    pub fn to_modes(&self) -> GyroscopicModes {
+        GyroscopicModes {
+            speed: self.speed,
+            modes: self.modes().to_vec(),
+            real_eigenvalues: self.real_eigenvalues[..self.n_real].to_vec(),
+            zero_eigenvalues: self.zero_eigenvalues,
+        }
+    }
+}
+
 /// Signed whirl index of a shape: the share of kinetic energy in circular whirl about Y,
 ///
 /// w = 2·[√(M_xx·M_zz)·Im(conj(φ_x)·φ_z) + √(M_αα·M_γγ)·Im(conj(φ_α)·φ_γ)] / Σ M_jj·|φ_j|²
@@ -291,10 +334,16 @@ impl ModalSystem {
     }
 
     fn finish(&self, lambda: Complex64, phi: CVec6<f64>) -> Mode {
+        let norm = phi.dotc(&mass_times(&self.mass, &phi)).re.sqrt();
+        self.finish_with_norm(lambda, phi, norm)
+    }
+
+    /// [`Self::finish`] for a shape whose M-norm √(φᴴ·M·φ) is already known (1 for φ = L⁻ᵀ·y
+    /// with yᴴ·y = 1, the Schur path).
+    fn finish_with_norm(&self, lambda: Complex64, phi: CVec6<f64>, norm: f64) -> Mode {
         let energy = energy_shares(&phi, &self.mass_diag);
         // Normalise: φᴴ·M·φ = 1 and the largest kinetic-energy component real and positive.
         let k = argmax(&energy);
-        let norm = phi.dotc(&mass_times(&self.mass, &phi)).re.sqrt();
         let rot = if phi[k].norm() > 0.0 { phi[k].conj() / phi[k].norm() } else { Complex64::new(1.0, 0.0) };
         let scale = if norm > 0.0 { rot / norm } else { rot };
         let shape = phi * scale;
@@ -303,27 +352,31 @@ impl ModalSystem {
         Mode { eigenvalue: lambda, shape, whirl_index: whirl_index(&shape, &self.mass_diag), energy }
     }
 
-    /// Splits eigenvalues into oscillatory (Im > 0, sorted by |λ|), real and zero.
-    fn classify(&self, ev: &[Complex64]) -> ([Complex64; NDOF], usize, Vec<f64>, usize) {
+    /// Splits eigenvalues into oscillatory (Im > 0, sorted by |λ|), real (ascending) and zero; no heap.
+    fn classify(&self, ev: &[Complex64]) -> ([Complex64; NDOF], usize, [f64; NSTATE], usize, usize) {
         let lam_max = ev.iter().fold(0.0f64, |a, e| a.max(e.norm()));
         let mut osc = [Complex64::new(0.0, 0.0); NDOF];
         let mut n = 0;
-        let mut real = Vec::new();
+        let mut real = [f64::NAN; NSTATE];
+        let mut nr = 0;
         let mut zero = 0;
         for e in ev {
             let r = e.norm();
             if r <= ZERO_TOLERANCE * lam_max || lam_max == 0.0 {
                 zero += 1;
             } else if e.im.abs() <= REAL_TOLERANCE * r {
-                real.push(e.re);
+                if nr < NSTATE {
+                    real[nr] = e.re;
+                    nr += 1;
+                }
             } else if e.im > 0.0 && n < NDOF {
                 osc[n] = *e;
                 n += 1;
             }
         }
-        osc[..n].sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
-        real.sort_by(f64::total_cmp);
-        (osc, n, real, zero)
+        osc[..n].sort_unstable_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
+        real[..nr].sort_unstable_by(f64::total_cmp);
+        (osc, n, real, nr, zero)
     }
 
     /// The modes at speed ω (rad/s, ≥ 0) with the chosen solver.
@@ -336,9 +389,20 @@ impl ModalSystem {
     }
 
     fn modes_schur(&self, speed: f64) -> Result<GyroscopicModes> {
+        Ok(self.mode_array(speed)?.to_modes())
+    }
+
+    /// The modes at speed ω (rad/s, ≥ 0) by the default (Schur) path, without heap allocation:
+    /// λ from [`QuadraticPencil::eigenvalues`] (Hessenberg + Francis double-shift QR,
+    /// `tubdrum_core::eigen12`), shapes as null vectors of the 6×6 pencil.
+    pub fn mode_array(&self, speed: f64) -> Result<ModeArray> {
+        let speed = check_speed("speed", speed)?;
         let ev = self.pencil.eigenvalues(speed)?;
-        let (osc, n, real, zero) = self.classify(&ev);
-        let mut modes = Vec::with_capacity(n);
+        let (osc, n, real, nr, zero) = self.classify(&ev);
+        let mut out = ModeArray::empty(speed);
+        out.real_eigenvalues = real;
+        out.n_real = nr;
+        out.zero_eigenvalues = zero;
         let mut i = 0;
         while i < n {
             // A cluster of nearly equal eigenvalues shares one null space.
@@ -350,11 +414,34 @@ impl ModalSystem {
             let y = self.pencil.null_vectors(speed, mean, j - i);
             for (c, lam) in osc[i..j].iter().enumerate() {
                 let phi = self.pencil.shape(&y.column(c).into_owned());
-                modes.push(self.finish(*lam, phi));
+                // yᴴ·y = 1, so φᴴ·M·φ = 1 already.
+                out.modes[out.n_modes] = self.finish_with_norm(*lam, phi, 1.0);
+                out.n_modes += 1;
             }
             i = j;
         }
-        Ok(GyroscopicModes { speed, modes, real_eigenvalues: real, zero_eigenvalues: zero })
+        Ok(out)
+    }
+
+    /// Modes at one speed in fixed-capacity form with either solver (the faer path allocates).
+    fn mode_array_with(&self, speed: f64, solver: Solver) -> Result<ModeArray> {
+        match solver {
+            Solver::Schur => self.mode_array(speed),
+            Solver::Faer => {
+                let gm = self.modes(speed, Solver::Faer)?;
+                let mut out = ModeArray::empty(gm.speed);
+                for (o, m) in out.modes.iter_mut().zip(gm.modes.iter()) {
+                    *o = *m;
+                }
+                out.n_modes = gm.modes.len().min(NDOF);
+                for (o, r) in out.real_eigenvalues.iter_mut().zip(gm.real_eigenvalues.iter()) {
+                    *o = *r;
+                }
+                out.n_real = gm.real_eigenvalues.len().min(NSTATE);
+                out.zero_eigenvalues = gm.zero_eigenvalues;
+                Ok(out)
+            }
+        }
     }
 
     fn modes_faer(&self, speed: f64) -> Result<GyroscopicModes> {
@@ -367,7 +454,8 @@ impl ModalSystem {
         });
         let eig = s.eigen().map_err(|e| Error::Numerical(format!("state-space eigendecomposition failed: {e:?}")))?;
         let vals: Vec<Complex64> = (0..NSTATE).map(|k| eig.S()[k]).collect();
-        let (osc, n, real, zero) = self.classify(&vals);
+        let (osc, n, real, nr, zero) = self.classify(&vals);
+        let real = real[..nr].to_vec();
         let mut modes = Vec::with_capacity(n);
         let mut used = [false; NSTATE];
         for lam in &osc[..n] {
@@ -478,17 +566,42 @@ pub fn check_speeds(name: &str, speeds: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// A reference shape for tracking with its M·φ and φᴴ·M·φ precomputed, so a MAC is one dot product.
+#[derive(Clone, Copy, Debug)]
+struct Tracked {
+    shape: CVec6<f64>,
+    m_shape: CVec6<f64>,
+    norm2: f64,
+}
+
+impl Tracked {
+    fn new(shape: &CVec6<f64>, mass: &Mat6<f64>) -> Self {
+        let m_shape = mass_times(mass, shape);
+        Tracked { shape: *shape, m_shape, norm2: shape.dotc(&m_shape).re }
+    }
+    /// MAC against another tracked shape (as [`mac`]).
+    fn mac(&self, other: &Tracked) -> f64 {
+        let ab = self.shape.dotc(&other.m_shape).norm_sqr();
+        if self.norm2 > 0.0 && other.norm2 > 0.0 {
+            ab / (self.norm2 * other.norm2)
+        } else {
+            0.0
+        }
+    }
+}
+
 /// Assigns the modes at a new speed to branches by greedy maximum MAC against each branch's last
-/// shape. Returns per branch the mode index (or `usize::MAX`) and the MAC.
-fn assign(refs: &[Option<CVec6<f64>>; NDOF], modes: &[Mode], mass: &Mat6<f64>) -> ([usize; NDOF], [f64; NDOF]) {
+/// shape. Returns per branch the mode index (or `usize::MAX`) and the MAC. No heap.
+fn assign(refs: &[Option<Tracked>; NDOF], modes: &[Tracked]) -> ([usize; NDOF], [f64; NDOF]) {
     let mut table = [[-1.0f64; NDOF]; NDOF];
     for (b, r) in refs.iter().enumerate() {
         if let Some(r) = r {
-            for (c, m) in modes.iter().enumerate() {
-                table[b][c] = mac(r, &m.shape, mass);
+            for (c, m) in modes.iter().enumerate().take(NDOF) {
+                table[b][c] = r.mac(m);
             }
         }
     }
+    let n_modes = modes.len().min(NDOF);
     let mut out = [usize::MAX; NDOF];
     let mut macs = [f64::NAN; NDOF];
     let mut mode_used = [false; NDOF];
@@ -498,7 +611,7 @@ fn assign(refs: &[Option<CVec6<f64>>; NDOF], modes: &[Mode], mass: &Mat6<f64>) -
             if out[b] != usize::MAX || refs[b].is_none() {
                 continue;
             }
-            for c in 0..modes.len() {
+            for c in 0..n_modes {
                 if !mode_used[c] && table[b][c] > best.2 {
                     best = (b, c, table[b][c]);
                 }
@@ -512,7 +625,7 @@ fn assign(refs: &[Option<CVec6<f64>>; NDOF], modes: &[Mode], mass: &Mat6<f64>) -
         mode_used[best.1] = true;
     }
     // Modes left over start new branches (in |λ| order) in the empty slots.
-    for c in 0..modes.len() {
+    for c in 0..n_modes {
         if !mode_used[c] {
             if let Some(b) = (0..NDOF).find(|&b| refs[b].is_none() && out[b] == usize::MAX) {
                 out[b] = c;
@@ -542,8 +655,16 @@ pub fn campbell(machine: &Machine, speeds: &[f64], options: &CampbellOptions) ->
 pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions) -> Result<Campbell> {
     check_speeds("speeds", speeds)?;
     let solver = options.solver;
-    let all: Vec<GyroscopicModes> =
-        speeds.par_iter().with_min_len(16).map(|w| sys.modes(*w, solver)).collect::<Result<Vec<_>>>()?;
+    // Per speed: the modes (no heap on the default path) and each mode's M·φ for the MAC.
+    let all: Vec<(ModeArray, [Tracked; NDOF])> = speeds
+        .par_iter()
+        .with_min_len(16)
+        .map(|w| {
+            let ma = sys.mode_array_with(*w, solver)?;
+            let tr = core::array::from_fn(|c| Tracked::new(&ma.modes[c].shape, &sys.mass));
+            Ok((ma, tr))
+        })
+        .collect::<Result<Vec<_>>>()?;
 
     let k = speeds.len();
     let mut eigenvalues = vec![[nan_c(); NDOF]; k];
@@ -551,11 +672,11 @@ pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions)
     let mut energy = vec![[[f64::NAN; NDOF]; NDOF]; k];
     let mut tracking = vec![[f64::NAN; NDOF]; k];
     // Last known shape of each branch, and the shapes at each speed (for refinement).
-    let mut refs: [Option<CVec6<f64>>; NDOF] = [None; NDOF];
+    let mut refs: [Option<Tracked>; NDOF] = [None; NDOF];
     let mut shapes: Vec<[Option<CVec6<f64>>; NDOF]> = vec![[None; NDOF]; k];
     let mut n_branches = 0;
-    for (s, gm) in all.iter().enumerate() {
-        let (idx, macs) = assign(&refs, &gm.modes, &sys.mass);
+    for (s, (gm, tr)) in all.iter().enumerate() {
+        let (idx, macs) = assign(&refs, &tr[..gm.n_modes]);
         for b in 0..NDOF {
             if idx[b] != usize::MAX {
                 let m = &gm.modes[idx[b]];
@@ -563,7 +684,7 @@ pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions)
                 whirl[s][b] = m.whirl_index;
                 energy[s][b] = m.energy;
                 tracking[s][b] = if s == 0 { 1.0 } else { macs[b] };
-                refs[b] = Some(m.shape);
+                refs[b] = Some(tr[idx[b]]);
                 shapes[s][b] = Some(m.shape);
                 n_branches = n_branches.max(b + 1);
             }
@@ -606,16 +727,17 @@ pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions)
     let mut critical: Vec<CriticalSpeed> = brackets
         .par_iter()
         .map(|br| {
+            let reference = Tracked::new(&br.shape, &sys.mass);
             let eval = |w: f64| -> Result<(f64, Mode)> {
-                let gm = sys.modes(w, solver)?;
+                let gm = sys.mode_array_with(w, solver)?;
                 let mut best = (usize::MAX, -1.0);
-                for (c, m) in gm.modes.iter().enumerate() {
-                    let v = mac(&br.shape, &m.shape, &sys.mass);
+                for (c, m) in gm.modes().iter().enumerate() {
+                    let v = reference.mac(&Tracked::new(&m.shape, &sys.mass));
                     if v > best.1 {
                         best = (c, v);
                     }
                 }
-                let m = gm.modes.get(best.0).copied().ok_or_else(|| {
+                let m = gm.modes().get(best.0).copied().ok_or_else(|| {
                     Error::Numerical(format!("branch {} lost its mode at {w} rad/s while refining a critical speed", br.b))
                 })?;
                 Ok((m.eigenvalue.im - br.h * w, m))
@@ -625,8 +747,8 @@ pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions)
         })
         .collect::<Result<Vec<_>>>()?;
     for (b, h, s, _) in exact {
-        let gm = &all[s];
-        if let Some(m) = gm.modes.iter().find(|m| m.eigenvalue == eigenvalues[s][b]) {
+        let gm = &all[s].0;
+        if let Some(m) = gm.modes().iter().find(|m| m.eigenvalue == eigenvalues[s][b]) {
             critical.push(CriticalSpeed { speed: speeds[s], harmonic: h, branch: b, mode: *m });
         }
     }
