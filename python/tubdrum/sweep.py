@@ -6,9 +6,9 @@ whatever the chunk size or the number of threads.
 
 Paths are those of :meth:`tubdrum.Machine.with_changes`:
 
-- in :func:`sweep`, ``[*]`` changes alike every entry of the list that sets the field (and every
-  entry when none does, which is ``with_changes``): so ``spring[*].rotation_deg`` turns the two
-  angled springs of the reference machine and leaves its door bellows (``components``) alone;
+- in :func:`sweep`, ``[*]`` changes alike every entry of the list whose form takes the field, as
+  ``with_changes`` does: so ``spring[*].rotation_deg`` turns the two angled springs of the
+  reference machine and leaves its door bellows (``components``) alone;
 - in :func:`monte_carlo`, ``[*]`` draws every entry *that sets the field in the scenario*
   independently (production tolerances); entries that leave it out (e.g. the door bellows, given by
   ``components``, under ``spring[*].stiffness``) are left alone.

@@ -426,8 +426,9 @@ struct Column {
     fields: Option<Vec<Field>>,
 }
 
-/// `list[*].field...` → the entries of `list` that set `field` in the scenario, all alike; when no
-/// entry sets it, the path is kept as it is (then `with_changes` sets it on every entry).
+/// `list[*].field...` → the entries of `list` whose form takes `field`, all alike: the same rule as
+/// [`crate::Scenario::with_changes`] ([`crate::scenario::applies`]); when no entry takes it, the
+/// path is kept as it is (and `with_changes` reports that it applies to no entry).
 ///
 /// Why: on a machine that mixes element forms (the reference's door bellows is given by
 /// `components`), `spring[*].rotation_deg` or `spring[*].stiffness` would otherwise give the
@@ -442,7 +443,7 @@ pub fn expand_all(sc: &Scenario, path: &str) -> Vec<String> {
             let idx: Vec<usize> = items
                 .iter()
                 .enumerate()
-                .filter(|(_, v)| matches!(v, Value::Table(t) if t.contains_key(field)))
+                .filter(|(_, v)| matches!(v, Value::Table(t) if crate::scenario::applies(t, field)))
                 .map(|(i, _)| i)
                 .collect();
             if !idx.is_empty() {
