@@ -428,8 +428,16 @@ def cmd_paper(args) -> int:
         for p in res["files"]:
             print(f"  {p}")
         print("findings:")
+
+        def short(v):
+            if isinstance(v, float):
+                return f"{v:.4g}"
+            if isinstance(v, (list, tuple)):
+                return "[" + ", ".join(short(x) for x in v) + "]"
+            return str(v)
+
         for k, v in res["findings"].items():
-            print(f"  {k}: {v}")
+            print(f"  {k}: {short(v)}")
     return 0
 
 
