@@ -192,6 +192,29 @@ def test_state_space_against_numpy(ref):
         np.testing.assert_allclose(ref.modes(speed).eigenvalues, ev, rtol=1e-10)
 
 
+def test_eigen12_campbell_against_numpy_eig_loop(ref):
+    """The core's Hessenberg + Francis QR eigenvalues (the Campbell path) equal
+    numpy.linalg.eig of the plain state matrix at every one of 1000 speeds, to 1e-10 relative,
+    on the reference machine and on random machines."""
+    rng = np.random.default_rng(12)
+    machines = [(ref, np.linspace(0.0, tubdrum.rpm(1200.0), 1000))]
+    machines += [(tubdrum.Machine.from_dict(random_machine_dict(rng, n_springs=4)), np.linspace(0.0, 150.0, 60))
+                 for _ in range(5)]
+    for m, speeds in machines:
+        cb = m.campbell(speeds)
+        mat = m.matrices()
+        g1 = m.matrices(speed=1.0).G
+        Minv = np.linalg.inv(mat.M)
+        for s, w in enumerate(speeds):
+            S = np.block([[np.zeros((6, 6)), np.eye(6)], [-Minv @ mat.A, -Minv @ (w * g1 + mat.D)]])
+            ev = np.linalg.eigvals(S)
+            ev = ev[ev.imag > 1e-12 * np.abs(ev)]
+            ours = cb.eigenvalues[s]
+            ours = ours[~np.isnan(ours)]
+            assert len(ours) == len(ev), (s, w)
+            np.testing.assert_allclose(np.sort_complex(ours), np.sort_complex(ev), rtol=1e-10)
+
+
 # ----------------------------------------------------------------------------- Campbell
 def test_campbell_keeps_modes_through_crossings():
     m = tubdrum.Machine.from_dict(rotor_dict())

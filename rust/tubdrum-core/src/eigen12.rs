@@ -25,8 +25,6 @@ pub const fn max_iterations(n: usize) -> usize {
 
 /// Exceptional shift every `KEXSH` sweeps without a deflation.
 const KEXSH: usize = 10;
-/// TEMP
-pub static SWEEPS: core::sync::atomic::AtomicUsize = core::sync::atomic::AtomicUsize::new(0);
 
 fn no_convergence() -> ModelError {
     ModelError::new(Item::System, "state_matrix", ErrorKind::NoConvergence, f64::NAN)
@@ -260,15 +258,24 @@ fn larfg3<T: Real>(alpha: T, x1: T, x2: T) -> (T, T, T, T) {
 /// exact conjugates, positive imaginary part first. At most [`max_iterations`]`(N)` sweeps per
 /// deflation, else [`ErrorKind::NoConvergence`].
 pub fn hessenberg_eigenvalues<T: Real, const N: usize>(h: &mut [[T; N]; N]) -> Result<[Complex<T>; N]> {
+    hessenberg_eigenvalues_counted(h).map(|(w, _)| w)
+}
+
+/// [`hessenberg_eigenvalues`] that also returns the number of double-shift QR sweeps done.
+pub fn hessenberg_eigenvalues_counted<T: Real, const N: usize>(h: &mut [[T; N]; N]) -> Result<([Complex<T>; N], usize)> {
+    let mut sweeps = 0usize;
     let zero = T::zero();
     let czero = Complex::new(zero, zero);
     let mut w = [czero; N];
     if N == 0 {
-        return Ok(w);
+        return Ok((w, 0));
     }
     if N == 1 {
+        if !h[0][0].is_finite() {
+            return Err(ModelError::new(Item::System, "state_matrix", ErrorKind::NonFinite, f64::NAN));
+        }
         w[0] = Complex::new(h[0][0], zero);
-        return Ok(w);
+        return Ok((w, 0));
     }
     let (eps, safmin) = constants::<T>();
     let ulp = eps;
@@ -301,7 +308,6 @@ pub fn hessenberg_eigenvalues<T: Real, const N: usize>(h: &mut [[T; N]; N]) -> R
         let mut l = 0usize;
         let mut converged = false;
         for _its in 0..=itmax {
-            SWEEPS.fetch_add(1, core::sync::atomic::Ordering::Relaxed);
             // Look for a single small subdiagonal element.
             let mut k = iu;
             while k > l {
@@ -342,6 +348,7 @@ pub fn hessenberg_eigenvalues<T: Real, const N: usize>(h: &mut [[T; N]; N]) -> R
                 break;
             }
             kdefl += 1;
+            sweeps += 1;
             // Shifts.
             let (mut h11, mut h12, mut h21, mut h22);
             if kdefl % (2 * KEXSH) == 0 {
@@ -483,7 +490,7 @@ pub fn hessenberg_eigenvalues<T: Real, const N: usize>(h: &mut [[T; N]; N]) -> R
         kdefl = 0;
         i = l as isize - 1;
     }
-    Ok(w)
+    Ok((w, sweeps))
 }
 
 /// The N eigenvalues of the real N×N matrix `a` (row-major rows), unordered (the order in which

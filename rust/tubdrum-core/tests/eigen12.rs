@@ -2,7 +2,7 @@
 //! nalgebra's Schur form and closed forms: random matrices, the reference machine's state
 //! matrix over a speed range, defective and repeated eigenvalues, zero and non-finite input.
 use nalgebra::SMatrix;
-use tubdrum_core::eigen12::{eigenvalues, eigenvalues_of, hessenberg, hessenberg_eigenvalues};
+use tubdrum_core::eigen12::{eigenvalues, eigenvalues_of, hessenberg, hessenberg_eigenvalues, hessenberg_eigenvalues_counted};
 use tubdrum_core::modal::{quadratic_eigenvalues, QuadraticPencil, NSTATE};
 use tubdrum_core::element::ElementSpec;
 use tubdrum_core::model::{DrumSpec, TubSpec};
@@ -378,6 +378,21 @@ fn undamped_gyroscopic_rotor_converges_at_every_speed() {
         assert!(max_mismatch(&ours, &theirs, scale) < 1e-13, "ω = {w}");
         for e in &ours {
             assert!(e.re.abs() <= 1e-12 * scale, "ω = {w}: undamped but Re λ = {}", e.re);
+        }
+    }
+}
+#[test]
+fn reference_machine_sweep_counts_are_small() {
+    let p = reference_pencil();
+    for i in 0..=100 {
+        let w = 1.3 * i as f64;
+        let mut h = p.state_rows(w);
+        hessenberg(&mut h);
+        let (_, sweeps) = hessenberg_eigenvalues_counted(&mut h).expect("converges");
+        // Typically 2–4 sweeps per complex pair; far from the bound 30·max(10, N) per deflation.
+        assert!(sweeps <= 40, "ω = {w}: {sweeps} sweeps");
+        if i % 25 == 0 {
+            println!("ω = {w}: {sweeps} sweeps");
         }
     }
 }
