@@ -74,8 +74,9 @@ impl Whirl {
 /// Eigen solver of the 12×12 state-space problem.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Solver {
-    /// nalgebra fixed-size real Schur form of the mass-normalised, balanced state matrix
-    /// ([`QuadraticPencil`], no heap) for λ; shapes as null vectors of the 6×6 pencil.
+    /// Eigenvalues of the mass-normalised, balanced state matrix ([`QuadraticPencil`], no heap)
+    /// by the core's Hessenberg + Francis double-shift QR (`tubdrum_core::eigen12`, no Q; the
+    /// name is historical: nalgebra's Schur form before); shapes as null vectors of the 6×6 pencil.
     #[default]
     Schur,
     /// faer's general eigendecomposition (complex eigenvectors) of the plain state matrix
