@@ -60,6 +60,11 @@ class Machine:
             raise ScenarioError(f"expected TOML text (str), got {type(text).__name__}")
         return cls(_core.Machine.from_toml(text))
 
+    def __reduce__(self):
+        # Pickled as its scenario (the native machine is frozen and not picklable): what ships a
+        # machine to Dask workers; from_toml(to_toml()) is the same machine, bit for bit.
+        return (Machine.from_toml, (self.to_toml(),))
+
     def to_dict(self) -> dict:
         """The scenario as nested dicts; ``Machine.from_dict(m.to_dict())`` is the same machine."""
         return self._native.to_dict()

@@ -13,8 +13,10 @@ Paths are those of :meth:`tubdrum.Machine.with_changes`:
   independently (production tolerances); entries that leave it out (e.g. the door bellows, given by
   ``components``, under ``spring[*].stiffness``) are left alone.
 
-Engines: ``client=None`` runs in-process. A ``dask.distributed`` client will run the same blocks
-as tasks (issue 10); the hook is :func:`_evaluate`, which is what each task will call.
+Engines: ``client=None`` runs in-process (all cores; dask is never imported). A
+``dask.distributed.Client`` runs blocks of consecutive variants as tasks on its workers, each
+calling the same Rust kernel (:func:`_evaluate`), and gathers them in order: the results are bitwise
+those of ``client=None`` (see :mod:`tubdrum.distributed` and docs/distributed.md).
 
 >>> import numpy as np, tubdrum
 >>> m = tubdrum.reference_machine()
@@ -33,7 +35,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import _core
-from .errors import ArgumentError
+from .errors import ArgumentError, TubdrumError
 from .harmonic import DIRECTIONS, as_speeds
 from .units import COORDINATES, RPM_PER_RAD_S
 
@@ -87,18 +89,18 @@ def _plain(v):
 
 def _evaluate(machine, paths, speeds, output, point, mode, at, *, grid=None, rows=None, samples=None,
               chunk=0, threads=None, max_bytes=1e9):
-    """One Rust call over a block of variants: what a Dask task will run (issue 10)."""
+    """One Rust call over a block of variants: what each Dask task runs (:mod:`tubdrum.distributed`)."""
     return _core.sweep(machine._native, list(paths), speeds, output=output, point=point, reduce=mode, at=at,
                        grid=grid, rows=rows, samples=samples, chunk=int(chunk), threads=threads,
                        max_bytes=float(max_bytes))
 
 
-def _check_engine(client, chunk, threads):
+def _check_engine(client, chunk, threads, block=None):
     if client is not None:
-        raise NotImplementedError(
-            "client: running on a dask.distributed cluster arrives with issue 10; use client=None "
-            "(in-process, all cores). Each block will become a task calling tubdrum.sweep._evaluate."
-        )
+        from . import distributed
+
+        distributed.check_client(client)
+        distributed.check_block(block)
     if not (isinstance(chunk, (int, np.integer)) and chunk >= 0):
         raise ArgumentError(f"chunk: expected an integer >= 0 (0: default), got {chunk!r}")
     if threads is not None and not (isinstance(threads, (int, np.integer)) and threads >= 1):
@@ -211,7 +213,8 @@ class MonteCarloResult(SweepResult):
 
 # ----------------------------------------------------------------------------- sweep
 def sweep(machine, changes, speeds, output="front edge top", reduce="max", client=None, *,
-          chunk: int = 0, threads: int | None = None, max_bytes: float = 1e9) -> SweepResult:
+          chunk: int = 0, threads: int | None = None, max_bytes: float = 1e9, block: int | None = None,
+          progress: bool | None = None) -> SweepResult:
     """Evaluates variants of ``machine`` at ``speeds`` (rad/s), reduced on the fly.
 
     Parameters
@@ -224,11 +227,14 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
     reduce : ``"max"`` (maximum over speeds, with ``.at_speed``), a speed in rad/s (or
         ``("at", speed)``: the amplitude there), or ``None`` (every complex amplitude, (n, k, d);
         refused with :class:`ResourceError` when above ``max_bytes``).
-    client : None (in-process); a Dask client comes with issue 10.
-    chunk : variants per parallel task (0: default); threads : private pool size (None: all cores,
-        or ``RAYON_NUM_THREADS``). Neither changes the results.
+    client : None (in-process, all cores), or a ``dask.distributed.Client``: blocks of ``block``
+        consecutive variants become tasks on its workers (same results, bit for bit).
+    chunk : variants per parallel task inside Rust (0: default); threads : private pool size (None:
+        all cores, or ``RAYON_NUM_THREADS``; on a cluster, the worker's). None changes the results.
+    block : variants per Dask task (None: at least four tasks per worker thread); progress : a progress
+        bar of the Dask tasks (None: only when stderr is a terminal).
     """
-    _check_engine(client, chunk, threads)
+    _check_engine(client, chunk, threads, block)
     out, point, directions, label = _output_args(machine, output)
     mode, at = _reduce_args(reduce)
     w = as_speeds([at] if mode == "at" and speeds is None else speeds)
@@ -249,8 +255,11 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
                 raise ArgumentError(f"changes[{p!r}]: the list of values is empty")
             grid.append(vals)
         variants = [dict(zip(paths, combo)) for combo in itertools.product(*grid)]
-        d = _evaluate(machine, paths, w, out, point, mode, at, grid=grid, chunk=chunk, threads=threads,
-                      max_bytes=max_bytes)
+        if client is None:
+            d = _evaluate(machine, paths, w, out, point, mode, at, grid=grid, chunk=chunk, threads=threads,
+                          max_bytes=max_bytes)
+        else:
+            rows = [[v[p] for p in paths] for v in variants]
     elif isinstance(changes, Sequence) and not isinstance(changes, str):
         variants = [dict(v) for v in changes]
         if not variants:
@@ -260,12 +269,30 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
             if set(v) != set(paths):
                 raise ArgumentError(f"changes[{i}]: every variant must set the same paths {paths}")
         rows = [[_plain(v[p]) for p in paths] for v in variants]
-        d = _evaluate(machine, paths, w, out, point, mode, at, rows=rows, chunk=chunk, threads=threads,
-                      max_bytes=max_bytes)
+        if client is None:
+            d = _evaluate(machine, paths, w, out, point, mode, at, rows=rows, chunk=chunk, threads=threads,
+                          max_bytes=max_bytes)
     else:
         raise ArgumentError(f"changes: expected a dict path -> values or a list of dicts, got {type(changes).__name__}")
+    if client is not None:
+        d = _sweep_on_cluster(client, machine, paths, w, out, point, mode, at, rows, len(directions), chunk,
+                              threads, max_bytes, block, progress)
     red = "max" if mode == "max" else (None if mode == "full" else at)
     return SweepResult(machine, variants, w, label, directions, red, d, paths)
+
+
+def _sweep_on_cluster(client, machine, paths, w, out, point, mode, at, rows, dim, chunk, threads, max_bytes,
+                      block, progress):
+    from . import distributed
+
+    n = len(rows)
+    k = 1 if mode == "at" else len(w)
+    distributed.check_full_bytes(n, k, dim, mode, max_bytes)
+    block = int(block) if block is not None else distributed.default_block(client, n, 4096)
+    blocks = [(s, min(block, n - s), (rows[s:s + block],)) for s in range(0, n, block)]
+    res = distributed.run(client, distributed.sweep_task, blocks, (machine, paths, w, out, point, mode, at),
+                          (chunk, threads, max_bytes), noun="variant", label="sweep", progress=progress)
+    return distributed.concat(res, mode)
 
 
 # ----------------------------------------------------------------------------- Monte Carlo
@@ -344,9 +371,48 @@ def _draw(rng, dist, n, path, base):
                         f"(\"normal_relative\", rel_sd) or (\"choice\", [values]), got {dist!r}")
 
 
+def _block_values(cols, entropy, n, b0, b1):
+    """The values of random blocks ``b0:b1`` per path (choices mapped to their options), and whether
+    they are all numeric. Block b draws from ``SeedSequence(entropy, spawn_key=(b,))``, which is
+    ``SeedSequence(seed).spawn(n_blocks)[b]``: the same on the client and on any worker."""
+    columns = {q: [] for q, _, _ in cols}
+    for b in range(b0, b1):
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(entropy, spawn_key=(b,))))
+        size = min(MC_BLOCK, n - b * MC_BLOCK)
+        for q, dist, base in cols:
+            columns[q].append(_draw(rng, dist, size, q, base))
+    drawn = {q: np.concatenate(v) for q, v in columns.items()}
+    numeric = True
+    values_by_path = {}
+    for q, dist, _ in cols:
+        if dist[0] == "choice":
+            opts = list(dist[1])
+            if all(isinstance(o, (int, float, np.integer, np.floating)) and not isinstance(o, bool) for o in opts):
+                values_by_path[q] = np.asarray(opts, dtype=float)[drawn[q]]
+            else:
+                numeric = False
+                values_by_path[q] = np.array([_plain(o) for o in opts], dtype=object)[drawn[q]]
+        else:
+            values_by_path[q] = drawn[q].astype(float)
+    return values_by_path, numeric
+
+
+def _block_matrix(cols, entropy, n, start, stop, values=None):
+    """("samples", (m, p) float matrix) or ("rows", list of rows) for samples ``start:stop``."""
+    b0 = start // MC_BLOCK
+    if values is None:
+        values = _block_values(cols, entropy, n, b0, (stop - 1) // MC_BLOCK + 1)
+    values_by_path, numeric = values
+    lo, hi = start - b0 * MC_BLOCK, stop - b0 * MC_BLOCK
+    paths = [q for q, _, _ in cols]
+    if numeric:
+        return "samples", np.ascontiguousarray(np.column_stack([values_by_path[q][lo:hi] for q in paths]), dtype=float)
+    return "rows", [[_plain(values_by_path[q][i]) for q in paths] for i in range(lo, hi)]
+
+
 def monte_carlo(machine, samples, distributions, speeds, output="front edge top", reduce="max", seed=0,
                 client=None, *, chunk: int = 0, threads: int | None = None,
-                max_bytes: float = 1e9) -> MonteCarloResult:
+                max_bytes: float = 1e9, block: int | None = None, progress: bool | None = None) -> MonteCarloResult:
     """Random variants of ``machine``: each path drawn from its distribution, evaluated at
     ``speeds`` (rad/s) and reduced as in :func:`sweep`.
 
@@ -354,10 +420,13 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
     ``("normal_relative", rel_sd)`` (the scenario's value × (1 + rel_sd·N(0, 1))) or
     ``("choice", [v1, v2, ...])``. ``[*]`` draws every entry that sets the field independently.
     The same ``seed`` gives the same samples and values, bit for bit, whatever ``chunk``,
-    ``threads`` or (issue 10) the client: block b of :data:`MC_BLOCK` samples draws from
-    ``numpy.random.SeedSequence(seed).spawn(n_blocks)[b]``, columns in the order given.
+    ``threads``, ``block`` or the client: block b of :data:`MC_BLOCK` samples draws from
+    ``numpy.random.SeedSequence(seed).spawn(n_blocks)[b]``, columns in the order given. With a
+    ``dask.distributed.Client``, each task redraws its own samples from those streams (a task is a
+    few kB); ``block`` is samples per task and ``progress`` as in :func:`sweep`. An invalid
+    machine drawn by a sample fails the call with an error naming the sample's index and values.
     """
-    _check_engine(client, chunk, threads)
+    _check_engine(client, chunk, threads, block)
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
         raise ArgumentError(f"samples: expected an integer >= 1, got {samples!r}")
     if not isinstance(distributions, Mapping) or not distributions:
@@ -382,35 +451,27 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
             cols.append((q, dist, base))
     n = int(samples)
     n_blocks = -(-n // MC_BLOCK)
-    children = seq.spawn(n_blocks)
-    columns = {q: [] for q, _, _ in cols}
-    for b, child in enumerate(children):
-        rng = np.random.Generator(np.random.PCG64(child))
-        size = min(MC_BLOCK, n - b * MC_BLOCK)
-        for q, dist, base in cols:
-            columns[q].append(_draw(rng, dist, size, q, base))
-    drawn = {q: np.concatenate(v) for q, v in columns.items()}
+    values_by_path, numeric = _block_values(cols, seq.entropy, n, 0, n_blocks)
     paths = [q for q, _, _ in cols]
-    numeric = True
-    values_by_path = {}
-    for q, dist, _ in cols:
-        if dist[0] == "choice":
-            opts = list(dist[1])
-            if all(isinstance(o, (int, float, np.integer, np.floating)) and not isinstance(o, bool) for o in opts):
-                values_by_path[q] = np.asarray(opts, dtype=float)[drawn[q]]
-            else:
-                numeric = False
-                values_by_path[q] = np.array([_plain(o) for o in opts], dtype=object)[drawn[q]]
-        else:
-            values_by_path[q] = drawn[q].astype(float)
-    if numeric:
-        mat = np.ascontiguousarray(np.column_stack([values_by_path[q] for q in paths]), dtype=float)
-        d = _evaluate(machine, paths, w, out, point, mode, at, samples=mat, chunk=chunk, threads=threads,
-                      max_bytes=max_bytes)
+    if client is None:
+        kind, block_args = _block_matrix(cols, seq.entropy, n, 0, n, values=(values_by_path, numeric))
+        try:
+            d = _evaluate(machine, paths, w, out, point, mode, at, chunk=chunk, threads=threads,
+                          max_bytes=max_bytes, **{kind: block_args})
+        except TubdrumError as e:
+            from .distributed import renumber
+
+            raise type(e)(renumber(str(e), 0, "sample")) from None
     else:
-        rows = [[_plain(values_by_path[q][i]) for q in paths] for i in range(n)]
-        d = _evaluate(machine, paths, w, out, point, mode, at, rows=rows, chunk=chunk, threads=threads,
-                      max_bytes=max_bytes)
+        from . import distributed
+
+        distributed.check_full_bytes(n, 1 if mode == "at" else len(w), len(directions), mode, max_bytes)
+        size = int(block) if block is not None else distributed.default_block(client, n, MC_BLOCK)
+        blocks = [(s, min(size, n - s), (s, min(s + size, n))) for s in range(0, n, size)]
+        res = distributed.run(client, distributed.monte_carlo_task, blocks, (machine, cols, seq.entropy, n),
+                              (w, out, point, mode, at, chunk, threads, max_bytes), noun="sample",
+                              label="monte-carlo", progress=progress)
+        d = distributed.concat(res, mode)
     variants = _LazyVariants(paths, values_by_path, n)
     red = "max" if mode == "max" else (None if mode == "full" else at)
     return MonteCarloResult(machine, variants, w, label, directions, red, d, paths,
