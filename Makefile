@@ -12,6 +12,11 @@ PY_SOURCES := $(shell find python -name '*.py' -o -name '*.toml' -o -name '*.pyi
 
 .PHONY: demo test build rust-test nostd pytest bench fuzz clean
 
+# `make` builds the extension and runs the Rust tests in one profile (release without cross-crate
+# LTO), so the dependencies are compiled once, not once per profile: this halves `make test`'s
+# build time. Wheels built by `pip install .` keep the release profile's thin LTO.
+export CARGO_PROFILE_RELEASE_LTO := false
+
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
@@ -28,9 +33,10 @@ build: $(BUILD_STAMP)
 demo: build
 	$(VENV)/bin/tubdrum demo
 
-# The default members (core + host); the binding crate is exercised through pytest.
+# The default members (core + host), in the profile the extension was built in; the binding crate
+# is exercised through pytest.
 rust-test:
-	cargo test --quiet
+	cargo test --release --quiet
 
 nostd:
 	cargo build -p tubdrum-core --no-default-features --quiet

@@ -63,3 +63,13 @@ def random_machine_dict(rng: np.random.Generator, n_springs=3, n_dampers=2, n_un
                 e["components"] = rng.uniform(50, 3000, 3).tolist()
             d[kind].append(e)
     return d
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Every test that plots leaves no figure open (matplotlib keeps them until closed)."""
+    yield
+    import sys
+
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].close("all")
