@@ -40,10 +40,10 @@ rust-test:
 
 nostd:
 	cargo build -p tubdrum-core --no-default-features --quiet
-	cargo build --manifest-path rust/firmware-example/Cargo.toml --release --quiet
+	env -u CARGO_PROFILE_RELEASE_LTO cargo build --manifest-path rust/firmware-example/Cargo.toml --release --quiet
 	@for t in $$(rustup target list --installed 2>/dev/null); do \
 	  case $$t in thumb*|riscv32*) echo "building firmware example for $$t"; \
-	    cargo build --manifest-path rust/firmware-example/Cargo.toml --release --target $$t --quiet || exit 1;; esac; \
+	    env -u CARGO_PROFILE_RELEASE_LTO cargo build --manifest-path rust/firmware-example/Cargo.toml --release --target $$t --quiet || exit 1;; esac; \
 	done
 
 pytest: build
