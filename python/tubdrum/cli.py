@@ -388,11 +388,18 @@ def cmd_montecarlo(args) -> int:
     speeds = _speeds(args, m, units, n_default=301)
     client = None
     if args.scheduler:
-        from dask.distributed import Client
-
-        client = Client(args.scheduler)
-    mc = m.monte_carlo(args.samples, dists, speeds, output=args.output or (next(iter(m.probes)) if m.probes else "q"),
-                       reduce="max", seed=args.seed, client=client)
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise errors.ArgumentError("--scheduler: needs dask; pip install \"tubdrum[dask]\"") from None
+        client = Client(args.scheduler, timeout="30s")
+    try:
+        mc = m.monte_carlo(args.samples, dists, speeds, output=args.output or (next(iter(m.probes)) if m.probes else "q"),
+                           reduce="max", seed=args.seed, client=client,
+                           **({"progress": not args.quiet and sys.stderr.isatty()} if client is not None else {}))
+    finally:
+        if client is not None:
+            client.close()
     vals = np.asarray(mc.values)
     pct = {p: np.percentile(vals, p, axis=0) for p in (5, 50, 95, 99)}
     out = {"name": m.name, "samples": args.samples, "seed": args.seed,
