@@ -124,3 +124,21 @@ def test_results_are_finite_or_errors(ref):
             assert "singular" in str(e).lower() or "resonance" in str(e).lower()
             continue
         assert np.all(np.isfinite(r.q))
+
+
+@pytest.mark.parametrize("call", ["modes", "campbell", "unbalance_response", "sweep"])
+def test_speeds_beyond_the_validated_range_are_refused(ref, call):
+    from tubdrum.units import MAX_SPEED
+
+    w = 10 * MAX_SPEED
+    with pytest.raises(tubdrum.ArgumentError, match="validated range"):
+        if call == "modes":
+            ref.modes(w)
+        elif call == "campbell":
+            ref.campbell(np.array([0.0, w]))
+        elif call == "unbalance_response":
+            ref.unbalance_response(np.array([1.0, w]))
+        else:
+            ref.sweep({"drum.center": [0.0]}, np.array([1.0, w]))
+    # the edge of the range itself is computed, finite
+    assert np.all(np.isfinite(ref.unbalance_response(np.array([MAX_SPEED])).q))

@@ -47,7 +47,17 @@ def as_speeds(speeds, name: str = "speeds") -> np.ndarray:
     if bad.any():
         i = int(np.argmax(bad))
         raise ArgumentError(f"{name}: speeds must be finite and >= 0 rad/s; entry {i} is {w[i]}")
+    _check_max_speed(w, name)
     return np.ascontiguousarray(w)
+
+
+def _check_max_speed(w, name):
+    from .units import MAX_SPEED
+
+    if np.size(w) and float(np.max(np.abs(w))) > MAX_SPEED:
+        i = int(np.argmax(np.abs(w)))
+        raise ArgumentError(f"{name}: entry {i} is {float(np.ravel(w)[i]):g} rad/s, above the validated range "
+                            f"(|speed| <= {MAX_SPEED:g} rad/s = {MAX_SPEED * 30 / np.pi:.0f} rpm)")
 
 
 def _unbalance_tuples(unbalances) -> list[tuple]:

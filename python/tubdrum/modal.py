@@ -47,6 +47,9 @@ def _speed(v, name="speed") -> float:
         raise ArgumentError(f"{name}: must be a finite number of rad/s, got {x}")
     if x < 0.0:
         raise ArgumentError(f"{name}: must be >= 0 rad/s (the drum spins about +Y), got {x}")
+    from .harmonic import _check_max_speed
+
+    _check_max_speed(np.array([x]), name)
     return x
 
 
@@ -59,6 +62,9 @@ def _speeds(v, name="speeds") -> np.ndarray:
         raise ArgumentError(f"{name}: expected a 1-D array of speeds in rad/s, got an array of shape {a.shape}")
     if a.size == 0:
         raise ArgumentError(f"{name}: must hold at least one speed (rad/s)")
+    from .harmonic import _check_max_speed
+
+    _check_max_speed(a[np.isfinite(a)], name)
     return np.ascontiguousarray(a)
 
 

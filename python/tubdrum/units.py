@@ -35,3 +35,9 @@ def hz(f):
 COORDINATES = ("x", "y", "z", "alpha", "beta", "gamma")
 COORDINATE_LABELS = ("x", "y", "z", "α", "β", "γ")
 COORDINATE_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+
+
+#: Highest drum speed tubdrum accepts, rad/s (≈ 95 500 rpm, far above any drum machine). Above it
+#: ω²·M dwarfs the supports by more than 1e12 on any plausible machine and the 6×6 and 12×12
+#: problems lose every significant digit of the suspension; refused rather than computed.
+MAX_SPEED = 1.0e4
