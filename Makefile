@@ -77,5 +77,14 @@ bench: build $(BENCH_STAMP)
 	  | grep -v -i -E 'refprop|coolprop|librefprop|ALTERNATIVE_REFPROP|Neither found|add location|In case you|to find instructions|_warnings.warn|^$$' \
 	  | tee benches/out/compare.log
 
+# Longer fuzz campaigns (the bounded smoke runs in `make test`): proptest on scenario text and random
+# machines, hypothesis on dicts/TOML/bytes. FUZZ_CASES per Rust property, FUZZ_SCALE × the Python counts.
+FUZZ_CASES ?= 200000
+FUZZ_SCALE ?= 100
+fuzz: build
+	TUBDRUM_FUZZ_CASES=$(FUZZ_CASES) cargo test --release --quiet -p tubdrum --test fuzz_scenario
+	TUBDRUM_FUZZ_CASES=$$(( $(FUZZ_CASES) / 10 )) cargo test --release --quiet -p tubdrum-core --test assembly
+	TUBDRUM_FUZZ_SCALE=$(FUZZ_SCALE) $(PY) -m pytest -q tests/test_fuzz_scenarios.py
+
 clean:
 	rm -rf $(VENV) target rust/firmware-example/target tubdrum-demo

@@ -6,8 +6,13 @@ never another exception, never a crash."""
 import copy
 import math
 
+import os
+
 import numpy as np
 from hypothesis import HealthCheck, given, settings, strategies as st
+
+# `make fuzz` raises the example counts through TUBDRUM_FUZZ_SCALE (1 in `make test`)
+SCALE = int(os.environ.get("TUBDRUM_FUZZ_SCALE", "1"))
 
 import tubdrum
 
@@ -48,7 +53,7 @@ def _check(build):
         assert np.all(np.isfinite(a))
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.tuples(st.sampled_from(PATHS), values), min_size=1, max_size=4), st.data())
 def test_mutated_reference_dicts(mutations, data):
     d = copy.deepcopy(REF)
@@ -68,7 +73,7 @@ def test_mutated_reference_dicts(mutations, data):
     _check(lambda: tubdrum.Machine.from_dict(d))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200 * SCALE, deadline=None)
 @given(st.dictionaries(st.text(max_size=8), values, max_size=6))
 def test_random_dicts(d):
     _check(lambda: tubdrum.Machine.from_dict(d))
@@ -77,14 +82,14 @@ def test_random_dicts(d):
 TOML = tubdrum.reference_machine().to_toml()
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300 * SCALE, deadline=None)
 @given(st.integers(0, len(TOML) - 1), st.integers(0, 20), st.text(max_size=12))
 def test_mutated_toml_text(pos, cut, insert):
     text = TOML[:pos] + insert + TOML[pos + cut:]
     _check(lambda: tubdrum.Machine.from_toml(text))
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100 * SCALE, deadline=None)
 @given(st.binary(max_size=200))
 def test_random_bytes_as_file(tmp_path_factory, blob):
     f = tmp_path_factory.mktemp("fz") / "x.toml"

@@ -91,6 +91,10 @@ CASES = [
     ("operation-profile-time-backwards", lambda d: _set(d, "operation.profile", [[0, 0], [10, 600], [5, 1200]]), "operation.profile[2]", "increase"),
     ("operation-unknown", lambda d: _set(d, "operation.speed", [0, 1]), "operation.speed", "speed_rpm"),
     ("name-not-string", lambda d: _set(d, "name", 5), "name", "string"),
+    ("attach-huge", lambda d: _set(d, "spring[0].attach", [-1e308, 0.0, 0.2]), "spring[0].attach", "too large"),
+    ("stiffness-huge", lambda d: _set(d, "spring[1].stiffness", 1e300), "spring[1].stiffness", "too large"),
+    ("tub-mass-huge", lambda d: _set(d, "tub.mass", 1e200), "tub.mass", "too large"),
+    ("drum-center-huge", lambda d: _set(d, "drum.center", 1e6), "drum.center", "too large"),
 ]
 
 

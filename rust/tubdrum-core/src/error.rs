@@ -72,6 +72,10 @@ pub enum ErrorKind {
     TooMany(usize),
     /// A value outside its allowed range (e.g. unbalance radius beyond the drum radius).
     OutOfRange,
+    /// A length beyond [`MAX_LENGTH`] m.
+    LengthTooLarge,
+    /// A mass, inertia, stiffness, damping or unbalance beyond [`MAX_CONSTANT`] (SI).
+    ConstantTooLarge,
     /// A linear system that is singular or too ill-conditioned to solve.
     Singular,
     /// A numerical procedure did not converge.
@@ -102,6 +106,8 @@ impl ErrorKind {
             ErrorKind::NotAllowedHere => "is not allowed together with the element's other fields",
             ErrorKind::TooMany(_) => "too many entries for the fixed-capacity core",
             ErrorKind::OutOfRange => "is out of its allowed range",
+            ErrorKind::LengthTooLarge => "is too large: lengths must be at most 1e4 m in magnitude",
+            ErrorKind::ConstantTooLarge => "is too large: masses, inertias, stiffnesses, dampings and unbalances must be at most 1e12 (SI)",
             ErrorKind::Singular => "makes the system singular or too ill-conditioned to solve",
             ErrorKind::NoConvergence => "made a numerical procedure fail to converge",
         }
@@ -138,7 +144,9 @@ impl fmt::Display for ModelError {
         if !self.value.is_nan() || matches!(self.kind, ErrorKind::NonFinite) {
             match self.kind {
                 ErrorKind::NonFinite | ErrorKind::NonPositive | ErrorKind::Negative | ErrorKind::BadSplay
-                | ErrorKind::OutOfRange => write!(f, " (got {})", self.value)?,
+                | ErrorKind::OutOfRange | ErrorKind::LengthTooLarge | ErrorKind::ConstantTooLarge => {
+                    write!(f, " (got {})", self.value)?
+                }
                 _ => {}
             }
         }
@@ -147,6 +155,12 @@ impl fmt::Display for ModelError {
 }
 
 impl core::error::Error for ModelError {}
+
+/// Largest length accepted, m: no drum machine is 10 km across, and with lengths and constants
+/// bounded the assembled matrices (Σ k·r² terms) cannot overflow.
+pub const MAX_LENGTH: f64 = 1.0e4;
+/// Largest mass, inertia, stiffness, damping or unbalance accepted (SI units).
+pub const MAX_CONSTANT: f64 = 1.0e12;
 
 /// Result alias of the core.
 pub type Result<T> = core::result::Result<T, ModelError>;
@@ -160,9 +174,28 @@ pub(crate) fn finite(item: Item, field: &'static str, v: f64) -> Result<f64> {
     }
 }
 
+/// Checks that `v` is a finite length within ±[`MAX_LENGTH`] m.
+pub(crate) fn length(item: Item, field: &'static str, v: f64) -> Result<f64> {
+    finite(item, field, v)?;
+    if libm::fabs(v) <= MAX_LENGTH {
+        Ok(v)
+    } else {
+        Err(ModelError::new(item, field, ErrorKind::LengthTooLarge, v))
+    }
+}
+
+fn bounded(item: Item, field: &'static str, v: f64) -> Result<f64> {
+    if libm::fabs(v) <= MAX_CONSTANT {
+        Ok(v)
+    } else {
+        Err(ModelError::new(item, field, ErrorKind::ConstantTooLarge, v))
+    }
+}
+
 /// Checks that `v` is finite and > 0.
 pub(crate) fn positive(item: Item, field: &'static str, v: f64) -> Result<f64> {
     finite(item, field, v)?;
+    bounded(item, field, v)?;
     if v > 0.0 {
         Ok(v)
     } else {
@@ -173,6 +206,7 @@ pub(crate) fn positive(item: Item, field: &'static str, v: f64) -> Result<f64> {
 /// Checks that `v` is finite and ≥ 0.
 pub(crate) fn non_negative(item: Item, field: &'static str, v: f64) -> Result<f64> {
     finite(item, field, v)?;
+    bounded(item, field, v)?;
     if v >= 0.0 {
         Ok(v)
     } else {
@@ -180,10 +214,10 @@ pub(crate) fn non_negative(item: Item, field: &'static str, v: f64) -> Result<f6
     }
 }
 
-/// Checks that every component is finite.
+/// Checks that every component is a finite length within ±[`MAX_LENGTH`] m (points, anchors).
 pub(crate) fn finite3(item: Item, field: &'static str, v: [f64; 3]) -> Result<[f64; 3]> {
     for x in v {
-        finite(item, field, x)?;
+        length(item, field, x)?;
     }
     Ok(v)
 }

@@ -5,7 +5,7 @@
 //! `f32` firmware model is validated exactly like the host's `f64` one.
 
 use crate::element::{element_tensor, ElementKind, ElementSpec};
-use crate::error::{finite, finite3, non_negative, positive, ErrorKind, Item, ModelError, Result};
+use crate::error::{finite, finite3, length, non_negative, positive, ErrorKind, Item, ModelError, Result, MAX_CONSTANT};
 use crate::{c, Mat3, Real, Vec3};
 
 /// Most `[[spring]]` entries the core holds.
@@ -152,6 +152,9 @@ pub fn validate_inertia(item: Item, field: &'static str, j: &[[f64; 3]; 3]) -> R
     for row in j {
         for &v in row {
             finite(item, field, v)?;
+            if libm::fabs(v) > MAX_CONSTANT {
+                return Err(ModelError::new(item, field, ErrorKind::ConstantTooLarge, v));
+            }
             scale = scale.max(libm::fabs(v));
         }
     }
@@ -204,9 +207,9 @@ impl<T: Real> MachineBuilder<T> {
         non_negative(Item::Drum, "mass", drum.mass)?;
         non_negative(Item::Drum, "inertia.transverse", drum.transverse_inertia)?;
         non_negative(Item::Drum, "inertia.polar", drum.polar_inertia)?;
-        finite(Item::Drum, "axis", drum.axis[0])?;
-        finite(Item::Drum, "axis", drum.axis[1])?;
-        finite(Item::Drum, "center", drum.center)?;
+        length(Item::Drum, "axis", drum.axis[0])?;
+        length(Item::Drum, "axis", drum.axis[1])?;
+        length(Item::Drum, "center", drum.center)?;
         if let Some(r) = drum.radius {
             positive(Item::Drum, "radius", r)?;
         }
@@ -255,7 +258,7 @@ impl<T: Real> MachineBuilder<T> {
             (None, None, None) => return Err(ModelError::new(item, "amount", ErrorKind::Missing, f64::NAN)),
             (Some(_), _, _) => return Err(ModelError::new(item, "amount", ErrorKind::NotAllowedHere, f64::NAN)),
         };
-        let axial = finite(item, "axial", u.axial.unwrap_or(self.drum_center_y))?;
+        let axial = length(item, "axial", u.axial.unwrap_or(self.drum_center_y))?;
         let phase = finite(item, "phase_deg", u.phase_deg)?.to_radians();
         if let Some(slot) = self.machine.unbalances.get_mut(i) {
             *slot = Unbalance { amount: c(amount), axial: c(axial), phase: c(phase) };

@@ -204,8 +204,12 @@ fn min_eig(a: &Matrix6<f64>) -> f64 {
     nalgebra::SymmetricEigen::new(*a).eigenvalues.min()
 }
 
+fn cases() -> u32 {
+    std::env::var("TUBDRUM_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn matrices_have_their_symmetries(m in arb_machine(), w in -500.0..500.0f64) {

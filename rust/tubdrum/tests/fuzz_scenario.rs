@@ -13,8 +13,14 @@ fn check(text: &str) {
     }
 }
 
+/// Cases per property: 512 in `make test` (a bounded smoke), `TUBDRUM_FUZZ_CASES` for campaigns
+/// (`make fuzz`).
+fn cases() -> u32 {
+    std::env::var("TUBDRUM_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(512)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(512))]
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn arbitrary_text_never_panics(s in ".{0,400}") {
@@ -32,4 +38,17 @@ proptest! {
         let text = format!("{}{}{}", &REFERENCE_TOML[..start], insert, &REFERENCE_TOML[end..]);
         check(&text);
     }
+}
+
+/// Found by the campaign (`pos = 1154, cut = 4, insert = "-1e308"`): a finite but huge coordinate
+/// passed validation and the assembled Σ k·r² overflowed to ±inf. Lengths are now bounded.
+#[test]
+fn regression_huge_coordinate_overflowed_the_matrices() {
+    let text = REFERENCE_TOML.replacen("attach = [-0.20,", "attach = [-1e308,", 1);
+    assert_ne!(text, REFERENCE_TOML);
+    let e = Machine::from_toml_str(&text).unwrap_err().to_string();
+    assert!(e.starts_with("spring[0].attach: is too large"), "{e}");
+    let text = REFERENCE_TOML.replacen("stiffness = 6000.0", "stiffness = 1e300", 1);
+    let e = Machine::from_toml_str(&text).unwrap_err().to_string();
+    assert!(e.starts_with("spring[0].stiffness: is too large"), "{e}");
 }

@@ -290,8 +290,13 @@ impl Scenario {
             probes,
             operation,
         };
-        // Full validation through the core, so that every error surfaces at load time.
-        scenario.build_model::<f64>()?;
+        // Full validation through the core, so that every error surfaces at load time; with
+        // lengths and constants bounded the matrices cannot overflow, checked here as a safety net.
+        let model = scenario.build_model::<f64>()?;
+        let (m, a, d) = (model.mass_matrix(), model.stiffness_matrix(), model.damping_matrix());
+        if !m.iter().chain(a.iter()).chain(d.iter()).all(|v| v.is_finite()) {
+            return Err(Error::scenario("", "the machine's matrices overflow: a length or constant is too large"));
+        }
         Ok(scenario)
     }
 
