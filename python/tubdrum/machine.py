@@ -227,6 +227,9 @@ class Machine:
 
 
 def _scalar(name: str, v) -> float:
+    """A finite float argument, or ArgumentError naming it (booleans are not numbers here)."""
+    if isinstance(v, bool):
+        raise ArgumentError(f"{name}: expected a number, got {v!r}")
     try:
         x = float(v)
     except (TypeError, ValueError):

@@ -36,16 +36,7 @@ __all__ = ["Profile", "simulate", "TransientResult", "Envelope"]
 _TWO_PI = 2.0 * np.pi
 
 
-def _number(name, v) -> float:
-    if isinstance(v, bool):
-        raise ArgumentError(f"{name}: expected a number, got {v!r}")
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ArgumentError(f"{name}: expected a number, got {v!r}") from None
-    if not np.isfinite(x):
-        raise ArgumentError(f"{name}: must be a finite number, got {x}")
-    return x
+from .machine import _scalar as _number  # noqa: E402  (one argument check for the package)
 
 
 class Profile:
