@@ -100,7 +100,8 @@ def demo_summary(m) -> dict:
                  f"{mag[-1] * 1e3:.2f} mm at {speeds[-1] * 30 / np.pi:.0f} rpm")
     lines.append("  layout audit (the paper's requirements):")
     for rule in au.rules:
-        lines.append(f"    [{'pass' if rule.passed else 'MISS'}] {rule.name}")
+        lines.append(f"    [{'pass' if rule.passed else 'MISS'}] {rule.name}: {_fmt_rule_value(rule.value, rule)} "
+                     f"(limit {_fmt_rule_value(rule.limit, rule)})")
     return {
         "name": m.name,
         "natural_frequencies_hz": um.frequencies_hz.tolist(),
