@@ -13,7 +13,8 @@ accuracy agreement: the max relative difference of the compared quantity against
 - Campbell, 1000 speeds: numpy.linalg.eig loop (and the full NumPy Campbell of benches/py_modal.py);
 - ROSS on the rigid rotor on two bearings (benches/ross_case.py): Campbell and unbalance response;
 - run-up 0 → 1200 rpm in 20 s: SciPy DOP853 (NumPy RHS), numba RK4, MuJoCo (benches/multibody);
-- Exudyn: installed and imported, no model (see the report);
+  every run also goes into benches/results/transient_work_precision.{png,csv};
+- run-up in Exudyn (benches/multibody/exudyn_model.py): implicit generalized-α, drum on a generic joint;
 - scaling: sweep cost vs speeds and variants, 1 vs 2 threads (RAYON_NUM_THREADS in subprocesses).
 """
 
@@ -43,6 +44,7 @@ from alt_impl import Model, numba_rk4_fn, numba_unbalance_fn, numpy_unbalance, p
 
 W_TOP = tubdrum.rpm(1200.0)
 RESULTS: dict = {"rows": [], "scaling": [], "notes": [], "errors": []}
+_MULTIBODY_FINEST: dict = {}  # tool -> (step, probe history): MuJoCo against Exudyn
 
 
 def median_time(fn, repeat, warmup=1):
@@ -258,6 +260,7 @@ def bench_runup(m, repeat, quick):
     RESULTS["runup_wp"] = wp
     RESULTS["runup_peak_m"] = peak
     bench_mujoco(m, repeat, quick, ref, te, peak, wp, rec)
+    bench_exudyn(m, repeat, quick, ref, te, wp, rec)
 
     def fastest(tool, tol=1e-6):
         ok = [r for r in wp if r["tool"] == tool and r["error"] <= tol and not r.get("diagnostic")]
@@ -269,18 +272,21 @@ def bench_runup(m, repeat, quick):
         if f:
             row("run-up", f"{tool} fastest run within 1e-6 of the peak: {f['setting']}", f["time_s"],
                 base["time_s"], f["error"], "front-edge history", f["runs"])
-    for r in wp:
-        if r["tool"] == "mujoco" and not r.get("diagnostic"):
-            row("run-up", f"mujoco {r['setting']}", r["time_s"], base["time_s"], r["error"], "front-edge history",
-                r["runs"], r["note"])
-    # per unit of accuracy: MuJoCo's own integration error against tubdrum's fastest run at least as accurate
+    for tool in ("mujoco", "exudyn"):
+        for r in wp:
+            if r["tool"] == tool and not r.get("diagnostic"):
+                row("run-up", f"{tool} {r['setting']}", r["time_s"], base["time_s"], r["error"], "front-edge history",
+                    r["runs"], r["note"])
+    # per unit of accuracy: a multibody tool's own integration error (self-convergence against its finest
+    # step) against tubdrum's fastest run at least as accurate
     for r in wp:
         if r.get("self_error") is not None:
             f = fastest("tubdrum", r["self_error"])
             if f:
-                row("run-up", f"per unit of accuracy: mujoco {r['setting']} (own error {r['self_error']:.1e}) "
+                row("run-up", f"per unit of accuracy: {r['tool']} {r['setting']} (own error {r['self_error']:.1e}) "
                     f"vs tubdrum {f['setting']} (error {f['error']:.1e})", r["time_s"], f["time_s"], None,
-                    "integration error", r["runs"], "ratio = MuJoCo time / tubdrum time at ≤ the same error")
+                    "integration error", r["runs"], f"ratio = {r['tool']} time / tubdrum time at ≤ the same error")
+    work_precision_plot(wp)
 
 
 def bench_mujoco(m, repeat, quick, ref, te, peak, wp, rec):
@@ -304,6 +310,7 @@ def bench_mujoco(m, repeat, quick, ref, te, peak, wp, rec):
     # MuJoCo's own integration error: against its run at a quarter of the step
     dts = sorted(runs)
     fine = runs[dts[0]]
+    _MULTIBODY_FINEST["mujoco"] = (dts[0], fine)
     for dt in dts[1:]:
         for r in wp:
             if r["tool"] == "mujoco" and r["setting"].startswith(f"RK4 dt={dt:g} s"):
@@ -342,10 +349,132 @@ def check_exudyn():
     try:
         import exudyn
 
-        v = exudyn.config.Version() if hasattr(exudyn, "config") else exudyn.__version__
-        RESULTS["exudyn"] = dict(installed=True, version=str(v))
+        RESULTS.setdefault("exudyn", {}).update(installed=True, version=str(exudyn.__version__))
     except Exception as e:  # noqa: BLE001
         RESULTS["exudyn"] = dict(installed=False, error=repr(e))
+
+
+def bench_exudyn(m, repeat, quick, ref, te, wp, rec):
+    """The MuJoCo model's twin in Exudyn (benches/multibody/exudyn_model.py): implicit generalized-α,
+    the drum on a generic joint with the prescribed angle θ(t)."""
+    check_exudyn()
+    if not RESULTS["exudyn"].get("installed"):
+        return
+    try:
+        from multibody.exudyn_model import RunUp
+    except Exception as e:  # noqa: BLE001
+        RESULTS["errors"].append(f"Exudyn: model import failed: {e!r}")
+        return
+    d = m.to_dict()
+    runs = {}
+    dts = (1e-3, 5e-4) if quick else (1e-3, 5e-4, 2.5e-4)
+    try:
+        for dt in dts:
+            rep = max(1, repeat // 3) if dt >= 1e-3 else 1  # ≈2 s per run at 1 ms
+            ru = RunUp(d, W_TOP, 20.0, dt, spring_length=0.5)
+            t, u = median_time(lambda ru=ru: ru.probe_at(te), rep, warmup=0)
+            runs[dt] = u
+            rec("exudyn", f"generalized-alpha ρ∞=0.9 dt={dt:g} s, springs 0.5 m", t, rel(u, ref), rep)
+    except Exception as e:  # noqa: BLE001
+        RESULTS["errors"].append(f"Exudyn: run-up failed: {e!r}")
+        return
+    fine_dt = min(runs)
+    for dt in sorted(runs)[1:]:
+        for r in wp:
+            if r["tool"] == "exudyn" and r["setting"].startswith(f"generalized-alpha ρ∞=0.9 dt={dt:g} s"):
+                r["self_error"] = rel(runs[dt], runs[fine_dt])
+                r["note"] = f"self-convergence vs dt={fine_dt:g}: {r['self_error']:.1e}"
+    # diagnostics (one run each, at 1 ms: its self-convergence error is far below what they measure)
+    m0 = m.with_changes({"unbalance[0].amount": 0.0})
+    ref0 = m0.simulate(Profile.ramp(20.0, W_TOP), 20.0, t_eval=te, method="dopri5", rtol=1e-12).at(m.probes["front edge top"])
+    diag = []
+    for name, kw, r_ref in [("springs 5000 m (no spring geometry)", dict(spring_length=5000.0), ref),
+                            ("springs 5000 m, no unbalance (drive reaction only)",
+                             dict(spring_length=5000.0, unbalance_scale=0.0), ref0)]:
+        ru = RunUp(d, W_TOP, 20.0, 1e-3, **kw)
+        t = time.perf_counter()
+        u = ru.probe_at(te)
+        el = time.perf_counter() - t
+        e = rel(u, r_ref)
+        diag.append(dict(case=name, error=e, time_s=el))
+        wp.append(dict(tool="exudyn", setting=f"generalized-alpha dt=0.001 s, {name}", time_s=el, error=e, runs=1,
+                       note="diagnostic", diagnostic=True))
+        print(f"  exudyn     diagnostic: {name:<58} error {e:8.1e}")
+    RESULTS["exudyn"]["diag"] = diag
+    RESULTS["exudyn"]["self"] = {f"{dt:g}": r.get("self_error") for dt in runs for r in wp
+                                 if r["tool"] == "exudyn" and f"dt={dt:g} s" in r["setting"]}
+    if "mujoco" in _MULTIBODY_FINEST:
+        dt_mj, u_mj = _MULTIBODY_FINEST["mujoco"]
+        RESULTS["exudyn"]["vs_mujoco"] = dict(error=rel(runs[fine_dt], u_mj), exudyn_dt=fine_dt, mujoco_dt=dt_mj)
+        print(f"  exudyn     vs MuJoCo (dt {fine_dt:g} / {dt_mj:g}): {RESULTS['exudyn']['vs_mujoco']['error']:8.1e}")
+
+
+def work_precision_plot(wp):
+    """benches/results/transient_work_precision.{png,csv}: wall time against error, one series per tool."""
+    out = HERE / "results"
+    out.mkdir(exist_ok=True)
+    import csv
+
+    with open(out / "transient_work_precision.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["tool", "setting", "time_s", "error_vs_tubdrum", "self_convergence_error", "diagnostic"])
+        for r in wp:
+            w.writerow([r["tool"], r["setting"], f"{r['time_s']:.6g}", f"{r['error']:.6g}",
+                        "" if r.get("self_error") is None else f"{r['self_error']:.6g}", bool(r.get("diagnostic"))])
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except Exception as e:  # noqa: BLE001
+        RESULTS["errors"].append(f"work-precision plot: matplotlib missing: {e!r}")
+        return
+    series = {}
+    for r in wp:
+        if r.get("diagnostic"):
+            continue
+        tool = r["tool"]
+        if tool == "tubdrum":
+            tool = "tubdrum " + ("dopri5" if "dopri5" in r["setting"] else r["setting"].split()[0])
+        elif tool == "mujoco":
+            tool = "mujoco " + r["setting"].split()[0]
+        series.setdefault(tool, []).append(r)
+    style = {  # colour, marker, label
+        "tubdrum dopri5": ("#1f4e79", "o", "tubdrum dopri5 (rtol 1e-6 … 1e-10, auto)"),
+        "tubdrum newmark": ("#2e86c1", "s", "tubdrum Newmark (fixed step)"),
+        "tubdrum generalized-alpha": ("#5dade2", "D", "tubdrum generalized-α (fixed step)"),
+        "scipy": ("#d68910", "o", "SciPy solve_ivp DOP853, NumPy RHS"),
+        "numba": ("#8e44ad", "o", "numba RK4 (fixed step)"),
+        "mujoco RK4": ("#c0392b", "^", "MuJoCo RK4"),
+        "mujoco implicitfast": ("#e6a0a0", "v", "MuJoCo implicitfast (1st order)"),
+        "exudyn": ("#1e8449", "P", "Exudyn generalized-α (ρ∞ 0.9)"),
+    }
+    fig, ax = plt.subplots(figsize=(8.0, 6.4), layout="constrained")
+    ax.grid(True, which="major", color="0.85", lw=0.6)
+    ax.grid(True, which="minor", color="0.94", lw=0.4)
+    for tool, rr in series.items():
+        rr = sorted(rr, key=lambda r: (r["error"], r["time_s"]))
+        col, mk, lab = style.get(tool, ("0.3", "o", tool))
+        multibody = tool.startswith(("mujoco", "exudyn"))
+        ax.loglog([r["error"] for r in rr], [r["time_s"] for r in rr], mk if multibody else mk + "-", color=col,
+                  ms=6, lw=1.2, label=lab + (" — vs the linear model" if multibody else ""))
+        own = sorted((r for r in rr if r.get("self_error") is not None), key=lambda r: r["self_error"])
+        if own:
+            ax.loglog([r["self_error"] for r in own], [r["time_s"] for r in own], mk + "--", color=col, mfc="white",
+                      ms=6, lw=0.9, label=lab + " — own error vs its finest step")
+    ax.set_xlim(1e-11, 1.0)
+    ax.axvline(1e-6, color="0.45", ls=":", lw=1)
+    ax.text(1.15e-6, 0.97, "1e-6 of the peak", transform=ax.get_xaxis_transform(), va="top", fontsize=8, color="0.35")
+    ax.annotate("nonlinear multibody model\n≠ linear model (physics,\nsee BENCHMARKS.md)", xy=(0.6, 0.04),
+                xycoords=("data", "axes fraction"), ha="right", va="bottom", fontsize=7.5, color="0.3")
+    ax.set_xlabel("error of the front-edge displacement history, max |u − u_ref| / max |u_ref|\n"
+                  "(u_ref: tubdrum dopri5 rtol 1e-12, sampled every 1 ms)", fontsize=9)
+    ax.set_ylabel("wall time per 20 s run-up [s]", fontsize=9)
+    ax.set_title("Work–precision, reference machine run-up 0 → 1200 rpm in 20 s", fontsize=10)
+    fig.legend(fontsize=7.5, loc="outside lower center", ncol=2, frameon=False)
+    fig.savefig(out / "transient_work_precision.png", dpi=130)
+    plt.close(fig)
+    RESULTS["work_precision_png"] = "benches/results/transient_work_precision.png"
 
 
 # ----------------------------------------------------------------------------- scaling
@@ -501,14 +630,14 @@ def write_markdown(path, crit_log, wall):
               "| tool | setting | time | error | note |", "|---|---|---|---|---|"]
         L += [f"| {r['tool']} | {r['setting']} | {fmt_t(r['time_s'])} | {r['error']:.1e} | {r['note']} |" for r in wp]
         L.append("")
-    ex = R.get("exudyn", {})
-    L += ["## Exudyn", ""]
-    if ex.get("installed"):
-        L += [f"`exudyn` {ex['version']} installs from PyPI here (a manylinux wheel) and imports. No Exudyn model "
-              "of the machine was built within this issue's time box, so there is no Exudyn row yet; the MuJoCo "
-              "model's element split (`benches/multibody/elements.py`) is written to be reused for it.", ""]
-    else:
-        L += [f"`exudyn` could not be imported here: {ex.get('error')}", ""]
+    if R.get("work_precision_png"):
+        L += ["![Work–precision of the run-up: wall time against error, one series per tool]"
+              f"({R['work_precision_png']})", "",
+              f"(`{R['work_precision_png']}`, data in `benches/results/transient_work_precision.csv`.) Filled markers: "
+              "error against tubdrum's linear model; hollow markers (MuJoCo, Exudyn): each tool's own integration "
+              "error against its finest step. The multibody tools sit at ≈10 % on the filled scale because they "
+              "integrate a different (nonlinear) model, not because they integrate badly; see below.", ""]
+    L += _exudyn_text()
     sc = R.get("scaling")
     if sc:
         L += ["## Scaling", "", "Sweeps vary `drum.center` (every variant rebuilds M), `reduce=\"max\"` at the "
@@ -552,6 +681,54 @@ def _linearity_text(keyed):
                    "growth is allocation and memory traffic, not arithmetic; the reduced sweep, which keeps nothing "
                    "per speed, stays flat.")
         out.append("")
+    return out
+
+
+def _exudyn_text():
+    ex = RESULTS.get("exudyn", {})
+    out = ["## Exudyn", ""]
+    if not ex.get("installed"):
+        return out + [f"`exudyn` could not be imported here: {ex.get('error')}", ""]
+    rows = [r for r in RESULTS.get("runup_wp", []) if r["tool"] == "exudyn" and not r.get("diagnostic")]
+    if not rows:
+        return out + [f"`exudyn` {ex['version']} imports, but its run-up did not run in this invocation "
+                      "(see Problems, or `--only`).", ""]
+    cases = {c["case"]: c["error"] for c in ex.get("diag", [])}
+    err = max(r["error"] for r in rows)
+    self_ = ", ".join(f"dt={k} s: {v:.1e}" for k, v in ex.get("self", {}).items() if v is not None)
+    vm = ex.get("vs_mujoco")
+    out += [f"`exudyn` {ex['version']} (PyPI manylinux wheel), `benches/multibody/exudyn_model.py`: the same multibody "
+            "model as MuJoCo's — a free rigid tub (`CreateRigidBody`, Euler-parameter node), the drum a second rigid "
+            "body carrying the unbalance as its own off-axis centre of mass and product of inertia, every element "
+            "split into 1-D `ObjectConnectorSpringDamper`s to ground points 0.5 m away (`elements.py`), gravity off, "
+            "the probe a `SensorBody` (`Displacement`) stored every 1 ms. The drive differs from MuJoCo's servo: a "
+            "`CreateGenericJoint` with all six relative axes locked whose `offsetUserFunction` returns the prescribed "
+            "θ(t) about the tub's +Y, so the drum angle is exact. Solver: `mbs.SolveDynamic` with implicit "
+            "generalized-α (Exudyn's default ρ∞ = 0.9, index-3 constraints, modified Newton), fixed steps; the model "
+            "is built inside each timed run.", "",
+            f"**Agreement with tubdrum: {err:.1e}** (max over steps), the same size as MuJoCo's and for the same "
+            "reasons — the linear model drops the nonlinear multibody terms:", "",
+            f"- Exudyn's own integration error is small: self-convergence against its {min(float(k) for k in ex.get('self', {'1': 0}))} s "
+            f"run: {self_}." if self_ else "- self-convergence: not measured in this run.",
+            f"- springs 5000 m long (no spring geometry): {cases.get('springs 5000 m (no spring geometry)', float('nan')):.1e} "
+            "(MuJoCo with 5000 m tendons: see above) — the spring-geometry part is the difference between the two.",
+            f"- no unbalance at all (drive reaction only, 5000 m springs): "
+            f"{cases.get('springs 5000 m, no unbalance (drive reaction only)', float('nan')):.1e}, the tub's yaw "
+            "β ≈ J_p·ω̇/a₅₅ under the drive reaction, as in MuJoCo.",
+            (f"- Exudyn against MuJoCo directly (dt {vm['exudyn_dt']:g} s vs MuJoCo RK4 dt {vm['mujoco_dt']:g} s, both "
+             f"0.5 m springs): {vm['error']:.1e} — the two independent nonlinear codes agree with each other far "
+             "better than either agrees with the linear model, which is the evidence that the ≈10 % is the "
+             "linearisation, not a bug on either side." if vm else "- MuJoCo did not run, so no direct comparison."),
+            "", "What Exudyn cannot express here, precisely: (1) its explicit integrators (RK44, DOPRI5, …) cannot "
+            "carry the prescribed-rotation joint — `explicitIntegration.eliminateConstraints` only eliminates "
+            "coordinate constraints to ground, and the generic joint's `offsetUserFunction` is evaluated only in "
+            "static solves and index-3 generalized-α — so there is no explicit-RK row to set beside MuJoCo's RK4 "
+            "(a minimal-coordinate `ObjectKinematicTree` model would be needed for that); (2) "
+            "`offsetUserFunction_t` is documented as not implemented in the Python item interface, and the offset "
+            "must start with zero acceleration, while θ̈(0) = ω̇ ≠ 0 here: the joint's initial accelerations are "
+            "computed without it and the mismatch is damped by ρ∞ in the first steps (it does not show above the "
+            "self-convergence error). The MuJoCo diagnostic 'unbalance as an applied force on a balanced drum' was "
+            "not repeated in Exudyn (it would need a Python load user function at every Newton iteration).", ""]
     return out
 
 

@@ -1,0 +1,136 @@
+"""The reference machine as an Exudyn multibody model, and a run-up on it (the MuJoCo model's twin).
+
+- the tub: a free rigid body (``ObjectRigidBody`` on an Euler-parameter node) with m₁ and J₁ about
+  its centre of mass at the origin;
+- the drum: a second free rigid body whose reference point is the spin axis' point (x_D, y_D, z_D).
+  Its mass m₂ carries the unbalance physically, as in the MuJoCo model: the centre of mass sits at
+  Σ Uₖρₖ/m₂ off the axis (``RigidBodyInertia(com=...)``) and the couple part is a product of
+  inertia about the reference point, while J_p / J_a are the balanced drum's moments;
+- the drive: a generic joint (``ObjectJointGeneric``, all six relative axes locked) between tub and
+  drum at the axis point whose ``offsetUserFunction`` returns the relative rotation θ(t) about the
+  tub's +Y (a Tait–Bryan offset added to the tub-side joint frame). That is a revolute joint with a
+  kinematically prescribed angle — exact, unlike MuJoCo's stiff PD servo. Exudyn evaluates this
+  offset only in index-3 generalized-α integration, so the implicit solver is the one used here;
+  its explicit solvers (RK44, DOPRI5, …) only eliminate coordinate constraints to ground and would
+  silently drop this joint (``explicitIntegration.eliminateConstraints``);
+- every spring and damper element becomes one to three 1-D spring-dampers
+  (``ObjectConnectorSpringDamper`` via ``CreateSpringDamper``; split by ``elements.py``) from a point
+  on the tub to a ground point ``spring_length`` away along the element's direction, reference length
+  = that length (no preload);
+- gravity off; the probe's displacement is a ``SensorBody`` (``Displacement`` at the probe point),
+  stored in memory every ``sample_dt``.
+
+Like MuJoCo, Exudyn integrates the nonlinear multibody model, so against the linear model of
+MODEL.md it differs by spring geometry (≈ amplitude / spring length), by the drive reaction turning
+the tub (β ≈ J_p·ω̇/a₅₅), and by the rotating centre of mass / follower unbalance force; the
+diagnostics in compare.py separate them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .elements import machine_elements
+
+
+def drum_mass_properties(d: dict, unbalance_scale: float = 1.0):
+    """(m₂, centre of mass c (3,), inertia (3, 3) about the axis point): the balanced drum plus its
+    unbalance as a redistribution of the drum's own mass (the same as the MuJoCo model)."""
+    drum = d["drum"]
+    yd = drum.get("center", 0.0)
+    m2 = float(drum["mass"])
+    ja, jp = drum["inertia"]["transverse"], drum["inertia"]["polar"]
+    first = np.zeros(3)
+    I0 = np.diag([ja, jp, ja]).astype(float)
+    for u in d.get("unbalance", []):
+        U = unbalance_scale * (u["amount"] if "amount" in u else u["mass"] * u["radius"])
+        ph = np.radians(u.get("phase_deg", 0.0))
+        rho = np.array([np.cos(ph), 0.0, -np.sin(ph)])
+        dy = u.get("axial", yd) - yd
+        first += U * rho
+        I0[0, 1] = I0[1, 0] = I0[0, 1] - U * rho[0] * dy
+        I0[1, 2] = I0[2, 1] = I0[1, 2] - U * rho[2] * dy
+    return m2, first / m2, I0
+
+
+class RunUp:
+    """A linear ramp from rest to ``speed_end`` in ``duration``, fixed step ``timestep``."""
+
+    def __init__(self, machine_dict: dict, speed_end: float, duration: float, timestep: float,
+                 spring_length: float = 0.5, unbalance_scale: float = 1.0, spectral_radius: float = 0.9):
+        import exudyn  # noqa: F401  (fails early if missing)
+
+        self.d = machine_dict
+        self.accel = speed_end / duration
+        self.duration = duration
+        self.timestep = timestep
+        self.spring_length = spring_length
+        self.unbalance_scale = unbalance_scale
+        self.spectral_radius = spectral_radius
+
+    def _build(self, sample_dt: float, probe: int):
+        import exudyn as exu
+        import exudyn.utilities  # noqa: F401  (adds the Create* extensions to MainSystem)
+        from exudyn.utilities import ObjectGround, RigidBodyInertia, SensorBody
+
+        d = self.d
+        SC = exu.SystemContainer()
+        mbs = SC.AddSystem()
+        ground = mbs.AddObject(ObjectGround())
+        tub = d["tub"]
+        J1 = np.asarray(tub["inertia"], float)
+        J1 = np.diag(J1) if J1.ndim == 1 else J1
+        b_tub = mbs.CreateRigidBody(inertia=RigidBodyInertia(float(tub["mass"]), J1),
+                                    referencePosition=[0.0, 0.0, 0.0], gravity=[0.0, 0.0, 0.0])
+        xd, zd = d["drum"].get("axis", [0.0, 0.0])
+        pd = np.array([xd, d["drum"].get("center", 0.0), zd], float)
+        m2, c, I0 = drum_mass_properties(d, self.unbalance_scale)
+        b_drum = mbs.CreateRigidBody(inertia=RigidBodyInertia(m2, I0, c), referencePosition=pd,
+                                     gravity=[0.0, 0.0, 0.0])
+        acc, t_ramp = self.accel, self.duration
+
+        def theta(mbs, t, item, par):  # relative rotation about the tub's +Y (Tait–Bryan offset, index 4)
+            tt = min(t, t_ramp)
+            return [0.0, 0.0, 0.0, 0.0, 0.5 * acc * tt * tt + (acc * t_ramp * (t - t_ramp) if t > t_ramp else 0.0),
+                    0.0]
+
+        def theta_t(mbs, t, item, par):
+            return [0.0, 0.0, 0.0, 0.0, acc * min(t, t_ramp), 0.0]
+
+        self.joint = mbs.CreateGenericJoint(itemNumbers=[b_tub, b_drum], position=pd, constrainedAxes=[1] * 6,
+                                            useGlobalFrame=True, offsetUserFunction=theta,
+                                            offsetUserFunction_t=theta_t, show=False)
+        L = self.spring_length
+        for kind, _, r, coef, n in machine_elements(d):
+            k, dmp = (coef, 0.0) if kind == "spring" else (0.0, coef)
+            mbs.CreateSpringDamper(itemNumbers=[b_tub, ground], localPosition0=r, localPosition1=r + L * n,
+                                   referenceLength=L, stiffness=k, damping=dmp, show=False)
+        p = np.asarray(d["probe"][probe]["point"], float)
+        sens = mbs.AddSensor(SensorBody(bodyNumber=b_tub, localPosition=p, storeInternal=True, writeToFile=False,
+                                        outputVariableType=exu.OutputVariableType.Displacement))
+        mbs.Assemble()
+        s = exu.SimulationSettings()
+        ti = s.timeIntegration
+        ti.endTime = self.duration
+        ti.numberOfSteps = int(round(self.duration / self.timestep))
+        ti.generalizedAlpha.spectralRadius = self.spectral_radius
+        ti.verboseMode = 0
+        s.solutionSettings.writeSolutionToFile = False
+        s.solutionSettings.sensorsWritePeriod = sample_dt
+        s.displayComputationTime = False
+        s.displayStatistics = False
+        return exu, mbs, s, sens, b_drum
+
+    def run(self, sample_dt: float = 1e-3, probe: int = 0):
+        """-> (t (k,), u (k, 3): the probe's displacement, exact (R·r − r + translation), Newton
+        iterations of the whole run). The model is built inside the timed run, as a user would."""
+        exu, mbs, s, sens, _ = self._build(sample_dt, probe)
+        ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        if ok is False:
+            raise RuntimeError("Exudyn SolveDynamic did not converge")
+        data = np.asarray(mbs.GetSensorStoredData(sens))
+        return data[:, 0], data[:, 1:4]
+
+    def probe_at(self, t_eval, sample_dt: float = 1e-3, probe: int = 0):
+        t, u = self.run(sample_dt, probe)
+        return np.column_stack([np.interp(t_eval, t, u[:, i]) for i in range(3)])
