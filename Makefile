@@ -62,7 +62,7 @@ CRITERION_FLAGS := --warm-up-time 0.3 --measurement-time 1 --noplot
 $(BENCH_STAMP):
 	$(PYTHON) -m venv $(BENCH_VENV)
 	$(BENCH_PY) -m pip install --quiet --upgrade pip
-	$(BENCH_PY) -m pip install --quiet "numpy>=1.24" "scipy>=1.10" numba mujoco "plotly<6" ross-rotordynamics
+	$(BENCH_PY) -m pip install --quiet "numpy>=1.24" "scipy>=1.10" numba mujoco "plotly<6" ross-rotordynamics "matplotlib>=3.7"
 	$(BENCH_PY) -m pip install --quiet exudyn || echo "exudyn did not install: BENCHMARKS.md will say so"
 	echo "$(abspath python)" > $$($(BENCH_PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/tubdrum-src.pth
 	touch $(BENCH_STAMP)
