@@ -114,10 +114,12 @@ impl<T: Real> Profile<T> {
         }
         // Knot angles relative to knot 0, in f64: θᵢ₊₁ = θᵢ + h·(ωᵢ + ωᵢ₊₁)/2.
         let mut ang = [0.0f64; MAX_KNOTS];
-        for i in 1..points.len() {
-            let (t0, w0) = points[i - 1];
-            let (t1, w1) = points[i];
-            ang[i] = ang[i - 1] + (t1 - t0) * 0.5 * (w0 + w1);
+        let mut acc = 0.0f64;
+        for (a, pair) in ang.iter_mut().skip(1).zip(points.windows(2)) {
+            if let &[(t0, w0), (t1, w1)] = pair {
+                acc += (t1 - t0) * 0.5 * (w0 + w1);
+                *a = acc;
+            }
         }
         // Shift so that θ(0) = 0.
         let theta0 = eval_f64(points, &ang, interpolation, 0.0);
@@ -128,10 +130,11 @@ impl<T: Real> Profile<T> {
             n: points.len(),
             interpolation,
         };
-        for (i, &(t, w)) in points.iter().enumerate() {
-            p.times[i] = c(t);
-            p.speeds[i] = c(w);
-            p.angles[i] = c(ang[i] - theta0);
+        let slots = p.times.iter_mut().zip(p.speeds.iter_mut()).zip(p.angles.iter_mut());
+        for (((ts, ws), th), (&(t, w), &a)) in slots.zip(points.iter().zip(ang.iter())) {
+            *ts = c(t);
+            *ws = c(w);
+            *th = c(a - theta0);
         }
         Ok(p)
     }
@@ -151,10 +154,23 @@ impl<T: Real> Profile<T> {
         self.speeds.get(..self.n).unwrap_or(&[])
     }
 
+    /// Knot angles θᵢ, rad.
+    fn angles(&self) -> &[T] {
+        self.angles.get(..self.n).unwrap_or(&[])
+    }
+
+    /// Knot i as (tᵢ, ωᵢ, θᵢ); `None` beyond the last knot.
+    fn knot(&self, i: usize) -> Option<(T, T, T)> {
+        Some((*self.times().get(i)?, *self.speeds().get(i)?, *self.angles().get(i)?))
+    }
+
     /// True when ω is the same at every knot (then ω̇ ≡ 0 and θ = ω·t).
     pub fn is_constant(&self) -> bool {
         let s = self.speeds();
-        s.iter().all(|&w| w == s[0])
+        match s.first() {
+            Some(&w0) => s.iter().all(|&w| w == w0),
+            None => true,
+        }
     }
 
     /// Highest speed of the profile, rad/s.
@@ -169,10 +185,12 @@ impl<T: Real> Profile<T> {
             Interpolation::Smooth => c(1.5),
         };
         let mut m = T::zero();
-        for i in 1..self.n {
-            let a = (self.speeds[i] - self.speeds[i - 1]).abs() / (self.times[i] - self.times[i - 1]) * f;
-            if a > m {
-                m = a;
+        for (ws, ts) in self.speeds().windows(2).zip(self.times().windows(2)) {
+            if let (&[w0, w1], &[t0, t1]) = (ws, ts) {
+                let a = (w1 - w0).abs() / (t1 - t0) * f;
+                if a > m {
+                    m = a;
+                }
             }
         }
         m
@@ -181,17 +199,17 @@ impl<T: Real> Profile<T> {
     /// Index i of the segment [tᵢ, tᵢ₊₁) containing t; `None` before the first knot, n−1 after the last.
     fn segment(&self, t: T) -> Option<usize> {
         let ts = self.times();
-        if ts.is_empty() || t < ts[0] {
-            return None;
+        match ts.first() {
+            Some(&t0) if !(t < t0) => {}
+            _ => return None,
         }
         // largest i with tᵢ ≤ t
         let (mut lo, mut hi) = (0usize, ts.len());
         while hi - lo > 1 {
             let mid = (lo + hi) / 2;
-            if ts[mid] <= t {
-                lo = mid;
-            } else {
-                hi = mid;
+            match ts.get(mid) {
+                Some(&tm) if tm <= t => lo = mid,
+                _ => hi = mid,
             }
         }
         Some(lo)
@@ -210,7 +228,7 @@ impl<T: Real> Profile<T> {
     /// at t₁, so a step that ends on a knot sees the forcing of its own segment.
     pub fn state_left(&self, t: T) -> SpeedState<T> {
         let seg = match self.segment(t) {
-            Some(i) if i >= 1 && self.times[i] == t => Some(i - 1),
+            Some(i) if i >= 1 && self.times().get(i) == Some(&t) => Some(i - 1),
             s => s,
         };
         self.state_in(seg, t)
@@ -220,7 +238,7 @@ impl<T: Real> Profile<T> {
     /// between segments of different slope).
     pub fn is_kink(&self, t: T) -> bool {
         match self.segment(t) {
-            Some(i) if i >= 1 && self.times[i] == t => {
+            Some(i) if i >= 1 && self.times().get(i) == Some(&t) => {
                 self.interpolation == Interpolation::Linear && self.state_in(Some(i - 1), t).omegadot != self.state(t).omegadot
             }
             _ => false,
@@ -243,19 +261,20 @@ impl<T: Real> Profile<T> {
     }
 
     fn state_in(&self, seg: Option<usize>, t: T) -> SpeedState<T> {
-        match seg {
-            None => {
-                let (t0, w0, a0) = (self.times[0], self.speeds[0], self.angles[0]);
-                SpeedState { theta: a0 + w0 * (t - t0), omega: w0, omegadot: T::zero() }
-            }
-            Some(i) if i + 1 >= self.n => {
-                let (ti, wi, ai) = (self.times[i], self.speeds[i], self.angles[i]);
-                SpeedState { theta: ai + wi * (t - ti), omega: wi, omegadot: T::zero() }
-            }
-            Some(i) => {
-                let (t0, w0, a0) = (self.times[i], self.speeds[i], self.angles[i]);
-                let h = self.times[i + 1] - t0;
-                let d = self.speeds[i + 1] - w0;
+        // ω held at knot (tᵢ, ωᵢ, θᵢ): before the first knot and after the last
+        let hold = |(ti, wi, ai): (T, T, T)| SpeedState { theta: ai + wi * (t - ti), omega: wi, omegadot: T::zero() };
+        let first = (self.times[0], self.speeds[0], self.angles[0]);
+        // `segment` only gives i < n (were it not, the first knot would be held: no panic)
+        let (k0, k1) = match seg {
+            None => (first, None),
+            Some(i) => (self.knot(i).unwrap_or(first), self.knot(i + 1)),
+        };
+        match k1 {
+            None => hold(k0),
+            Some((t1, w1, _)) => {
+                let (t0, w0, a0) = k0;
+                let h = t1 - t0;
+                let d = w1 - w0;
                 let tau = (t - t0) / h;
                 match self.interpolation {
                     Interpolation::Linear => SpeedState {
@@ -293,25 +312,23 @@ impl<T: Real> Profile<T> {
 
 /// θ(t) relative to knot 0, in f64, for the θ(0) = 0 shift at construction.
 fn eval_f64(points: &[(f64, f64)], ang: &[f64; MAX_KNOTS], interp: Interpolation, t: f64) -> f64 {
-    let n = points.len();
-    let (t0, w0) = points[0];
+    let Some(&(t0, w0)) = points.first() else { return 0.0 };
     if t < t0 {
         return w0 * (t - t0);
     }
     let mut i = 0;
-    while i + 1 < n && points[i + 1].0 <= t {
+    while matches!(points.get(i + 1), Some(&(tn, _)) if tn <= t) {
         i += 1;
     }
-    let (ti, wi) = points[i];
-    if i + 1 >= n {
-        return ang[i] + wi * (t - ti);
-    }
-    let h = points[i + 1].0 - ti;
-    let d = points[i + 1].1 - wi;
+    // i < points.len() ≤ MAX_KNOTS by the loop above and `table`'s length check
+    let (Some(&(ti, wi)), Some(&ai)) = (points.get(i), ang.get(i)) else { return 0.0 };
+    let Some(&(t1, w1)) = points.get(i + 1) else { return ai + wi * (t - ti) };
+    let h = t1 - ti;
+    let d = w1 - wi;
     let tau = (t - ti) / h;
     match interp {
-        Interpolation::Linear => ang[i] + h * tau * (wi + 0.5 * d * tau),
-        Interpolation::Smooth => ang[i] + h * (wi * tau + d * tau * tau * tau * (1.0 - 0.5 * tau)),
+        Interpolation::Linear => ai + h * tau * (wi + 0.5 * d * tau),
+        Interpolation::Smooth => ai + h * (wi * tau + d * tau * tau * tau * (1.0 - 0.5 * tau)),
     }
 }
 
