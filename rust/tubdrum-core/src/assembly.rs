@@ -73,6 +73,8 @@ impl<T: Real> Machine<T> {
     }
 
     /// Gyroscopic matrix G(ω) = ω·J_p·(E₅₃ − E₃₅) for drum speed ω (rad/s): N·m·s.
+    // indices are the constants ALPHA/BETA/GAMMA < 6 on a fixed 6×6 matrix / 6-vector; user data never chooses one
+    #[allow(clippy::indexing_slicing)]
     pub fn gyroscopic(&self, omega: T) -> Mat6<T> {
         let mut g = Mat6::zeros();
         let jw = self.drum_polar_inertia * omega;
@@ -82,6 +84,8 @@ impl<T: Real> Machine<T> {
     }
 
     /// K_ω̇, the run-up stiffness term multiplied by ω̇: K_ω̇[α,γ] = −J_p (kg·m²).
+    // indices are the constants ALPHA/BETA/GAMMA < 6 on a fixed 6×6 matrix / 6-vector; user data never chooses one
+    #[allow(clippy::indexing_slicing)]
     pub fn k_omegadot(&self) -> Mat6<T> {
         let mut k = Mat6::zeros();
         k[(ALPHA, GAMMA)] = -self.drum_polar_inertia;
@@ -105,6 +109,8 @@ impl<T: Real> Machine<T> {
 
     /// Generalized force Q(t) (N, N·m) at drum angle θ (rad), speed ω (rad/s), acceleration ω̇ (rad/s²),
     /// including the drive reaction −J_p·ω̇ on β.
+    // indices are the constants ALPHA/BETA/GAMMA < 6 on a fixed 6×6 matrix / 6-vector; user data never chooses one
+    #[allow(clippy::indexing_slicing)]
     pub fn forcing(&self, theta: T, omega: T, omegadot: T) -> Vec6<T> {
         let mut q = Vec6::zeros();
         let w2 = omega * omega;
@@ -134,8 +140,8 @@ impl<T: Real> Machine<T> {
             let pz = Complex::new(p.z, T::zero());
             let mom = [py * dir[2] - pz * dir[1], pz * dir[0] - px * dir[2], px * dir[1] - py * dir[0]];
             let v = [dir[0], dir[1], dir[2], mom[0], mom[1], mom[2]];
-            for (k, vk) in v.iter().enumerate() {
-                f[k] += e * *vk;
+            for (fk, vk) in f.iter_mut().zip(v.iter()) {
+                *fk += e * *vk;
             }
         }
         f
@@ -156,18 +162,18 @@ impl<T: Real> Machine<T> {
     pub fn element_force_amplitude(e: &Element<T>, is_damper: bool, omega: T, x: &CVec6<T>) -> CVec3<T> {
         let t = point_transfer(&e.attach);
         let mut u = CVec3::from_element(Complex::new(T::zero(), T::zero()));
-        for r in 0..3 {
-            for k in 0..6 {
-                u[r] += x[k] * t[(r, k)];
+        for (ur, trow) in u.iter_mut().zip(t.row_iter()) {
+            for (xk, tk) in x.iter().zip(trow.iter()) {
+                *ur += *xk * *tk;
             }
         }
         let factor = if is_damper { Complex::new(T::zero(), omega) } else { Complex::new(T::one(), T::zero()) };
         let mut f = CVec3::from_element(Complex::new(T::zero(), T::zero()));
-        for r in 0..3 {
-            for k in 0..3 {
-                f[r] += u[k] * e.tensor[(r, k)];
+        for (fr, erow) in f.iter_mut().zip(e.tensor.row_iter()) {
+            for (uk, ek) in u.iter().zip(erow.iter()) {
+                *fr += *uk * *ek;
             }
-            f[r] *= factor;
+            *fr *= factor;
         }
         f
     }

@@ -157,9 +157,9 @@ pub fn element_tensor(spec: &ElementSpec, kind: ElementKind, index: u16) -> Resu
     match spec.projection {
         Projection::Tensor => {
             let mut t = [[0.0; 3]; 3];
-            for (i, row) in t.iter_mut().enumerate() {
-                for (j, v) in row.iter_mut().enumerate() {
-                    let nn = n[i] * n[j];
+            for (i, (row, &ni)) in t.iter_mut().zip(n.iter()).enumerate() {
+                for (j, (v, &nj)) in row.iter_mut().zip(n.iter()).enumerate() {
+                    let nn = ni * nj;
                     let eye = if i == j { 1.0 } else { 0.0 };
                     *v = k * nn + k_lat * (eye - nn);
                 }

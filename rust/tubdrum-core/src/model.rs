@@ -159,15 +159,15 @@ pub fn validate_inertia(item: Item, field: &'static str, j: &[[f64; 3]; 3]) -> R
         }
     }
     let tol = 1e-12 * scale.max(f64::MIN_POSITIVE);
-    for i in 0..3 {
-        for k in 0..3 {
-            let (a, b) = (j[i][k], j[k][i]);
+    // (j[i][k], j[k][i]) row by row
+    for (row, col) in j.iter().zip(transpose3(j).iter()) {
+        for (&a, &b) in row.iter().zip(col.iter()) {
             if libm::fabs(a - b) > tol {
                 return Err(ModelError::new(item, field, ErrorKind::NotSymmetric, a - b));
             }
         }
     }
-    let m = nalgebra::Matrix3::from_fn(|r, s| j[r][s]);
+    let m = mat3(j);
     let eig = nalgebra::SymmetricEigen::try_new(m, 1e-15, 200)
         .ok_or(ModelError::new(item, field, ErrorKind::NotPositiveDefinite, f64::NAN))?;
     let p = eig.eigenvalues;
@@ -176,9 +176,9 @@ pub fn validate_inertia(item: Item, field: &'static str, j: &[[f64; 3]; 3]) -> R
             return Err(ModelError::new(item, field, ErrorKind::NotPositiveDefinite, v));
         }
     }
-    let slack = 1e-9 * (p[0] + p[1] + p[2]);
-    for i in 0..3 {
-        let (a, b, cc) = (p[i], p[(i + 1) % 3], p[(i + 2) % 3]);
+    let (p0, p1, p2) = (p.x, p.y, p.z);
+    let slack = 1e-9 * (p0 + p1 + p2);
+    for (a, b, cc) in [(p0, p1, p2), (p1, p2, p0), (p2, p0, p1)] {
         if a > b + cc + slack {
             return Err(ModelError::new(item, field, ErrorKind::TriangleInequality, a - (b + cc)));
         }
@@ -193,6 +193,18 @@ pub struct MachineBuilder<T: Real> {
     machine: Machine<T>,
     drum_radius: Option<f64>,
     drum_center_y: f64,
+}
+
+/// The transpose of a row-major 3×3 array.
+fn transpose3(j: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let [[a, b, c], [d, e, f], [g, h, i]] = *j;
+    [[a, d, g], [b, e, h], [c, f, i]]
+}
+
+/// A row-major 3×3 array as a matrix.
+fn mat3(j: &[[f64; 3]; 3]) -> nalgebra::Matrix3<f64> {
+    let [[a, b, c], [d, e, f], [g, h, i]] = *j;
+    nalgebra::Matrix3::new(a, b, c, d, e, f, g, h, i)
 }
 
 fn to_vec3<T: Real>(v: [f64; 3]) -> Vec3<T> {
@@ -217,7 +229,7 @@ impl<T: Real> MachineBuilder<T> {
         let zero_unb = Unbalance { amount: T::zero(), axial: T::zero(), phase: T::zero() };
         let machine = Machine {
             tub_mass: c(tub.mass),
-            tub_inertia: Mat3::from_fn(|r, s| c(tub.inertia[r][s])),
+            tub_inertia: mat3(&tub.inertia).map(c),
             drum_mass: c(drum.mass),
             drum_transverse_inertia: c(drum.transverse_inertia),
             drum_polar_inertia: c(drum.polar_inertia),
@@ -279,7 +291,7 @@ impl<T: Real> MachineBuilder<T> {
         }
         let t = element_tensor(spec, kind, *n as u16)?;
         if let Some(slot) = list.get_mut(*n) {
-            *slot = Element { attach: to_vec3(spec.attach), tensor: Mat3::from_fn(|r, s| c(t[r][s])) };
+            *slot = Element { attach: to_vec3(spec.attach), tensor: mat3(&t).map(c) };
         }
         *n += 1;
         Ok(self)
