@@ -147,6 +147,8 @@ impl<'a, T: Real> Stepper<'a, T> {
 
     /// C(t)·v + K(t)·q = (G(ω) + D)·v + (A + ω̇·K_ω̇)·q, with G and K_ω̇ applied by their entries
     /// (G[α,γ] = −J_p·ω, G[γ,α] = J_p·ω, K_ω̇[α,γ] = −J_p).
+    // constant indices ALPHA, GAMMA < 6 on 6-vectors; user data never chooses an index
+    #[allow(clippy::indexing_slicing)]
     fn apply_ck(&self, omega: T, omegadot: T, v: &Vec6<T>, q: &Vec6<T>) -> Vec6<T> {
         let mut r = self.damping * v + self.stiffness * q;
         let jw = self.polar * omega;
@@ -192,10 +194,15 @@ impl<'a, T: Real> Stepper<'a, T> {
         let reuse = matches!(&self.cache, Some((w, wd, _)) if *w == sp.omega && *wd == sp.omegadot);
         if !reuse {
             // S = S₀ + (1 − α_f)·(γh·G(ω) + βh²·ω̇·K_ω̇): two entries
-            let mut sm = self.base;
             let jp = self.polar * (one - af);
-            sm[(ALPHA, GAMMA)] -= jp * (gamma * h * sp.omega + beta * h * h * sp.omegadot);
-            sm[(GAMMA, ALPHA)] += jp * gamma * h * sp.omega;
+            // constant indices ALPHA, GAMMA < 6 on a 6×6 matrix; user data never chooses an index
+            #[allow(clippy::indexing_slicing)]
+            let sm = {
+                let mut sm = self.base;
+                sm[(ALPHA, GAMMA)] -= jp * (gamma * h * sp.omega + beta * h * h * sp.omegadot);
+                sm[(GAMMA, ALPHA)] += jp * gamma * h * sp.omega;
+                sm
+            };
             self.cache = Some((sp.omega, sp.omegadot, LU::new(sm)));
         }
         let a1 = match &self.cache {

@@ -99,8 +99,10 @@ pub struct Demodulator<T: Real> {
 fn phasors<T: Real>(theta: T, k_max: usize) -> [Complex<T>; MAX_HARMONICS + 1] {
     let e1 = Complex::new(theta.cos(), -theta.sin());
     let mut out = [Complex::new(T::one(), T::zero()); MAX_HARMONICS + 1];
-    for k in 1..=k_max.min(MAX_HARMONICS) {
-        out[k] = out[k - 1] * e1;
+    let mut prev = Complex::new(T::one(), T::zero());
+    for o in out.iter_mut().take(k_max.min(MAX_HARMONICS) + 1).skip(1) {
+        *o = prev * e1;
+        prev = *o;
     }
     out
 }
@@ -157,8 +159,8 @@ impl<T: Real> Demodulator<T> {
         let pa = phasors(ta, k);
         let pb = phasors(tb, k);
         let half = d * c::<T>(0.5);
-        for (j, s) in self.sums.iter_mut().enumerate().take(k + 1) {
-            *s += (pa[j] * sa + pb[j] * sb) * half;
+        for ((s, &a), &b) in self.sums.iter_mut().zip(pa.iter()).zip(pb.iter()).take(k + 1) {
+            *s += (a * sa + b * sb) * half;
         }
         self.sum_sq += (sa * sa + sb * sb) * half;
         self.intervals += frac;
@@ -173,11 +175,12 @@ impl<T: Real> Demodulator<T> {
         let norm = T::one() / (T::pi() * n_rev);
         let mut amplitudes = [Complex::new(z, z); MAX_HARMONICS];
         let mut power = z;
-        for (j, a) in amplitudes.iter_mut().enumerate().take(k) {
-            *a = self.sums[j + 1] * norm;
+        let [s0, orders @ ..] = &self.sums;
+        for (a, &s) in amplitudes.iter_mut().zip(orders.iter()).take(k) {
+            *a = s * norm;
             power += a.norm_sqr() * c::<T>(0.5);
         }
-        let mean = self.sums[0].re / theta;
+        let mean = s0.re / theta;
         let var = self.sum_sq / theta - mean * mean - power;
         let var = if var > z { var } else { z };
         let noise = var.sqrt();

@@ -167,8 +167,8 @@ pub fn influence<T: Real>(
 ) -> Result<[Complex<T>; 2]> {
     let w2 = Complex::new(omega * omega, T::zero());
     let mut h = [Complex::new(T::zero(), T::zero()); 2];
-    for (p, hp) in h.iter_mut().enumerate() {
-        let x = sys.response_to(omega, &(shapes[p] * w2))?;
+    for (hp, shape) in h.iter_mut().zip(shapes.iter()) {
+        let x = sys.response_to(omega, &(shape * w2))?;
         *hp = sensor.reading(omega, &x);
     }
     Ok(h)
@@ -185,12 +185,12 @@ fn sensitivity<T: Real>(sys: &HarmonicSystem<T>, shapes: &[CVec6<T>; 2], sensor:
     let lo = influence(&lo_sys, shapes, sensor, omega)?;
     let hi = influence(&hi_sys, shapes, sensor, omega)?;
     let mut worst = T::zero();
-    for p in 0..2 {
-        let a = cabs(h[p]);
+    for ((&hp, &hip), &lop) in h.iter().zip(hi.iter()).zip(lo.iter()) {
+        let a = cabs(hp);
         if !(a > T::zero()) {
             continue;
         }
-        let s = cabs(hi[p] - lo[p]) / (a * delta * c::<T>(2.0));
+        let s = cabs(hip - lop) / (a * delta * c::<T>(2.0));
         if s > worst {
             worst = s;
         }

@@ -102,8 +102,8 @@ impl<T: Real> Sensor<T> {
     pub fn reading(&self, omega: T, x: &CVec6<T>) -> Complex<T> {
         let u = point_amplitude(&self.point, x);
         let mut s = Complex::new(T::zero(), T::zero());
-        for k in 0..3 {
-            s += u[k] * self.direction[k];
+        for (uk, dk) in u.iter().zip(self.direction.iter()) {
+            s += *uk * *dk;
         }
         s * self.quantity.factor(omega)
     }

@@ -102,20 +102,24 @@ impl<T: Real> Twin<T> {
     }
 
     /// Q(θ, ω, ω̇) = Re(F₁·e^{iθ}·(ω² − iω̇)) + [0, 0, 0, 0, −J_p·ω̇, 0] (N, N·m).
+    // constant index 4 (β) on a 6-vector; user data never chooses an index
+    #[allow(clippy::indexing_slicing)]
     pub fn forcing(&self, s: &SpeedState<T>) -> Vec6<T> {
         let (sn, cs) = (s.theta.sin(), s.theta.cos());
         let w2 = s.omega * s.omega;
         // e^{iθ}·(ω² − iω̇) = (cosθ·ω² + sinθ·ω̇) + i(sinθ·ω² − cosθ·ω̇)
         let (pr, pi) = (cs * w2 + sn * s.omegadot, sn * w2 - cs * s.omegadot);
         let mut q = Vec6::zeros();
-        for k in 0..6 {
-            q[k] = self.shape[k].re * pr - self.shape[k].im * pi;
+        for (qk, fk) in q.iter_mut().zip(self.shape.iter()) {
+            *qk = fk.re * pr - fk.im * pi;
         }
         q[4] -= self.polar_inertia * s.omegadot;
         q
     }
 
     /// C = G(ω) + D and K = A + ω̇·K_ω̇.
+    // constant indices 3, 5 (α, γ) on 6×6 matrices; user data never chooses an index
+    #[allow(clippy::indexing_slicing)]
     fn c_k(&self, s: &SpeedState<T>) -> (Mat6<T>, Mat6<T>) {
         let mut cm = self.damping;
         let jw = self.polar_inertia * s.omega;
