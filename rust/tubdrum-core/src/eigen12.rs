@@ -14,6 +14,11 @@
 //! on a shrinking window, typically 2–3 µs in f64, against ~10 µs for nalgebra's `Schur`
 //! (which always accumulates Q).
 
+// Dense numeric kernel on fixed [[T; N]; N] arrays: every index is a loop counter or an
+// active-window bound with l ≤ k ≤ iu < N (k ± 1, k + 2 only where the window holds them), never a
+// value; non-finite input is refused first, and NaN arising later can only pick branches.
+#![allow(clippy::indexing_slicing)]
+
 use crate::error::{ErrorKind, Item, ModelError, Result};
 use crate::{c, Complex, Real};
 

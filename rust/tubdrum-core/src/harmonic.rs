@@ -54,6 +54,8 @@ impl<T: Real> HarmonicSystem<T> {
     }
 
     /// Dynamic stiffness Z(ω) = A − ω²·M + iω·(G(ω) + D) as separate real and imaginary parts.
+    // constant indices ALPHA, GAMMA < 6 on a 6×6 matrix; user data never chooses an index
+    #[allow(clippy::indexing_slicing)]
     pub fn dynamic_stiffness(&self, omega: T) -> (Mat6<T>, Mat6<T>) {
         let w2 = omega * omega;
         let re = self.stiffness - self.mass * w2;
@@ -91,6 +93,9 @@ pub const SINGULAR_EPS_FACTOR: f64 = 4096.0;
 ///
 /// Returns `Singular` when a pivot is below [`SINGULAR_EPS_FACTOR`]·ε relative to the matrix's
 /// largest entry, and `NonFinite` when the matrix holds NaN or infinity.
+// dense kernel: indices are loop counters and pivot rows < NDOF (column NDOF is the right-hand
+// side) on a fixed [[_; NDOF + 1]; NDOF] array and 6×6 matrices; user data never chooses an index
+#[allow(clippy::indexing_slicing)]
 pub fn solve_complex6<T: Real>(re: &Mat6<T>, im: &Mat6<T>, b: &CVec6<T>) -> Result<CVec6<T>> {
     let mut a = [[Complex::new(T::zero(), T::zero()); NDOF + 1]; NDOF];
     let mut scale = T::zero();
@@ -215,6 +220,9 @@ impl<T: Real> SteadyStateKernel<T> {
 
     /// Prepares the kernel for an assembled system (M must have a positive diagonal, as every
     /// validated machine's has).
+    // indices are loop counters < NDOF, entries of ORDER (< NDOF) and tri(i, j) < NTRI for
+    // j ≤ i < NDOF, on fixed-size arrays and 6×6 matrices; user data never chooses an index
+    #[allow(clippy::indexing_slicing)]
     pub fn from_system(system: HarmonicSystem<T>) -> Self {
         let z = T::zero();
         let mut s = [T::one(); NDOF];
@@ -264,6 +272,8 @@ impl<T: Real> SteadyStateKernel<T> {
     }
 
     /// The same machine with another forcing shape F/ω² (kg·m, kg·m²), e.g. a custom unbalance set.
+    // i < NDOF from enumerating ORDER, q an entry of ORDER (< NDOF), on fixed 6-sized arrays
+    #[allow(clippy::indexing_slicing)]
     pub fn with_forcing_shape(&self, shape: &CVec6<T>) -> Self {
         let mut k = *self;
         k.system.forcing_shape = *shape;
@@ -281,6 +291,10 @@ impl<T: Real> SteadyStateKernel<T> {
 
     /// Solves `L` speeds at once. Writes X (original order) to `out` and returns, per lane,
     /// whether the unpivoted elimination must be replaced by the pivoted solve.
+    // hot kernel (LDLᵀ across lanes): indices are loop counters l < L, k, i, j < NDOF, constants
+    // KA, KG < NDOF and tri(i, j) < NTRI for j ≤ i < NDOF, all on fixed-size arrays; user data
+    // never chooses an index (speeds only fill the lanes of `w`)
+    #[allow(clippy::indexing_slicing)]
     #[inline(always)]
     fn solve_lanes<const L: usize>(&self, w: &[T; L], out: &mut [CVec6<T>; L]) -> [bool; L] {
         const { assert!(L > 0) };
@@ -461,13 +475,13 @@ impl<T: Real> SteadyStateKernel<T> {
                 *wl = v;
             }
             let bad = self.solve_lanes::<L>(&w, &mut out);
-            for (l, &omega) in chunk.iter().enumerate() {
+            for (l, ((&omega, &bad_l), out_l)) in chunk.iter().zip(bad.iter()).zip(out.iter()).enumerate() {
                 let x = if omega == T::zero() {
                     zero6
-                } else if bad[l] {
+                } else if bad_l {
                     self.system.response(omega)?
                 } else {
-                    out[l]
+                    *out_l
                 };
                 sink(chunk_index * L + l, omega, &x)?;
             }

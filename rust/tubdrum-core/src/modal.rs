@@ -25,6 +25,9 @@ pub struct UndampedModes<T: Real> {
 }
 
 /// Solves A·φ = λ·M·φ for symmetric A ≥ 0 and symmetric positive definite M.
+// indices are loop counters < NDOF and entries of the permutation `order` of 0..NDOF, on fixed
+// 6-vectors and 6×6 matrices; user data never chooses an index
+#[allow(clippy::indexing_slicing)]
 pub fn undamped_modes<T: Real>(mass: &Mat6<T>, stiffness: &Mat6<T>) -> Result<UndampedModes<T>> {
     let chol = nalgebra::Cholesky::new(*mass)
         .ok_or(ModelError::new(Item::System, "mass_matrix", ErrorKind::NotPositiveDefinite, f64::NAN))?;
@@ -175,6 +178,8 @@ impl<T: Real> QuadraticPencil<T> {
     }
 
     /// The balanced state matrix S = [[0, s·I], [−K̃/s, −C̃(ω)]] (1/s) at speed ω (rad/s).
+    // indices are loop counters i, j < NDOF (NDOF + i < NSTATE) on fixed 6×6 / 12×12 matrices
+    #[allow(clippy::indexing_slicing)]
     pub fn state_matrix(&self, omega: T) -> Mat12<T> {
         let s = self.scale;
         let mut out = Mat12::zeros();
@@ -193,6 +198,8 @@ impl<T: Real> QuadraticPencil<T> {
 
     /// The balanced state matrix of [`Self::state_matrix`] as row-major rows (the input of
     /// [`crate::eigen12::eigenvalues`]).
+    // indices are loop counters i, j < NDOF (NDOF + i < NSTATE) on fixed 6×6 / 12×12 arrays
+    #[allow(clippy::indexing_slicing)]
     pub fn state_rows(&self, omega: T) -> [[T; NSTATE]; NSTATE] {
         let s = self.scale;
         let inv_s = T::one() / s;
@@ -240,6 +247,8 @@ impl<T: Real> QuadraticPencil<T> {
     }
 
     /// The reduced pencil Q̃(λ) = λ²·I + λ·C̃(ω) + K̃ (1/s²) at a complex λ.
+    // `from_fn` gives i, j < 6 on fixed 6×6 matrices; user data never chooses an index
+    #[allow(clippy::indexing_slicing)]
     pub fn reduced_pencil(&self, omega: T, lambda: crate::Complex<T>) -> CMat6<T> {
         let ct = self.damping_at(omega);
         let l2 = lambda * lambda;
@@ -259,6 +268,9 @@ impl<T: Real> QuadraticPencil<T> {
     /// their unknowns set free in turn (for a single eigenvalue this is one step of inverse
     /// iteration). A cluster of `dim` nearly equal eigenvalues thus gets `dim` distinct shapes.
     /// Returns the vectors in the first `dim` columns.
+    // indices are loop counters < NDOF (k < rank, rank + f < NDOF as `dim` is clamped to 1..=NDOF)
+    // and entries of the permutation `col` of 0..NDOF, on fixed 6×6 arrays; no data chooses one
+    #[allow(clippy::indexing_slicing)]
     pub fn null_vectors(&self, omega: T, lambda: crate::Complex<T>, dim: usize) -> CMat6<T> {
         let dim = dim.clamp(1, NDOF);
         let zero = crate::Complex::new(T::zero(), T::zero());
@@ -343,6 +355,8 @@ impl<T: Real> QuadraticPencil<T> {
     }
 
     /// The physical shape φ = L⁻ᵀ·y of a mass-normalised vector y (φᴴ·M·φ = yᴴ·y).
+    // indices are loop counters i, j < NDOF on a fixed 6-vector and 6×6 matrix
+    #[allow(clippy::indexing_slicing)]
     pub fn shape(&self, y: &crate::CVec6<T>) -> crate::CVec6<T> {
         // Solve Lᵀ·φ = y by back substitution (L real lower triangular).
         let zero = crate::Complex::new(T::zero(), T::zero());
