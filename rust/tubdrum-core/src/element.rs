@@ -111,7 +111,10 @@ fn direction(spec: &ElementSpec, item: Item) -> Result<Option<([f64; 3], f64, f6
         let phi = phi_deg.to_radians();
         let (sc, cc) = (libm::sin(chi), libm::cos(chi));
         let (sp, cp) = (libm::sin(phi), libm::cos(phi));
-        return Ok(Some(([s * cc * cp, cc * sp, sc], cp, sc)));
+        // |sin χ|: an element inclined downward (χ < 0) projects as much stiffness on Z as one
+        // inclined upward (found by fuzzing: the signed value gave the paper projection a
+        // negative k_z and an indefinite A).
+        return Ok(Some(([s * cc * cp, cc * sp, sc], cp, libm::fabs(sc))));
     }
     Ok(None)
 }

@@ -128,3 +128,25 @@ fn builder_validates_bodies_and_capacity() {
     let e = b.add_spring(&spring).unwrap_err();
     assert!(matches!(e.kind, ErrorKind::TooMany(_)), "{e}");
 }
+
+/// Found by the `model` fuzz target: an element given by angles and inclined downward (χ < 0)
+/// got a negative k_z = k·sin χ·cos φ in the paper projection, so A (and D) were indefinite. The
+/// projection takes |sin χ|, as the anchor form already did: an element pointing down its own
+/// line is the same element.
+#[test]
+fn regression_downward_element_has_nonnegative_paper_projection() {
+    let up = element_tensor(&angled(6000.0, 0.0, 75.0, 1.0, 3.0, Projection::Paper), ElementKind::Spring, 0).unwrap();
+    let down = element_tensor(&angled(6000.0, 0.0, -75.0, 1.0, 3.0, Projection::Paper), ElementKind::Spring, 0).unwrap();
+    assert_eq!(up, down);
+    assert!(down[2][2] > 0.0);
+    // the anchor form of the same downward line agrees
+    let (chi, phi) = ((-75f64).to_radians(), 3f64.to_radians());
+    let attach = [0.1, -0.02, 0.2];
+    let n = [chi.cos() * phi.cos(), chi.cos() * phi.sin(), chi.sin()];
+    let anchor = [attach[0] + 0.3 * n[0], attach[1] + 0.3 * n[1], attach[2] + 0.3 * n[2]];
+    let a = ElementSpec { attach, axial: Some(6000.0), anchor: Some(anchor), projection: Projection::Paper, ..Default::default() };
+    let ta = element_tensor(&a, ElementKind::Spring, 0).unwrap();
+    for i in 0..3 {
+        assert!((ta[i][i] - down[i][i]).abs() < 1e-9, "[{i}] anchor {} vs angles {}", ta[i][i], down[i][i]);
+    }
+}
