@@ -57,7 +57,16 @@ BENCH_VENV := .venv-bench
 BENCH_PY := $(BENCH_VENV)/bin/python
 BENCH_STAMP := $(BENCH_VENV)/.deps-stamp
 BENCH_LOG := benches/out/criterion.log
-CRITERION_FLAGS := --warm-up-time 0.3 --measurement-time 1 --noplot
+# 10 samples (criterion's minimum): the slow benches (a 1000x1000 sweep, 100 ms) then take ~1 s each
+# instead of 100 samples' worth; fast ones still fill the 1 s measurement with many iterations.
+CRITERION_FLAGS := --warm-up-time 0.3 --measurement-time 1 --sample-size 10 --noplot
+# [profile.bench] inherits release and gets CARGO_PROFILE_RELEASE_LTO=false (same profile hash), so no
+# rebuild comes from the profile; what differs is feature unification. Resolving the benches together with
+# the binding crate (none of its targets is built) gives num-complex numpy's "default" feature, as in
+# `make build`, so num-complex, nalgebra and their dependents are shared with the extension's build;
+# criterion's own dependencies (serde derive, either, ...) still give faer, gemm, tubdrum-core and tubdrum
+# a bench copy: 17 crates once (~1 min on 2 cores) instead of 50 (~3 min), cached after that.
+BENCH_CARGO := cargo bench -p tubdrum-benches -p tubdrum-py --features pyo3/extension-module
 
 $(BENCH_STAMP):
 	$(PYTHON) -m venv $(BENCH_VENV)
@@ -71,7 +80,7 @@ bench: build $(BENCH_STAMP)
 	mkdir -p benches/out
 	uptime | tee $(BENCH_LOG)
 	for b in core modal harmonic transient audit; do \
-	  cargo bench -p tubdrum-benches --bench $$b -- $(CRITERION_FLAGS) 2>&1 | tee -a $(BENCH_LOG) | grep -E 'time:' ; \
+	  $(BENCH_CARGO) --bench $$b -- $(CRITERION_FLAGS) 2>&1 | tee -a $(BENCH_LOG) | grep -E 'time:' ; \
 	done
 	set -o pipefail; $(BENCH_PY) -W ignore benches/compare.py --markdown BENCHMARKS.md --criterion-log $(BENCH_LOG) 2>&1 \
 	  | grep -v -i -E 'refprop|coolprop|librefprop|ALTERNATIVE_REFPROP|Neither found|add location|In case you|to find instructions|_warnings.warn|^$$' \
