@@ -401,11 +401,16 @@ def bench_exudyn(m, repeat, quick, ref, te, wp, rec):
                        note="diagnostic", diagnostic=True))
         print(f"  exudyn     diagnostic: {name:<58} error {e:8.1e}")
     RESULTS["exudyn"]["diag"] = diag
-    RESULTS["exudyn"]["self"] = {f"{dt:g}": r.get("self_error") for dt in runs for r in wp
-                                 if r["tool"] == "exudyn" and f"dt={dt:g} s" in r["setting"]}
+    RESULTS["exudyn"]["self"] = {f"{dt:g}": r["self_error"] for dt in runs for r in wp
+                                 if r["tool"] == "exudyn" and not r.get("diagnostic")
+                                 and f"dt={dt:g} s" in r["setting"] and r.get("self_error") is not None}
+    RESULTS["exudyn"]["finest_dt"] = fine_dt
     if "mujoco" in _MULTIBODY_FINEST:
         dt_mj, u_mj = _MULTIBODY_FINEST["mujoco"]
-        RESULTS["exudyn"]["vs_mujoco"] = dict(error=rel(runs[fine_dt], u_mj), exudyn_dt=fine_dt, mujoco_dt=dt_mj)
+        early = te <= 0.05  # the start-up, where the joint's initial accelerations ignore θ̈(0)
+        RESULTS["exudyn"]["vs_mujoco"] = dict(error=rel(runs[fine_dt], u_mj), exudyn_dt=fine_dt, mujoco_dt=dt_mj,
+                                              startup=float(np.abs(runs[fine_dt][early] - u_mj[early]).max()
+                                                            / np.abs(u_mj).max()))
         print(f"  exudyn     vs MuJoCo (dt {fine_dt:g} / {dt_mj:g}): {RESULTS['exudyn']['vs_mujoco']['error']:8.1e}")
 
 
@@ -697,38 +702,60 @@ def _exudyn_text():
     err = max(r["error"] for r in rows)
     self_ = ", ".join(f"dt={k} s: {v:.1e}" for k, v in ex.get("self", {}).items() if v is not None)
     vm = ex.get("vs_mujoco")
+    self_pairs = sorted(ex.get("self", {}).items(), key=lambda kv: float(kv[0]), reverse=True)
+    self_ = ", ".join(f"{v:.1e} at dt = {k} s" for k, v in self_pairs)
+    vm = ex.get("vs_mujoco")
+    wp_all = RESULTS.get("runup_wp", [])
+    t_of = lambda tool, prefix: next((r["time_s"] for r in wp_all if r["tool"] == tool and r["setting"].startswith(prefix)), None)
+    t_ex, t_mj = t_of("exudyn", "generalized-alpha ρ∞=0.9 dt=0.001 s"), t_of("mujoco", "RK4 dt=0.001 s")
+    g = cases.get("springs 5000 m (no spring geometry)", float("nan"))
+    n0 = cases.get("springs 5000 m, no unbalance (drive reaction only)", float("nan"))
     out += [f"`exudyn` {ex['version']} (PyPI manylinux wheel), `benches/multibody/exudyn_model.py`: the same multibody "
             "model as MuJoCo's — a free rigid tub (`CreateRigidBody`, Euler-parameter node), the drum a second rigid "
             "body carrying the unbalance as its own off-axis centre of mass and product of inertia, every element "
-            "split into 1-D `ObjectConnectorSpringDamper`s to ground points 0.5 m away (`elements.py`), gravity off, "
-            "the probe a `SensorBody` (`Displacement`) stored every 1 ms. The drive differs from MuJoCo's servo: a "
-            "`CreateGenericJoint` with all six relative axes locked whose `offsetUserFunction` returns the prescribed "
-            "θ(t) about the tub's +Y, so the drum angle is exact. Solver: `mbs.SolveDynamic` with implicit "
+            "split into 1-D `ObjectConnectorSpringDamper`s (`CreateSpringDamper`) to ground points 0.5 m away "
+            "(`elements.py`), gravity off, the probe a `SensorBody` (`Displacement`) stored every 1 ms. The drive "
+            "differs from MuJoCo's servo: a `CreateGenericJoint` between tub and drum with all six relative axes "
+            "locked, whose `offsetUserFunction` (a Python callback) returns the prescribed θ(t) as the rotation "
+            "about the tub's +Y, so the drum angle is exact. Solver: `mbs.SolveDynamic` with implicit "
             "generalized-α (Exudyn's default ρ∞ = 0.9, index-3 constraints, modified Newton), fixed steps; the model "
             "is built inside each timed run.", "",
-            f"**Agreement with tubdrum: {err:.1e}** (max over steps), the same size as MuJoCo's and for the same "
-            "reasons — the linear model drops the nonlinear multibody terms:", "",
-            f"- Exudyn's own integration error is small: self-convergence against its {min(float(k) for k in ex.get('self', {'1': 0}))} s "
-            f"run: {self_}." if self_ else "- self-convergence: not measured in this run.",
-            f"- springs 5000 m long (no spring geometry): {cases.get('springs 5000 m (no spring geometry)', float('nan')):.1e} "
-            "(MuJoCo with 5000 m tendons: see above) — the spring-geometry part is the difference between the two.",
-            f"- no unbalance at all (drive reaction only, 5000 m springs): "
-            f"{cases.get('springs 5000 m, no unbalance (drive reaction only)', float('nan')):.1e}, the tub's yaw "
-            "β ≈ J_p·ω̇/a₅₅ under the drive reaction, as in MuJoCo.",
-            (f"- Exudyn against MuJoCo directly (dt {vm['exudyn_dt']:g} s vs MuJoCo RK4 dt {vm['mujoco_dt']:g} s, both "
-             f"0.5 m springs): {vm['error']:.1e} — the two independent nonlinear codes agree with each other far "
-             "better than either agrees with the linear model, which is the evidence that the ≈10 % is the "
-             "linearisation, not a bug on either side." if vm else "- MuJoCo did not run, so no direct comparison."),
-            "", "What Exudyn cannot express here, precisely: (1) its explicit integrators (RK44, DOPRI5, …) cannot "
-            "carry the prescribed-rotation joint — `explicitIntegration.eliminateConstraints` only eliminates "
-            "coordinate constraints to ground, and the generic joint's `offsetUserFunction` is evaluated only in "
-            "static solves and index-3 generalized-α — so there is no explicit-RK row to set beside MuJoCo's RK4 "
-            "(a minimal-coordinate `ObjectKinematicTree` model would be needed for that); (2) "
-            "`offsetUserFunction_t` is documented as not implemented in the Python item interface, and the offset "
-            "must start with zero acceleration, while θ̈(0) = ω̇ ≠ 0 here: the joint's initial accelerations are "
-            "computed without it and the mismatch is damped by ρ∞ in the first steps (it does not show above the "
-            "self-convergence error). The MuJoCo diagnostic 'unbalance as an applied force on a balanced drum' was "
-            "not repeated in Exudyn (it would need a Python load user function at every Newton iteration).", ""]
+            f"**Exudyn disagrees with tubdrum by {err:.1e}, like MuJoCo, and for the same reason**: it integrates the "
+            "nonlinear multibody model that the linear model linearises. The diagnostics:", "",
+            (f"- its own integration error (self-convergence against its dt = {ex.get('finest_dt', 0):g} s run) is "
+             f"{self_} — second order, ≥ {err / max(v for _, v in self_pairs):.0f}× below the disagreement." if self_ else
+             "- self-convergence: not measured in this run."),
+            f"- springs 5000 m long (no spring geometry): {g:.1e}, the same as MuJoCo with 5000 m tendons; the spring "
+            f"geometry makes the rest of the {err:.1e}.",
+            f"- no unbalance at all (drive reaction only, 5000 m springs): {n0:.1e} — the tub's yaw under the drive "
+            "reaction, β ≈ J_p·ω̇/a₅₅, as in MuJoCo.",
+            (f"- **Exudyn against MuJoCo directly** (Exudyn dt {vm['exudyn_dt']:g} s, MuJoCo RK4 dt {vm['mujoco_dt']:g} s, "
+             f"both with 0.5 m springs): {vm['error']:.1e} of the peak, about Exudyn's own remaining step error there "
+             + (f"(second-order extrapolation of its self-convergence: ≈{ex['self']['0.001'] / 15:.0e}). "
+                if "0.001" in ex.get("self", {}) and ex.get("finest_dt") == 2.5e-4 else ". ")
+             + "Two "
+             "independent nonlinear codes with different drives (exact joint vs. servo), integrators and rotation "
+             f"parametrisations agree with each other {err / vm['error']:.0f}× better than either agrees with the "
+             "linear model: the ≈10 % is the linearisation (MODEL.md's dropped terms), not a bug on either side."
+             if vm else "- MuJoCo did not run, so no direct comparison."),
+            "",
+            *([f"At the same 1 ms step Exudyn takes {t_ex / t_mj:.1f}× MuJoCo RK4's time (implicit Newton "
+               "iterations with a Python callback for the joint offset, against MuJoCo's explicit RK4 in C); it was "
+               "not tuned further.", ""] if t_ex and t_mj else []),
+            "What Exudyn could not express, precisely:", "",
+            "- *An explicit integrator with this drive.* `SolveDynamic(..., solverType=RK44)` aborts on this model: "
+            "with Euler-parameter nodes \"explicit integrator detected node 0 which contains algebraic variables\", "
+            "with Lie-group rotation-vector nodes \"explicit integrator detected object 3 which contains constraints "
+            "that cannot be solved\" (the generic joint; explicit solvers only eliminate coordinate constraints to "
+            "ground). So there is no explicit-RK Exudyn row beside MuJoCo's RK4; a minimal-coordinate "
+            "`ObjectKinematicTree` model would be needed for one.",
+            "- *A consistent start.* The offset is evaluated only in static solves and index-3 generalized-α, "
+            "`offsetUserFunction_t` is marked not implemented in the Python item interface, and the documentation "
+            "asks for an offset that starts with zero acceleration, while θ̈(0) = ω̇ ≠ 0 here. "
+            + (f"The effect is negligible: over the first 50 ms Exudyn and MuJoCo differ by {vm['startup']:.0e} of the "
+               "peak." if vm and vm.get("startup") is not None else "Its effect was not measured in this run."),
+            "- The MuJoCo diagnostic \"unbalance as an applied force on a balanced drum\" was not repeated in Exudyn "
+            "(it needs a Python load user function; not a limitation, just not done).", ""]
     return out
 
 

@@ -57,7 +57,8 @@ class RunUp:
     """A linear ramp from rest to ``speed_end`` in ``duration``, fixed step ``timestep``."""
 
     def __init__(self, machine_dict: dict, speed_end: float, duration: float, timestep: float,
-                 spring_length: float = 0.5, unbalance_scale: float = 1.0, spectral_radius: float = 0.9):
+                 spring_length: float = 0.5, unbalance_scale: float = 1.0, spectral_radius: float = 0.9,
+                 node_type: str = "RotationEulerParameters"):
         import exudyn  # noqa: F401  (fails early if missing)
 
         self.d = machine_dict
@@ -67,6 +68,7 @@ class RunUp:
         self.spring_length = spring_length
         self.unbalance_scale = unbalance_scale
         self.spectral_radius = spectral_radius
+        self.node_type = node_type
 
     def _build(self, sample_dt: float, probe: int):
         import exudyn as exu
@@ -77,16 +79,17 @@ class RunUp:
         SC = exu.SystemContainer()
         mbs = SC.AddSystem()
         ground = mbs.AddObject(ObjectGround())
+        nt = getattr(exu.NodeType, self.node_type)
         tub = d["tub"]
         J1 = np.asarray(tub["inertia"], float)
         J1 = np.diag(J1) if J1.ndim == 1 else J1
         b_tub = mbs.CreateRigidBody(inertia=RigidBodyInertia(float(tub["mass"]), J1),
-                                    referencePosition=[0.0, 0.0, 0.0], gravity=[0.0, 0.0, 0.0])
+                                    referencePosition=[0.0, 0.0, 0.0], gravity=[0.0, 0.0, 0.0], nodeType=nt)
         xd, zd = d["drum"].get("axis", [0.0, 0.0])
         pd = np.array([xd, d["drum"].get("center", 0.0), zd], float)
         m2, c, I0 = drum_mass_properties(d, self.unbalance_scale)
         b_drum = mbs.CreateRigidBody(inertia=RigidBodyInertia(m2, I0, c), referencePosition=pd,
-                                     gravity=[0.0, 0.0, 0.0])
+                                     gravity=[0.0, 0.0, 0.0], nodeType=nt)
         acc, t_ramp = self.accel, self.duration
 
         def theta(mbs, t, item, par):  # relative rotation about the tub's +Y (Tait–Bryan offset, index 4)
