@@ -4,7 +4,7 @@
 
 use crate::convert::mat6;
 use crate::machine::PyMachine;
-use crate::run;
+use crate::{run, run_cancellable};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -33,8 +33,8 @@ fn frame<'py>(py: Python<'py>, f: &PrincipalFrame) -> PyResult<Bound<'py, PyDict
 fn elastic<'py>(py: Python<'py>, g: &ElasticGeometry) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let nan = f64::NAN;
-    let pts = Array2::from_shape_fn((3, 3), |(j, k)| g.axes[j].map_or(nan, |l| l.point[k]));
-    let dirs = Array2::from_shape_fn((3, 3), |(j, k)| g.axes[j].map_or(nan, |l| l.direction[k]));
+    let pts = Array2::from_shape_fn((3, 3), |(j, k)| g.axes.get(j).copied().flatten().and_then(|l| l.point.get(k).copied()).unwrap_or(nan));
+    let dirs = Array2::from_shape_fn((3, 3), |(j, k)| g.axes.get(j).copied().flatten().and_then(|l| l.direction.get(k).copied()).unwrap_or(nan));
     d.set_item("axis_points", pts.into_pyarray(py))?;
     d.set_item("axis_directions", dirs.into_pyarray(py))?;
     d.set_item("axis_magnitudes", g.axes.iter().map(|a| a.map_or(nan, |l| l.magnitude)).collect::<Vec<_>>())?;
@@ -89,7 +89,7 @@ fn points_from(points: &PyReadonlyArray2<'_, f64>) -> Result<Vec<Vec3<f64>>, tub
     if a.ncols() != 3 {
         return Err(tubdrum::Error::argument("points", format!("expected shape (n, 3), got (n, {})", a.ncols())));
     }
-    Ok(a.rows().into_iter().map(|r| Vec3::new(r[0], r[1], r[2])).collect())
+    Ok(a.rows().into_iter().map(|r| Vec3::from_iterator(r.iter().copied())).collect())
 }
 
 /// Geometry, corrected machines (one per rule) and their metrics in one call:
@@ -162,18 +162,21 @@ fn evaluate_layouts<'py>(
     let vals: Vec<Vec<f64>> = values.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
     let sp = speeds.as_array().to_vec();
     let np = pts.len();
-    let res = run(py, move || audit::evaluate_layouts(&m, &paths, &vals, &pts, &sp, refine, with_modes))?;
+    let long = vals.len() * sp.len() >= 10_000;
+    let res = run_cancellable(py, long, move |cancel| {
+        audit::evaluate_layouts_with(&m, &paths, &vals, &pts, &sp, refine, with_modes, cancel)
+    })?;
     let s = res.len();
     let nan = f64::NAN;
-    let get = |i: usize| res[i].as_ref().ok();
+    let get = |i: usize| res.get(i).and_then(|r| r.as_ref().ok());
     let d = PyDict::new(py);
     d.set_item(
         "peak_amplitude",
-        Array2::from_shape_fn((s, np), |(i, k)| get(i).map_or(nan, |x| x.metrics.peak_amplitude[k])).into_pyarray(py),
+        Array2::from_shape_fn((s, np), |(i, k)| get(i).and_then(|x| x.metrics.peak_amplitude.get(k).copied()).unwrap_or(nan)).into_pyarray(py),
     )?;
     d.set_item(
         "top_speed_amplitude",
-        Array2::from_shape_fn((s, np), |(i, k)| get(i).map_or(nan, |x| x.metrics.top_speed_amplitude[k])).into_pyarray(py),
+        Array2::from_shape_fn((s, np), |(i, k)| get(i).and_then(|x| x.metrics.top_speed_amplitude.get(k).copied()).unwrap_or(nan)).into_pyarray(py),
     )?;
     let col = |f: &dyn Fn(&audit::LayoutMetrics) -> f64| Array1::from_iter((0..s).map(|i| get(i).map_or(nan, f)));
     d.set_item("peak_amplitude_speed", col(&|x| x.metrics.peak_amplitude_speed.first().copied().unwrap_or(nan)).into_pyarray(py))?;

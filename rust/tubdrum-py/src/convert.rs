@@ -107,3 +107,9 @@ pub fn vec6<'py>(py: Python<'py>, v: &Vec6<f64>) -> Bound<'py, PyArray1<f64>> {
 pub fn cvec6<'py>(py: Python<'py>, v: &CVec6<f64>) -> Bound<'py, PyArray1<Complex64>> {
     Array1::from_iter(v.iter().copied()).into_pyarray(py)
 }
+
+/// `rows[i][j]`, or None out of range. The result arrays are shaped from the same lengths as the
+/// host's vectors, so None never happens; it keeps a mismatch from panicking across the boundary.
+pub fn cell<T: Copy, R: AsRef<[T]>>(rows: &[R], i: usize, j: usize) -> Option<T> {
+    rows.get(i).and_then(|r| r.as_ref().get(j)).copied()
+}

@@ -4,7 +4,7 @@
 
 use crate::convert::to_value;
 use crate::machine::PyMachine;
-use crate::run;
+use crate::run_cancellable;
 use num_complex::Complex64;
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
@@ -37,8 +37,9 @@ fn unbalance_response<'py>(
             .map(|(amount, mass, radius, axial, phase_deg)| UnbalanceSpec { amount, mass, radius, axial, phase_deg })
             .collect()
     });
-    let (q, forces, tf, tm, n) = run(py, move || {
-        let r = tubdrum::harmonic::unbalance_response(&m, &w, specs.as_deref())?;
+    let long = w.len() >= 1 << 16;
+    let (q, forces, tf, tm, n) = run_cancellable(py, long, move |cancel| {
+        let r = tubdrum::harmonic::unbalance_response_with(&m, &w, specs.as_deref(), cancel)?;
         let k = r.q.len();
         let s = r.supports();
         let n = s.n;
@@ -145,8 +146,9 @@ fn sweep<'py>(
     };
     let w: Vec<f64> = speeds.as_array().to_vec();
     let m = machine.inner.clone();
-    let res = run(py, move || {
-        let r = tubdrum::sweep::sweep(&m, &paths, &variants, &w, &out, red, chunk, threads, max_bytes)?;
+    let long = true;
+    let res = run_cancellable(py, long, move |cancel| {
+        let r = tubdrum::sweep::sweep_with(&m, &paths, &variants, &w, &out, red, chunk, threads, max_bytes, cancel)?;
         let k = if matches!(red, Reduce::Full) { w.len() } else { 0 };
         Ok((r, k))
     })?;

@@ -23,6 +23,7 @@ pub fn to_py_err(py: Python<'_>, e: tubdrum::Error) -> PyErr {
         tubdrum::Error::Argument { .. } => "ArgumentError",
         tubdrum::Error::Numerical(_) => "NumericalError",
         tubdrum::Error::Resource(_) => "ResourceError",
+        tubdrum::Error::Interrupted => return pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string()),
     };
     raise(py, class, e.to_string())
 }
@@ -38,14 +39,11 @@ pub fn raise(py: Python<'_>, class: &str, message: String) -> PyErr {
     }
 }
 
-/// Runs `f` with the GIL released, turning a host error into its Python exception and a panic into
-/// `TubdrumError` ("internal error ...") instead of letting it cross the boundary.
-pub fn run<T, F>(py: Python<'_>, f: F) -> PyResult<T>
-where
-    T: Send,
-    F: FnOnce() -> tubdrum::Result<T> + Send,
-{
-    let out = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+type Caught<T> = std::thread::Result<tubdrum::Result<T>>;
+
+/// The outcome of a call run under `catch_unwind`: a host error becomes its Python exception and
+/// a panic becomes `TubdrumError` ("internal error ...") instead of crossing the boundary.
+fn outcome<T>(py: Python<'_>, out: Caught<T>) -> PyResult<T> {
     match out {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(to_py_err(py, e)),
@@ -57,6 +55,67 @@ where
                 .unwrap_or_else(|| "unknown panic".to_string());
             Err(raise(py, "TubdrumError", format!("internal error (please report it): {what}")))
         }
+    }
+}
+
+/// Runs `f` with the GIL released, turning a host error into its Python exception and a panic into
+/// `TubdrumError` ("internal error ...") instead of letting it cross the boundary.
+pub fn run<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce() -> tubdrum::Result<T> + Send,
+{
+    let out = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+    outcome(py, out)
+}
+
+/// How often the caller's thread looks for Ctrl-C while a long call runs.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// [`run`] for calls that may take long (`long`: the caller's estimate from the problem size):
+/// `f` runs on a worker thread while the calling thread, every [`SIGNAL_POLL`], takes the GIL
+/// briefly and runs Python's signal handlers (`PyErr_CheckSignals`). On Ctrl-C the handler's
+/// `KeyboardInterrupt` is kept, the [`tubdrum::Cancel`] flag is set, the worker stops at its next
+/// check (between chunks of work) and the call raises that `KeyboardInterrupt`. Nothing is shared
+/// with the worker but the flag, so an interrupted call leaves every object as it was.
+///
+/// Short calls (`long` false) skip the worker thread (its start costs some 20 µs).
+pub fn run_cancellable<T, F>(py: Python<'_>, long: bool, f: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce(tubdrum::Cancel<'_>) -> tubdrum::Result<T> + Send,
+{
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if !long {
+        return run(py, move || f(tubdrum::Cancel::NEVER));
+    }
+    let flag = AtomicBool::new(false);
+    let flag = &flag;
+    let (out, signal): (Caught<T>, Option<PyErr>) = py.detach(move || {
+        let caller = std::thread::current();
+        std::thread::scope(|s| {
+            let worker = s.spawn(move || {
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(tubdrum::Cancel::on(flag))));
+                caller.unpark();
+                r
+            });
+            let mut signal = None;
+            while !worker.is_finished() {
+                std::thread::park_timeout(SIGNAL_POLL);
+                if signal.is_none() && !worker.is_finished() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        signal = Some(e);
+                        flag.store(true, Ordering::Relaxed);
+                    }
+                }
+            }
+            let out = worker.join().unwrap_or_else(Err);
+            (out, signal)
+        })
+    });
+    match signal {
+        Some(e) => Err(e),
+        None => outcome(py, out),
     }
 }
 

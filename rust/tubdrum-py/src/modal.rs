@@ -4,14 +4,18 @@
 //! released (through [`crate::run`]) and returns a dict of numpy arrays; the Python results
 //! classes in `tubdrum/modal.py` wrap them.
 
+use crate::convert::cell;
 use crate::machine::PyMachine;
-use crate::run;
+use crate::{run, run_cancellable};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use tubdrum::modal::{self, CampbellOptions, Mode, Solver};
 use tubdrum_core::NDOF;
+
+/// The fill value of a complex array entry that has no mode (never produced: see `convert::cell`).
+const NAN_C: num_complex::Complex64 = num_complex::Complex64::new(f64::NAN, f64::NAN);
 
 fn argument_error(py: Python<'_>, name: &str, message: String) -> PyErr {
     crate::to_py_err(py, tubdrum::Error::argument(name, message))
@@ -29,9 +33,9 @@ fn speeds_from(py: Python<'_>, speeds: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> 
 fn put_modes(py: Python<'_>, d: &Bound<'_, PyDict>, modes: &[Mode]) -> PyResult<()> {
     let n = modes.len();
     d.set_item("eigenvalues", Array1::from_iter(modes.iter().map(|m| m.eigenvalue)).into_pyarray(py))?;
-    d.set_item("shapes", Array2::from_shape_fn((NDOF, n), |(j, k)| modes[k].shape[j]).into_pyarray(py))?;
+    d.set_item("shapes", Array2::from_shape_fn((NDOF, n), |(j, k)| modes.get(k).and_then(|m| m.shape.get(j)).copied().unwrap_or(NAN_C)).into_pyarray(py))?;
     d.set_item("whirl_index", Array1::from_iter(modes.iter().map(|m| m.whirl_index)).into_pyarray(py))?;
-    d.set_item("energy", Array2::from_shape_fn((NDOF, n), |(j, k)| modes[k].energy[j]).into_pyarray(py))?;
+    d.set_item("energy", Array2::from_shape_fn((NDOF, n), |(j, k)| modes.get(k).and_then(|m| m.energy.get(j)).copied().unwrap_or(f64::NAN)).into_pyarray(py))?;
     Ok(())
 }
 
@@ -70,17 +74,18 @@ fn campbell<'py>(
     let speeds = speeds_from(py, speeds)?;
     let m = machine.inner.clone();
     let solver = solver.to_string();
-    let cb = run(py, move || {
+    let long = speeds.len() >= 256;
+    let cb = run_cancellable(py, long, move |cancel| {
         let solver = Solver::parse(&solver)?;
-        modal::campbell(&m, &speeds, &CampbellOptions { harmonics, solver })
+        modal::campbell_with(&m, &speeds, &CampbellOptions { harmonics, solver }, cancel)
     })?;
     let k = cb.speeds.len();
     let n = cb.n_branches;
     let d = PyDict::new(py);
-    d.set_item("eigenvalues", Array2::from_shape_fn((k, n), |(s, b)| cb.eigenvalues[s][b]).into_pyarray(py))?;
-    d.set_item("whirl_index", Array2::from_shape_fn((k, n), |(s, b)| cb.whirl_index[s][b]).into_pyarray(py))?;
-    d.set_item("energy", Array3::from_shape_fn((k, n, NDOF), |(s, b, j)| cb.energy[s][b][j]).into_pyarray(py))?;
-    d.set_item("tracking_mac", Array2::from_shape_fn((k, n), |(s, b)| cb.tracking_mac[s][b]).into_pyarray(py))?;
+    d.set_item("eigenvalues", Array2::from_shape_fn((k, n), |(s, b)| cell(&cb.eigenvalues, s, b).unwrap_or(NAN_C)).into_pyarray(py))?;
+    d.set_item("whirl_index", Array2::from_shape_fn((k, n), |(s, b)| cell(&cb.whirl_index, s, b).unwrap_or(f64::NAN)).into_pyarray(py))?;
+    d.set_item("energy", Array3::from_shape_fn((k, n, NDOF), |(s, b, j)| cell(&cb.energy, s, b).and_then(|e| e.get(j).copied()).unwrap_or(f64::NAN)).into_pyarray(py))?;
+    d.set_item("tracking_mac", Array2::from_shape_fn((k, n), |(s, b)| cell(&cb.tracking_mac, s, b).unwrap_or(f64::NAN)).into_pyarray(py))?;
     d.set_item("harmonics", cb.harmonics.clone())?;
     let crit = PyDict::new(py);
     let cs = &cb.critical_speeds;
@@ -116,7 +121,7 @@ fn connectivity<'py>(py: Python<'py>, machine: PyRef<'py, PyMachine>, threshold:
     d.set_item("frequencies_hz", Array1::from_iter(c.frequencies_hz.iter().copied()).into_pyarray(py))?;
     d.set_item("rigid_body", Array1::from_iter(c.rigid_body.iter().copied()).into_pyarray(py))?;
     d.set_item("spread", c.spread)?;
-    d.set_item("energy", Array2::from_shape_fn((NDOF, NDOF), |(j, k)| c.energy[k][j]).into_pyarray(py))?;
+    d.set_item("energy", Array2::from_shape_fn((NDOF, NDOF), |(j, k)| cell(&c.energy, k, j).unwrap_or(f64::NAN)).into_pyarray(py))?;
     d.set_item("purity", Array1::from_iter(c.purity.iter().copied()).into_pyarray(py))?;
     d.set_item("normalized_stiffness", crate::convert::mat6(py, &c.normalized_stiffness))?;
     d.set_item("coupling", crate::convert::mat6(py, &c.coupling))?;

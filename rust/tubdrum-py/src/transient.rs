@@ -2,7 +2,7 @@
 //! is `tubdrum::transient`.
 
 use crate::machine::PyMachine;
-use crate::run;
+use crate::{run, run_cancellable};
 use num_complex::Complex64;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray1};
@@ -81,7 +81,7 @@ fn transient_steady_state<'py>(
     let w: Vec<f64> = speeds.as_array().iter().copied().collect();
     let xs = run(py, move || transient::steady_state(&m, &w))?;
     let k = xs.len();
-    let a = Array2::<Complex64>::from_shape_fn((k, 6), |(i, j)| xs[i][j]);
+    let a = Array2::<Complex64>::from_shape_fn((k, 6), |(i, j)| xs.get(i).and_then(|x| x.get(j)).copied().unwrap_or(Complex64::new(f64::NAN, f64::NAN)));
     Ok(a.into_pyarray(py).into_any())
 }
 
@@ -109,7 +109,8 @@ fn transient_simulate<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = machine.inner.clone();
     let te: Option<Vec<f64>> = t_eval.map(|a| a.as_array().iter().copied().collect());
-    let r = run(py, move || {
+    let long = t_end >= 1.0;
+    let r = run_cancellable(py, long, move |cancel| {
         let p = profile(&kind, &points)?;
         let opts = Options {
             method: Method::parse(&method, rho_inf)?,
@@ -121,7 +122,7 @@ fn transient_simulate<'py>(
             qdot0: six("qdot0", qdot0)?,
             accelerations,
         };
-        transient::simulate(&m, &p, t_end, &opts)
+        transient::simulate_with(&m, &p, t_end, &opts, cancel)
     })?;
     let d = PyDict::new(py);
     let k = r.t.len();

@@ -24,6 +24,8 @@ pub enum Error {
     Numerical(String),
     /// A request refused up front because it would need too much memory or time.
     Resource(String),
+    /// The call was cancelled (Ctrl-C) before it finished; see [`crate::cancel`].
+    Interrupted,
 }
 
 impl fmt::Display for Error {
@@ -33,6 +35,7 @@ impl fmt::Display for Error {
             Error::Scenario { path, message } => write!(f, "{path}: {message}"),
             Error::Argument { name, message } => write!(f, "{name}: {message}"),
             Error::Numerical(m) | Error::Resource(m) => write!(f, "{m}"),
+            Error::Interrupted => write!(f, "interrupted before the computation finished"),
         }
     }
 }

@@ -10,6 +10,7 @@
 //! by the batched core kernel [`tubdrum_core::harmonic::SteadyStateKernel`], with no allocation
 //! inside the loop over speeds.
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::machine::Machine;
 use rayon::prelude::*;
@@ -84,12 +85,19 @@ pub trait LanesOp {
 /// Deterministic: each speed's result depends only on that speed. The first failing speed (in
 /// order) decides the error.
 pub fn solve_speeds(kernel: &SteadyStateKernel<f64>, speeds: &[f64]) -> Result<Vec<CVec6<f64>>> {
+    solve_speeds_with(kernel, speeds, Cancel::NEVER)
+}
+
+/// [`solve_speeds`] that stops with [`Error::Interrupted`] when `cancel` is set (checked before
+/// every chunk of [`SPEED_CHUNK`] speeds).
+pub fn solve_speeds_with(kernel: &SteadyStateKernel<f64>, speeds: &[f64], cancel: Cancel<'_>) -> Result<Vec<CVec6<f64>>> {
     let zero = CVec6::from_element(Complex::new(0.0, 0.0));
     let mut out = vec![zero; speeds.len()];
-    let results: Vec<std::result::Result<(), ModelError>> = speeds
+    let results: Vec<Result<()>> = speeds
         .par_chunks(SPEED_CHUNK)
         .zip(out.par_chunks_mut(SPEED_CHUNK))
         .map(|(w, o)| {
+            cancel.check()?;
             struct Solve<'a>(&'a SteadyStateKernel<f64>, &'a [f64], &'a mut [CVec6<f64>]);
             impl LanesOp for Solve<'_> {
                 type Output = std::result::Result<(), ModelError>;
@@ -98,11 +106,11 @@ pub fn solve_speeds(kernel: &SteadyStateKernel<f64>, speeds: &[f64]) -> Result<V
                     self.0.solve_into_lanes::<L>(self.1, self.2)
                 }
             }
-            with_best_simd(Solve(kernel, w, o))
+            with_best_simd(Solve(kernel, w, o)).map_err(solve_error)
         })
         .collect();
     for r in results {
-        r.map_err(solve_error)?;
+        r?;
     }
     Ok(out)
 }
@@ -231,12 +239,22 @@ pub fn unbalance_response(
     speeds: &[f64],
     unbalances: Option<&[UnbalanceSpec]>,
 ) -> Result<UnbalanceResponse> {
+    unbalance_response_with(machine, speeds, unbalances, Cancel::NEVER)
+}
+
+/// [`unbalance_response`] with cancellation (see [`solve_speeds_with`]).
+pub fn unbalance_response_with(
+    machine: &Machine,
+    speeds: &[f64],
+    unbalances: Option<&[UnbalanceSpec]>,
+    cancel: Cancel<'_>,
+) -> Result<UnbalanceResponse> {
     check_speeds("speeds", speeds)?;
     let model = match unbalances {
         Some(u) => model_with_unbalances(machine, u)?,
         None => machine.model,
     };
     let kernel = SteadyStateKernel::new(&model);
-    let q = solve_speeds(&kernel, speeds)?;
+    let q = solve_speeds_with(&kernel, speeds, cancel)?;
     Ok(UnbalanceResponse { speeds: speeds.to_vec(), q, model })
 }

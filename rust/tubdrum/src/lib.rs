@@ -5,6 +5,7 @@
 //! assembly (`tubdrum-core::assembly`) → analyses (one module each) → results.
 
 pub mod audit;
+pub mod cancel;
 pub mod error;
 pub mod harmonic;
 pub mod machine;
@@ -13,6 +14,7 @@ pub mod scenario;
 pub mod sweep;
 pub mod transient;
 
+pub use cancel::Cancel;
 pub use error::{Error, Result};
 pub use machine::{Machine, Matrices};
 pub use scenario::Scenario;

@@ -13,6 +13,7 @@
 //! - Connectivity: spread f_max/f_min, purity, c_ij = |Â_ij|/√(Â_ii·Â_jj), Â = M^{-1/2}·A·M^{-1/2},
 //!   and the physical terms behind each significant c_ij.
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::machine::Machine;
 use nalgebra::{Matrix6, SymmetricEigen};
@@ -652,8 +653,26 @@ pub fn campbell(machine: &Machine, speeds: &[f64], options: &CampbellOptions) ->
     campbell_of(&sys, speeds, options)
 }
 
+/// [`campbell`] that stops with [`Error::Interrupted`] when `cancel` is set (checked before every
+/// speed's eigen-solve and every critical-speed refinement).
+pub fn campbell_with(machine: &Machine, speeds: &[f64], options: &CampbellOptions, cancel: Cancel<'_>) -> Result<Campbell> {
+    check_speeds("speeds", speeds)?;
+    for (i, h) in options.harmonics.iter().enumerate() {
+        if !(h.is_finite() && *h > 0.0) {
+            return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h})")));
+        }
+    }
+    let sys = ModalSystem::new(machine)?;
+    campbell_of_with(&sys, speeds, options, cancel)
+}
+
 /// [`campbell`] on a prepared [`ModalSystem`].
 pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions) -> Result<Campbell> {
+    campbell_of_with(sys, speeds, options, Cancel::NEVER)
+}
+
+/// [`campbell_of`] with cancellation (see [`campbell_with`]).
+pub fn campbell_of_with(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions, cancel: Cancel<'_>) -> Result<Campbell> {
     check_speeds("speeds", speeds)?;
     let solver = options.solver;
     // Per speed: the modes (no heap on the default path) and each mode's M·φ for the MAC.
@@ -661,6 +680,7 @@ pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions)
         .par_iter()
         .with_min_len(16)
         .map(|w| {
+            cancel.check()?;
             let ma = sys.mode_array_with(*w, solver)?;
             let tr = core::array::from_fn(|c| Tracked::new(&ma.modes[c].shape, &sys.mass));
             Ok((ma, tr))
@@ -728,6 +748,7 @@ pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions)
     let mut critical: Vec<CriticalSpeed> = brackets
         .par_iter()
         .map(|br| {
+            cancel.check()?;
             let reference = Tracked::new(&br.shape, &sys.mass);
             let eval = |w: f64| -> Result<(f64, Mode)> {
                 let gm = sys.mode_array_with(w, solver)?;

@@ -17,6 +17,7 @@
 //! where it occurs, first occurrence on ties), `At(ω)` (the amplitude at one speed), `Full` (every
 //! complex amplitude, n × k × dim, only when asked and refused up front when too large).
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::harmonic::{check_speeds, point_amplitude, solve_error, with_best_simd, LanesOp};
 use crate::machine::Machine;
@@ -598,6 +599,7 @@ struct ChunkCtx<'a> {
     k: usize,
     dim: usize,
     chunk: usize,
+    cancel: Cancel<'a>,
 }
 
 /// One chunk of variants: chunk index `c`, its slices of the result arrays.
@@ -615,12 +617,13 @@ impl LanesOp for ChunkOp<'_, '_> {
     /// Builds, solves and reduces every variant of the chunk, `L` speeds per kernel batch.
     #[inline(always)]
     fn run<const L: usize>(self) -> Result<()> {
-        let ChunkCtx { plan, speeds, output, full, k, dim, chunk } = *self.ctx;
+        let ChunkCtx { plan, speeds, output, full, k, dim, chunk, cancel } = *self.ctx;
         let (vals, at, fullbuf) = (self.vals, self.at, self.fullbuf);
         let mut scratch = plan.base_specs.clone();
         let first = self.c * chunk;
         let count = if full { fullbuf.len() / (k * dim).max(1) } else { vals.len() / dim };
         for v in 0..count {
+            cancel.check()?;
             let i = first + v;
             let model = plan.build(i, &mut scratch)?;
             let kernel = SteadyStateKernel::new(&model);
@@ -688,6 +691,24 @@ pub fn sweep(
     chunk: usize,
     threads: Option<usize>,
     max_bytes: f64,
+) -> Result<SweepResult> {
+    sweep_with(base, paths, variants, speeds, output, reduce, chunk, threads, max_bytes, Cancel::NEVER)
+}
+
+/// [`sweep`] that stops with [`Error::Interrupted`] when `cancel` is set (checked before every
+/// variant).
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_with(
+    base: &Machine,
+    paths: &[String],
+    variants: &Variants,
+    speeds: &[f64],
+    output: &Output,
+    reduce: Reduce,
+    chunk: usize,
+    threads: Option<usize>,
+    max_bytes: f64,
+    cancel: Cancel<'_>,
 ) -> Result<SweepResult> {
     let sc = &base.scenario;
     let columns: Vec<Column> = paths.iter().map(|p| column(sc, p)).collect();
@@ -778,7 +799,7 @@ pub fn sweep(
         res.values = vec![0.0; n * dim];
         res.at_speed = vec![0.0; n * dim];
     }
-    let ctx = ChunkCtx { plan: &plan, speeds: &eval_speeds, output, full, k, dim, chunk };
+    let ctx = ChunkCtx { plan: &plan, speeds: &eval_speeds, output, full, k, dim, chunk, cancel };
     let run = |res: &mut SweepResult| -> Result<()> {
         let results: Vec<Result<()>> = if full {
             res.full

@@ -20,6 +20,7 @@ pub mod dopri;
 pub mod exact;
 pub mod rhs;
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::machine::Machine;
 use nalgebra::SVector;
@@ -31,6 +32,9 @@ use tubdrum_core::{CVec6, Vec6};
 pub const MAX_OUTPUT_BYTES: f64 = 2.0 * 1024.0 * 1024.0 * 1024.0;
 /// Default output samples per period of the fastest motion (max(ω_max, ω_n,max)).
 pub const SAMPLES_PER_PERIOD: f64 = 64.0;
+/// Steps (or output samples) between two checks of the [`Cancel`] flag: about a millisecond.
+pub const CANCEL_EVERY: u64 = 4096;
+
 /// Default steps per period of the fastest motion for the fixed-step methods.
 pub const STEPS_PER_PERIOD: f64 = 64.0;
 /// Most steps a run may take (a bigger request is refused).
@@ -248,6 +252,12 @@ fn response_scale(machine: &Machine, profile: &Profile<f64>, wc: f64, opts: &Opt
 
 /// Simulates from (q₀, q̇₀) at t = 0 to `t_end` (s) under `profile`.
 pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options) -> Result<Transient> {
+    simulate_with(machine, profile, t_end, opts, Cancel::NEVER)
+}
+
+/// [`simulate`] that stops with [`Error::Interrupted`] when `cancel` is set (checked every
+/// [`CANCEL_EVERY`] steps or output samples).
+pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options, cancel: Cancel<'_>) -> Result<Transient> {
     // --- arguments
     finite("t_end", t_end)?;
     if !(t_end > 0.0) {
@@ -351,7 +361,7 @@ pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Op
         match method {
             Method::Exact => {
                 let cs = exact::ConstantSpeed::new(&machine.model, profile.speeds()[0])?;
-                stats.n_rhs = cs.run(&q0, &v0, &t_eval, &mut emit)?;
+                stats.n_rhs = cs.run(&q0, &v0, &t_eval, &mut emit, cancel)?;
                 stats.n_steps = k as u64;
             }
             Method::Dopri5 => {
@@ -368,7 +378,7 @@ pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Op
                         dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                     }
                 };
-                stats = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit)?;
+                stats = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
             }
             Method::Newmark | Method::GeneralizedAlpha(_) => {
                 let scheme = match method {
@@ -378,7 +388,7 @@ pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Op
                 let h0 = opts.step.unwrap_or(2.0 * std::f64::consts::PI / wc / STEPS_PER_PERIOD);
                 check_steps(t_end, h0)?;
                 step_used = Some(h0.min(t_end));
-                stats = fixed_step(machine, profile, scheme, h0, t_end, q0, v0, &t_eval, &mut emit)?;
+                stats = fixed_step(machine, profile, scheme, h0, t_end, q0, v0, &t_eval, &mut emit, cancel)?;
             }
             Method::Auto => return Err(Error::Numerical("internal: method not resolved".into())),
         }
@@ -466,6 +476,7 @@ fn fixed_step(
     v0: Vec6<f64>,
     t_eval: &[f64],
     emit: &mut dyn FnMut(usize, f64, &SVector<f64, 12>),
+    cancel: Cancel<'_>,
 ) -> Result<Stats> {
     let num = |e: tubdrum_core::ModelError| Error::Numerical(format!("fixed-step integration: {e}"));
     let mut stepper = Stepper::new(&machine.model, profile, scheme, h_max)?;
@@ -490,6 +501,9 @@ fn fixed_step(
         let h = (tb - ta) / n as f64;
         stepper.set_step(h).map_err(num)?;
         for i in 0..n {
+            if i % CANCEL_EVERY == 0 {
+                cancel.check()?;
+            }
             let prev: State<f64> = s;
             stepper.step(&mut s).map_err(num)?;
             if i + 1 == n {

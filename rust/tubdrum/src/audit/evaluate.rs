@@ -15,6 +15,7 @@
 //! parallel (rayon); nothing here holds the GIL or knows Python.
 
 use super::{elastic_geometry, geometry, rotation_onto, Geometry};
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::machine::Machine;
 use num_complex::Complex64;
@@ -406,6 +407,22 @@ pub fn evaluate_layouts(
     refine_peaks: bool,
     with_modes: bool,
 ) -> Result<Vec<Result<LayoutMetrics>>> {
+    evaluate_layouts_with(base, paths, values, points, speeds, refine_peaks, with_modes, Cancel::NEVER)
+}
+
+/// [`evaluate_layouts`] that stops with [`Error::Interrupted`] when `cancel` is set (checked
+/// before every candidate).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_layouts_with(
+    base: &Machine,
+    paths: &[String],
+    values: &[Vec<f64>],
+    points: &[Vec3<f64>],
+    speeds: &[f64],
+    refine_peaks: bool,
+    with_modes: bool,
+    cancel: Cancel<'_>,
+) -> Result<Vec<Result<LayoutMetrics>>> {
     check_speeds(speeds)?;
     for (s, v) in values.iter().enumerate() {
         if v.len() != paths.len() {
@@ -415,9 +432,10 @@ pub fn evaluate_layouts(
             ));
         }
     }
-    Ok(values
+    let out: Vec<Result<LayoutMetrics>> = values
         .par_iter()
         .map(|v| {
+            cancel.check()?;
             let changes: Vec<(String, Value)> = paths.iter().cloned().zip(v.iter().map(|&x| Value::Float(x))).collect();
             let m = base.with_changes(&changes)?;
             let sys = HarmonicSystem::new(&m.model);
@@ -430,7 +448,9 @@ pub fn evaluate_layouts(
             };
             Ok(LayoutMetrics { metrics, max_natural_hz })
         })
-        .collect())
+        .collect();
+    cancel.check()?;
+    Ok(out)
 }
 
 /// Geometry and corrections together (the audit's Rust entry point).

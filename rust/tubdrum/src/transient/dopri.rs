@@ -88,6 +88,7 @@ fn f(rhs: &Rhs<'_>, t: f64, z: &Z, left: bool) -> Z {
 }
 
 /// Integrates from (0, z0) to `t_end` and calls `emit(t, z)` at every `t_eval` (sorted, in [0, t_end]).
+#[allow(clippy::too_many_arguments)]
 pub fn integrate(
     rhs: &Rhs<'_>,
     z0: Z,
@@ -97,6 +98,7 @@ pub fn integrate(
     control: Control,
     max_steps: u64,
     emit: &mut dyn FnMut(usize, f64, &Z),
+    cancel: crate::Cancel<'_>,
 ) -> Result<Stats> {
     let mut stats = Stats::default();
     let mut next = 0usize;
@@ -119,6 +121,9 @@ pub fn integrate(
         stats.n_rhs += 1;
         let mut last = false;
         while !last {
+            if (stats.n_steps + stats.n_rejected) % super::CANCEL_EVERY == 0 {
+                cancel.check()?;
+            }
             if stats.n_steps + stats.n_rejected >= max_steps {
                 return Err(Error::Resource(format!(
                     "the integration needed more than {max_steps} steps before t = {t:.6} s; \

@@ -102,7 +102,14 @@ impl ConstantSpeed {
     }
 
     /// Calls `emit(index, t, z)` at every `t_eval` (sorted, ≥ 0) from z(0) = [q0; v0].
-    pub fn run(&self, q0: &Vec6<f64>, v0: &Vec6<f64>, t_eval: &[f64], emit: &mut dyn FnMut(usize, f64, &Z)) -> Result<u64> {
+    pub fn run(
+        &self,
+        q0: &Vec6<f64>,
+        v0: &Vec6<f64>,
+        t_eval: &[f64],
+        emit: &mut dyn FnMut(usize, f64, &Z),
+        cancel: crate::Cancel<'_>,
+    ) -> Result<u64> {
         let mut z0 = Z::zeros();
         z0.fixed_rows_mut::<6>(0).copy_from(q0);
         z0.fixed_rows_mut::<6>(6).copy_from(v0);
@@ -111,6 +118,9 @@ impl ConstantSpeed {
         let mut cached: Option<(f64, Mat12)> = None;
         let mut n_expm = 0u64;
         for (i, &t) in t_eval.iter().enumerate() {
+            if i as u64 % super::CANCEL_EVERY == 0 {
+                cancel.check()?;
+            }
             let dt = t - t_prev;
             if dt != 0.0 && zh.iter().any(|v| *v != 0.0) {
                 let tol = 4.0 * f64::EPSILON * t.abs().max(1.0);
