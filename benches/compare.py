@@ -230,16 +230,17 @@ def bench_runup(m, repeat, quick):
     mdl = Model(m)
     acc = W_TOP / T_END
     wp = []  # work-precision: (tool, setting, time, error)
+    fast = 3 * repeat  # ms-scale runs (tubdrum, numba): more repeats, so a compile on the other core moves the median less
 
     def rec(tool, setting, t, e, runs, note=""):
         wp.append(dict(tool=tool, setting=setting, time_s=t, error=e, runs=runs, note=note))
         print(f"  {tool:<10} {setting:<40} {1e3 * t:11.2f} ms  error {e:8.1e}  {note}", flush=True)
 
     for rtol in (1e-6, 1e-8, 1e-10):
-        t, tr = median_time(lambda rtol=rtol: m.simulate(prof, T_END, t_eval=te, method="dopri5", rtol=rtol), repeat)
-        rec("tubdrum", f"dopri5 rtol={rtol:g}", t, err(tr.at(probe)), repeat)
-    t, tr = median_time(lambda: m.simulate(prof, T_END, t_eval=te), repeat)
-    rec("tubdrum", f"auto (picked {tr.method})", t, err(tr.at(probe)), repeat)
+        t, tr = median_time(lambda rtol=rtol: m.simulate(prof, T_END, t_eval=te, method="dopri5", rtol=rtol), fast)
+        rec("tubdrum", f"dopri5 rtol={rtol:g}", t, err(tr.at(probe)), fast)
+    t, tr = median_time(lambda: m.simulate(prof, T_END, t_eval=te), fast)
+    rec("tubdrum", f"auto (picked {tr.method})", t, err(tr.at(probe)), fast)
     for meth in ("newmark", "generalized-alpha"):
         for step in (2.5e-4, 1e-4):
             t, tr = median_time(lambda meth=meth, step=step: m.simulate(prof, T_END, t_eval=te, method=meth,
@@ -255,8 +256,8 @@ def bench_runup(m, repeat, quick):
     rk = numba_rk4_fn()
     rk(mdl, acc, 0.01, 1e-3, 1)  # compile
     for sub in (1, 2, 4):
-        t, q = median_time(lambda sub=sub: rk(mdl, acc, T_END, 1e-3, sub), repeat)
-        rec("numba", f"RK4 fixed step {1e-3 / sub:g} s", t, err(q @ Tp.T), repeat)
+        t, q = median_time(lambda sub=sub: rk(mdl, acc, T_END, 1e-3, sub), fast)
+        rec("numba", f"RK4 fixed step {1e-3 / sub:g} s", t, err(q @ Tp.T), fast)
     RESULTS["runup_wp"] = wp
     RESULTS["runup_peak_m"] = peak
     bench_mujoco(m, repeat, quick, ref, te, peak, wp, rec)

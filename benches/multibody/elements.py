@@ -42,7 +42,8 @@ def one_dimensional(e: dict, key: str, lateral_key: str):
     if e.get("projection", "tensor") == "paper":
         chi = math.radians(e["angle_deg"])
         phi = math.radians(e.get("rotation_deg", 0.0))
-        d = (k * math.cos(chi) * math.cos(phi), k * math.cos(chi) * abs(math.sin(phi)), k * math.sin(chi) * math.cos(phi))
+        d = (k * math.cos(chi) * math.cos(phi), k * math.cos(chi) * abs(math.sin(phi)),
+             k * abs(math.sin(chi)) * math.cos(phi))  # |sin χ|, as the core since fc190da
         return [(c, axes[i]) for i, c in enumerate(d) if c > 0]
     n = direction(e)
     out = [(k, n)] if k > 0 else []
