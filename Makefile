@@ -10,7 +10,7 @@ BUILD_STAMP := $(VENV)/.build-stamp
 RUST_SOURCES := $(shell find rust -name '*.rs' -o -name Cargo.toml | grep -v /target/) Cargo.toml pyproject.toml
 PY_SOURCES := $(shell find python -name '*.py' -o -name '*.toml' -o -name '*.pyi')
 
-.PHONY: demo test build rust-test nostd pytest bench fuzz clean
+.PHONY: demo test build rust-test nostd pytest bench fuzz fuzz-libfuzzer clean
 
 # `make` builds the extension and runs the Rust tests in one profile (release without cross-crate
 # LTO), so the dependencies are compiled once, not once per profile: this halves `make test`'s
@@ -86,14 +86,34 @@ bench: build $(BENCH_STAMP)
 	  | grep -v -i -E 'refprop|coolprop|librefprop|ALTERNATIVE_REFPROP|Neither found|add location|In case you|to find instructions|_warnings.warn|^$$' \
 	  | tee benches/out/compare.log
 
-# Longer fuzz campaigns (the bounded smoke runs in `make test`): proptest on scenario text and random
-# machines, hypothesis on dicts/TOML/bytes. FUZZ_CASES per Rust property, FUZZ_SCALE × the Python counts.
+# Longer fuzz campaigns (the bounded smoke runs in `make test`): the fuzz targets of rust/tubdrum-fuzz
+# on seeded random bytes, proptest on scenario text and random machines, hypothesis on dicts/TOML/bytes.
+# FUZZ_CASES per Rust target/property, FUZZ_SCALE × the Python counts.
 FUZZ_CASES ?= 200000
 FUZZ_SCALE ?= 100
 fuzz: build
+	TUBDRUM_FUZZ_CASES=$(FUZZ_CASES) cargo test --release --quiet -p tubdrum-fuzz --test smoke
 	TUBDRUM_FUZZ_CASES=$(FUZZ_CASES) cargo test --release --quiet -p tubdrum --test fuzz_scenario
 	TUBDRUM_FUZZ_CASES=$$(( $(FUZZ_CASES) / 10 )) cargo test --release --quiet -p tubdrum-core --test assembly
 	TUBDRUM_FUZZ_SCALE=$(FUZZ_SCALE) $(PY) -m pytest -q tests/test_fuzz_scenarios.py
+
+# Coverage-guided campaigns with libFuzzer through cargo-fuzz (installed from crates.io into
+# target/cargo-fuzz on first use). cargo-fuzz needs nightly flags; RUSTC_BOOTSTRAP=1 lets the stable
+# toolchain accept them, and `-s none` builds without a sanitizer (safe Rust: the targets look for
+# panics, broken promises and hangs). FUZZ_SECONDS per target; crashes land in
+# rust/tubdrum-fuzz/fuzz/artifacts/<target>/ (replay: cargo run -p tubdrum-fuzz --example replay).
+FUZZ_SECONDS ?= 120
+FUZZ_TOOLS := $(abspath target/cargo-fuzz)
+FUZZ_TARGETS := model harmonic modal stepper scenario_text scenario_splice
+fuzz-libfuzzer:
+	test -x $(FUZZ_TOOLS)/bin/cargo-fuzz || cargo install cargo-fuzz --locked --quiet --root $(FUZZ_TOOLS)
+	cd rust/tubdrum-fuzz && for t in $(FUZZ_TARGETS); do \
+	  mkdir -p fuzz/corpus/$$t; \
+	  env -u CARGO_PROFILE_RELEASE_LTO RUSTC_BOOTSTRAP=1 $(FUZZ_TOOLS)/bin/cargo-fuzz run -s none -O $$t fuzz/corpus/$$t corpus/$$t \
+	    -- -max_total_time=$(FUZZ_SECONDS) -max_len=2048 -print_final_stats=1 > fuzz/$$t.log 2>&1 \
+	    || { tail -30 fuzz/$$t.log; echo "fuzz target $$t failed: see rust/tubdrum-fuzz/fuzz/$$t.log"; exit 1; }; \
+	  echo "$$t: $$(grep -h stat::number_of_executed_units fuzz/$$t.log) (no crash)"; \
+	done
 
 clean:
 	rm -rf $(VENV) target rust/firmware-example/target tubdrum-demo

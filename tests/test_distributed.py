@@ -117,6 +117,32 @@ def test_bitwise_same_as_embedded_whatever_workers_blocks_chunks(ref, client1, c
     same(ref.sweep(GRID, W, reduce=None), ref.sweep(GRID, W, reduce=None, client=client, block=block))
 
 
+def test_concurrent_callers_share_one_client(ref, client2):
+    """Several Python threads submitting sweeps and Monte Carlo runs through one Client at once, on a
+    shared Machine and on separate ones: each gets exactly its own embedded result (no task of one
+    call lands in another's result, no state shared between calls)."""
+    import concurrent.futures as cf
+
+    other = ref.with_changes({"drum.center": 0.05})
+    jobs = [
+        (ref, "sweep", GRID), (other, "sweep", GRID), (ref, "mc", 11), (other, "mc", 12),
+        (ref, "sweep", {"drum.center": [0.0, 0.02, 0.04, 0.06]}), (ref, "mc", 13),
+    ]
+
+    def run(job, client):
+        m, kind, arg = job
+        if kind == "sweep":
+            return m.sweep(arg, W, client=client, block=2)
+        return m.monte_carlo(40, DIST, W, seed=arg, client=client, block=9)
+
+    expected = [run(j, None) for j in jobs]
+    with cf.ThreadPoolExecutor(max_workers=len(jobs)) as pool:
+        got = list(pool.map(lambda j: run(j, client2), jobs, timeout=4 * TIMEOUT))
+    for i, (a, b) in enumerate(zip(expected, got)):
+        np.testing.assert_array_equal(a.values, b.values, err_msg=f"job {i} ({jobs[i][1]})")
+        np.testing.assert_array_equal(a.at_speed, b.at_speed, err_msg=f"job {i} ({jobs[i][1]})")
+
+
 def test_string_choices_take_the_rows_path_on_a_cluster(ref, client2):
     dist = {"spring[0].projection": ("choice", ["tensor", "paper"]), "unbalance[0].amount": ("uniform", 0.0, 0.3),
             "spring[0].lateral_stiffness": ("choice", [0.0])}
