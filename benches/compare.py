@@ -44,6 +44,7 @@ from alt_impl import Model, numba_rk4_fn, numba_unbalance_fn, numpy_unbalance, p
 
 W_TOP = tubdrum.rpm(1200.0)
 RESULTS: dict = {"rows": [], "scaling": [], "notes": [], "errors": []}
+_LAST: dict = {}  # the fastest of the last median_time's runs
 _MULTIBODY_FINEST: dict = {}  # tool -> (step, probe history): MuJoCo against Exudyn
 
 
@@ -55,6 +56,7 @@ def median_time(fn, repeat, warmup=1):
         t = time.perf_counter()
         out = fn()
         ts.append(time.perf_counter() - t)
+    _LAST["min"] = min(ts)
     return statistics.median(ts), out
 
 
@@ -233,7 +235,10 @@ def bench_runup(m, repeat, quick):
     fast = 3 * repeat  # ms-scale runs (tubdrum, numba): more repeats, so a compile on the other core moves the median less
 
     def rec(tool, setting, t, e, runs, note=""):
-        wp.append(dict(tool=tool, setting=setting, time_s=t, error=e, runs=runs, note=note))
+        if tool == "tubdrum" and t > 2 * _LAST.get("min", t):  # a skewed spread is a finding too
+            note = (note + "; " if note else "") + f"min {fmt_t(_LAST['min'])}"
+        wp.append(dict(tool=tool, setting=setting, time_s=t, error=e, runs=runs, note=note,
+                       min_s=_LAST.get("min") if tool == "tubdrum" else None))
         print(f"  {tool:<10} {setting:<40} {1e3 * t:11.2f} ms  error {e:8.1e}  {note}", flush=True)
 
     for rtol in (1e-6, 1e-8, 1e-10):
@@ -766,6 +771,18 @@ def _runup_text():
     out = ["The ratio column of the run-up compares each tool's fastest run that is within 1e-6 of the peak against "
            "tubdrum's fastest such run (the work–precision table below has every run). SciPy's RHS is NumPy "
            "(M⁻¹ precomputed, six 6×6 products per call); numba's RK4 is a jitted loop with no allocation.", ""]
+    slow = [r for r in R.get("runup_wp", []) if r["tool"] == "tubdrum" and r.get("min_s")
+            and r["time_s"] - r["min_s"] > 0.012 and "dopri5" in r["setting"]]
+    if slow:
+        r = max(slow, key=lambda r: r["time_s"] - r["min_s"])
+        out += [f"**tubdrum's run-up medians are inflated in this run**: e.g. {r['setting']} has median "
+                f"{fmt_t(r['time_s'])} but min {fmt_t(r['min_s'])} over {r['runs']} runs; a share of the calls "
+                "return ≈20 ms late. That is the extension's Ctrl-C wait (`run_cancellable` in "
+                "`rust/tubdrum-py/src/lib.rs`), not the integration: the caller parks for up to its 20 ms signal "
+                "poll, and when the worker's `unpark` arrives before the worker thread has finished, the caller "
+                "wakes, sees it unfinished and parks a full 20 ms again. Under load (other processes on the 2 "
+                "cores) that race is hit often. The min (and criterion's `transient/run_up_dopri5_rtol1e-8`) is "
+                "the computation itself; the ratios in the table use the medians as measured.", ""]
     if dg:
         cases = {c["case"]: c["error"] for c in dg["cases"]}
         out += ["**MuJoCo disagrees with tubdrum by several per cent, and that is physics, not integration error** "
