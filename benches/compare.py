@@ -446,12 +446,14 @@ def work_precision_plot(wp):
             continue
         tool = r["tool"]
         if tool == "tubdrum":
-            tool = "tubdrum " + ("dopri5" if "dopri5" in r["setting"] else r["setting"].split()[0])
+            tool = "tubdrum " + ("auto" if r["setting"].startswith("auto") else
+                                 "dopri5" if "dopri5" in r["setting"] else r["setting"].split()[0])
         elif tool == "mujoco":
             tool = "mujoco " + r["setting"].split()[0]
         series.setdefault(tool, []).append(r)
     style = {  # colour, marker, label
-        "tubdrum dopri5": ("#1f4e79", "o", "tubdrum dopri5 (rtol 1e-6 … 1e-10, auto)"),
+        "tubdrum dopri5": ("#1f4e79", "o", "tubdrum dopri5 (rtol 1e-6 … 1e-10)"),
+        "tubdrum auto": ("#1f4e79", "*", "tubdrum method=auto"),
         "tubdrum newmark": ("#2e86c1", "s", "tubdrum Newmark (fixed step)"),
         "tubdrum generalized-alpha": ("#5dade2", "D", "tubdrum generalized-α (fixed step)"),
         "scipy": ("#d68910", "o", "SciPy solve_ivp DOP853, NumPy RHS"),
@@ -467,8 +469,11 @@ def work_precision_plot(wp):
         rr = sorted(rr, key=lambda r: (r["error"], r["time_s"]))
         col, mk, lab = style.get(tool, ("0.3", "o", tool))
         multibody = tool.startswith(("mujoco", "exudyn"))
-        ax.loglog([r["error"] for r in rr], [r["time_s"] for r in rr], mk if multibody else mk + "-", color=col,
-                  ms=6, lw=1.2, label=lab + (" — vs the linear model" if multibody else ""))
+        ax.loglog([r["error"] for r in rr], [r["time_s"] for r in rr], mk if multibody or len(rr) == 1 else mk + "-",
+                  color=col, ms=9 if mk == "*" else 6, lw=1.2, label=lab + (" — vs the linear model" if multibody else ""))
+        if tool == "tubdrum dopri5" and all(r.get("min_s") for r in rr):
+            ax.loglog([r["error"] for r in rr], [r["min_s"] for r in rr], mk + ":", color=col, mfc="white", ms=5,
+                      lw=0.8, label=lab + " — fastest of its runs")
         own = sorted((r for r in rr if r.get("self_error") is not None), key=lambda r: r["self_error"])
         if own:
             ax.loglog([r["self_error"] for r in own], [r["time_s"] for r in own], mk + "--", color=col, mfc="white",
