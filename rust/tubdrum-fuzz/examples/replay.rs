@@ -13,6 +13,12 @@ fn main() {
     let mut inp = Input::new(&data);
     if let Some(m) = decode_machine(&mut inp) {
         println!("tub mass {} J {}drum m {} Ja {} Jp {} d {}", m.tub_mass, m.tub_inertia, m.drum_mass, m.drum_transverse_inertia, m.drum_polar_inertia, m.drum_center.transpose());
+        println!("A = {:e}", m.stiffness_matrix());
+        println!("D = {:e}", m.damping_matrix());
+        match tubdrum_core::modal::undamped_modes(&m.mass_matrix(), &m.stiffness_matrix()) {
+            Ok(u) => println!("undamped modes: {} Hz", u.frequencies_hz.transpose()),
+            Err(e) => println!("undamped modes refused: {e}"),
+        }
         for (i, e) in m.springs().iter().enumerate() {
             println!("spring[{i}] at {} K {}", e.attach.transpose(), e.tensor);
         }

@@ -58,9 +58,19 @@ pub fn model(data: &[u8]) {
     assert_eq!(d, d.transpose(), "D not symmetric");
     assert!(nalgebra::Cholesky::new(mm).is_some(), "accepted machine has M not positive definite: {mm}");
     for (name, s) in [("A", a), ("D", d)] {
+        // positive semi-definite to rounding: S/max|S| + 1e-9·I has a Cholesky factor
+        // (nalgebra's symmetric QR is not used here: it returns NaN on matrices whose entries
+        // span 1e-190 … 1, which accepted layouts produce, e.g. an attachment at y = 1e-98 m)
         let scale = s.amax().max(f64::MIN_POSITIVE);
-        let min = nalgebra::SymmetricEigen::new(s / scale).eigenvalues.min();
-        assert!(min >= -1e-9, "{name} indefinite: min eigenvalue {min} of {name}/max|{name}|");
+        let shifted = s / scale + Mat6::identity() * 1e-9;
+        assert!(nalgebra::Cholesky::new(shifted).is_some(), "{name} indefinite beyond rounding: {name}/max|{name}| = {:e}", s / scale);
+    }
+    // The undamped modes (A·φ = λ·M·φ): refused, or finite frequencies and M-orthonormal shapes.
+    if let Ok(um) = tubdrum_core::modal::undamped_modes(&mm, &a) {
+        assert!(um.frequencies_hz.iter().all(|f| f.is_finite() && *f >= 0.0), "undamped frequencies {}", um.frequencies_hz);
+        assert!(um.shapes.iter().all(|v| v.is_finite()), "non-finite undamped shapes");
+        let ortho = um.shapes.transpose() * mm * um.shapes - Mat6::identity();
+        assert!(ortho.amax() < 1e-6, "shapes not M-orthonormal: max |ΦᵀMΦ − I| = {:e}", ortho.amax());
     }
     let w = speed(&mut inp);
     if !(w.is_finite() && w.abs() <= 1e4) {
@@ -101,7 +111,9 @@ pub fn harmonic(data: &[u8]) {
         let znorm = re.amax().max(im.amax());
         let xnorm = x.iter().map(|c| c.norm()).fold(0.0, f64::max);
         let fnorm = f.iter().map(|c| c.norm()).fold(0.0, f64::max);
-        let bound = 1e-9 * (6.0 * znorm * xnorm + fnorm);
+        // (+ the smallest normal number: a subnormal forcing gives X = 0 by underflow, which is
+        // the right answer to every representable digit)
+        let bound = 1e-9 * (6.0 * znorm * xnorm + fnorm) + f64::MIN_POSITIVE;
         assert!(
             resid <= bound || resid == 0.0,
             "steady-state residual {resid:e} > {bound:e} at ω = {w} (‖Z‖ {znorm:e}, ‖X‖ {xnorm:e}, ‖F‖ {fnorm:e})"
