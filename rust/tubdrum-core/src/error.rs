@@ -76,6 +76,8 @@ pub enum ErrorKind {
     LengthTooLarge,
     /// A mass, inertia, stiffness, damping or unbalance beyond [`MAX_CONSTANT`] (SI).
     ConstantTooLarge,
+    /// A drum speed beyond [`MAX_SPEED`] rad/s.
+    SpeedTooLarge,
     /// A linear system that is singular or too ill-conditioned to solve.
     Singular,
     /// A numerical procedure did not converge.
@@ -108,6 +110,7 @@ impl ErrorKind {
             ErrorKind::OutOfRange => "is out of its allowed range",
             ErrorKind::LengthTooLarge => "is too large: lengths must be at most 1e4 m in magnitude",
             ErrorKind::ConstantTooLarge => "is too large: masses, inertias, stiffnesses, dampings and unbalances must be at most 1e12 (SI)",
+            ErrorKind::SpeedTooLarge => "is too large: speeds must be at most 1e4 rad/s (about 95 500 rpm)",
             ErrorKind::Singular => "makes the system singular or too ill-conditioned to solve",
             ErrorKind::NoConvergence => "made a numerical procedure fail to converge",
         }
@@ -144,7 +147,7 @@ impl fmt::Display for ModelError {
         if !self.value.is_nan() || matches!(self.kind, ErrorKind::NonFinite) {
             match self.kind {
                 ErrorKind::NonFinite | ErrorKind::NonPositive | ErrorKind::Negative | ErrorKind::BadSplay
-                | ErrorKind::OutOfRange | ErrorKind::LengthTooLarge | ErrorKind::ConstantTooLarge => {
+                | ErrorKind::OutOfRange | ErrorKind::LengthTooLarge | ErrorKind::ConstantTooLarge | ErrorKind::SpeedTooLarge => {
                     write!(f, " (got {})", self.value)?
                 }
                 _ => {}
@@ -161,6 +164,10 @@ impl core::error::Error for ModelError {}
 pub const MAX_LENGTH: f64 = 1.0e4;
 /// Largest mass, inertia, stiffness, damping or unbalance accepted (SI units).
 pub const MAX_CONSTANT: f64 = 1.0e12;
+/// Largest drum speed the steady-state solve accepts, rad/s (the validated range; the Python API's
+/// `tubdrum.units.MAX_SPEED`). Far above it ω⁴-sized products in the elimination lose the
+/// solution's accuracy (found by fuzzing at ω ≈ 1e40) long before they overflow.
+pub const MAX_SPEED: f64 = 1.0e4;
 
 /// Result alias of the core.
 pub type Result<T> = core::result::Result<T, ModelError>;

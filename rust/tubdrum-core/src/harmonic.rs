@@ -441,7 +441,7 @@ impl<T: Real> SteadyStateKernel<T> {
     /// Steady-state amplitudes at every speed, in order: calls `sink(index, ω, &X)` with X in the
     /// original order q = [x, y, z, α, β, γ] (m, rad; 0-to-peak). No allocation.
     ///
-    /// Speeds must be finite and ≥ 0 (`speeds`: NonFinite / Negative). At ω = 0, X = 0. A speed at
+    /// Speeds must be finite, ≥ 0 and ≤ [`crate::error::MAX_SPEED`] (`speeds`: NonFinite / Negative / SpeedTooLarge). At ω = 0, X = 0. A speed at
     /// which Z(ω) is singular (an undamped resonance hit exactly) is an error of kind `Singular`
     /// whose value is that speed (rad/s). `sink` may stop the loop by returning an error.
     #[inline(always)]
@@ -471,6 +471,9 @@ impl<T: Real> SteadyStateKernel<T> {
                 }
                 if v < T::zero() {
                     return Err(ModelError::new(Item::Argument, "speeds", ErrorKind::Negative, to_f64(v)));
+                }
+                if to_f64(v) > crate::error::MAX_SPEED {
+                    return Err(ModelError::new(Item::Argument, "speeds", ErrorKind::SpeedTooLarge, to_f64(v)));
                 }
                 *wl = v;
             }

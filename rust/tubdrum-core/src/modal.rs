@@ -354,6 +354,128 @@ impl<T: Real> QuadraticPencil<T> {
         out
     }
 
+    /// One Newton step on det Q̃(λ) = 0 for a simple eigenvalue near `lambda`, with the null
+    /// vector at `lambda`: returns (δ, y), the next iterate being λ − δ, and y the normalised
+    /// (yᴴ·y = 1) null vector of Q̃(λ) exactly as [`Self::null_vectors`]`(omega, lambda, 1)`
+    /// computes it (same elimination, bit for bit).
+    ///
+    /// With complete pivoting P·Q̃(λ)·Π = L·U, the right vector x = Π·ξ (U·ξ = u₆₆·e₆, ξ₆ = 1)
+    /// and the left vector wᵀ = e₆ᵀ·L⁻¹·P give wᵀ·Q̃(λ)·x = u₆₆, so
+    /// δ = u₆₆ / (wᵀ·Q̃′(λ)·x), Q̃′(λ) = 2λ·I + C̃(ω) (Newton on the last pivot; quadratic
+    /// convergence to a simple eigenvalue). `None` when the elimination breaks down (a zero
+    /// pivot before the last, a zero or non-finite denominator): the caller falls back to the
+    /// full QR ([`Self::eigenvalues`]). No heap.
+    // indices are loop counters < NDOF and entries of the permutations `col`/`row` of 0..NDOF,
+    // on fixed 6×6 arrays; no data chooses one
+    #[allow(clippy::indexing_slicing)]
+    pub fn newton_step(&self, omega: T, lambda: crate::Complex<T>) -> Option<(crate::Complex<T>, crate::CVec6<T>)> {
+        let zero = crate::Complex::new(T::zero(), T::zero());
+        let one = crate::Complex::new(T::one(), T::zero());
+        let l2 = lambda * lambda;
+        let mut cm = [[T::zero(); NDOF]; NDOF];
+        let mut a = [[zero; NDOF]; NDOF];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                let cij = self.damping[(i, j)] + self.gyroscopic_per_speed[(i, j)] * omega;
+                cm[i][j] = cij;
+                *v = crate::Complex::new(lambda.re * cij + self.stiffness[(i, j)], lambda.im * cij);
+            }
+            row[i] += l2;
+        }
+        let mut col = [0usize, 1, 2, 3, 4, 5];
+        let mut perm = [0usize, 1, 2, 3, 4, 5];
+        let rank = NDOF - 1;
+        for k in 0..rank {
+            let (mut pi, mut pj, mut best) = (k, k, T::zero());
+            for (i, row) in a.iter().enumerate().skip(k) {
+                for (j, v) in row.iter().enumerate().skip(k) {
+                    let m = v.re * v.re + v.im * v.im;
+                    if m > best {
+                        best = m;
+                        pi = i;
+                        pj = j;
+                    }
+                }
+            }
+            if !(best > T::zero()) {
+                return None;
+            }
+            // Whole rows: the multipliers stored below the diagonal move with them (P·Q̃ = L·U).
+            a.swap(k, pi);
+            perm.swap(k, pi);
+            if pj != k {
+                for row in a.iter_mut() {
+                    row.swap(k, pj);
+                }
+                col.swap(k, pj);
+            }
+            let p = a[k][k];
+            let inv_p = crate::Complex::new(p.re / best, -p.im / best);
+            let pivot_row = a[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let f = row[k] * inv_p;
+                row[k] = f;
+                for j in (k + 1)..NDOF {
+                    row[j] -= f * pivot_row[j];
+                }
+            }
+        }
+        let u66 = a[rank][rank];
+        // Right vector (as null_vectors with dim = 1).
+        let mut x = [zero; NDOF];
+        x[rank] = one;
+        for i in (0..rank).rev() {
+            let mut s = zero;
+            for j in (i + 1)..NDOF {
+                s += a[i][j] * x[j];
+            }
+            let p = a[i][i];
+            let pn = p.re * p.re + p.im * p.im;
+            x[i] = if pn > T::zero() { -s * crate::Complex::new(p.re / pn, -p.im / pn) } else { zero };
+        }
+        let mut v = crate::CVec6::from_element(zero);
+        for j in 0..NDOF {
+            v[col[j]] = x[j];
+        }
+        // Left vector: Lᵀ·z = e₆ (L unit lower, multipliers below the diagonal), w[perm[i]] = z[i].
+        let mut z = [zero; NDOF];
+        z[rank] = one;
+        for i in (0..rank).rev() {
+            let mut s = zero;
+            for j in (i + 1)..NDOF {
+                s += a[j][i] * z[j];
+            }
+            z[i] = -s;
+        }
+        let mut w = [zero; NDOF];
+        for i in 0..NDOF {
+            w[perm[i]] = z[i];
+        }
+        // wᵀ·(2λ·I + C̃)·v
+        let two_l = lambda + lambda;
+        let mut den = zero;
+        for i in 0..NDOF {
+            let mut s = two_l * v[i];
+            for j in 0..NDOF {
+                s += v[j] * cm[i][j];
+            }
+            den += w[i] * s;
+        }
+        let dn = den.re * den.re + den.im * den.im;
+        if !(dn > T::zero()) {
+            return None;
+        }
+        let delta = u66 * crate::Complex::new(den.re / dn, -den.im / dn);
+        if !(delta.re.is_finite() && delta.im.is_finite()) {
+            return None;
+        }
+        let n = v.norm();
+        if n > T::zero() {
+            v /= crate::Complex::new(n, T::zero());
+        }
+        Some((delta, v))
+    }
+
     /// The physical shape φ = L⁻ᵀ·y of a mass-normalised vector y (φᴴ·M·φ = yᴴ·y).
     // indices are loop counters i, j < NDOF on a fixed 6-vector and 6×6 matrix
     #[allow(clippy::indexing_slicing)]

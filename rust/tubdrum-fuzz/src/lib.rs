@@ -69,8 +69,12 @@ pub fn model(data: &[u8]) {
     if let Ok(um) = tubdrum_core::modal::undamped_modes(&mm, &a) {
         assert!(um.frequencies_hz.iter().all(|f| f.is_finite() && *f >= 0.0), "undamped frequencies {}", um.frequencies_hz);
         assert!(um.shapes.iter().all(|v| v.is_finite()), "non-finite undamped shapes");
+        // rounding grows with the conditioning of M (a 1e12 kg drum on a 100 kg tub is accepted):
+        // 36·max|M|·max|M⁻¹| bounds cond₂(M) from above
+        let cond = nalgebra::Cholesky::new(mm).map_or(f64::INFINITY, |c| 36.0 * mm.amax() * c.inverse().amax());
         let ortho = um.shapes.transpose() * mm * um.shapes - Mat6::identity();
-        assert!(ortho.amax() < 1e-6, "shapes not M-orthonormal: max |ΦᵀMΦ − I| = {:e}", ortho.amax());
+        let tol = 1e-13 * cond + 1e-12;
+        assert!(ortho.amax() <= tol, "shapes not M-orthonormal: max |ΦᵀMΦ − I| = {:e} > {tol:e} (cond(M) ≲ {cond:e})", ortho.amax());
     }
     let w = speed(&mut inp);
     if !(w.is_finite() && w.abs() <= 1e4) {

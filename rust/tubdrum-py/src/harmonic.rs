@@ -146,7 +146,13 @@ fn sweep<'py>(
     };
     let w: Vec<f64> = speeds.as_array().to_vec();
     let m = machine.inner.clone();
-    let long = true;
+    // variants × speeds: above 10⁵ (some 10 ms) the call runs on a worker and answers Ctrl-C
+    let n_variants = match &variants {
+        Variants::Grid(g) => g.iter().fold(1usize, |a, v| a.saturating_mul(v.len())),
+        Variants::Rows(r) => r.len(),
+        Variants::Samples(s) => s.len() / paths.len().max(1),
+    };
+    let long = n_variants.saturating_mul(w.len().max(1)) >= 100_000;
     let res = run_cancellable(py, long, move |cancel| {
         let r = tubdrum::sweep::sweep_with(&m, &paths, &variants, &w, &out, red, chunk, threads, max_bytes, cancel)?;
         let k = if matches!(red, Reduce::Full) { w.len() } else { 0 };

@@ -89,20 +89,23 @@ where
     if !long {
         return run(py, move || f(tubdrum::Cancel::NEVER));
     }
-    let flag = AtomicBool::new(false);
-    let flag = &flag;
+    let (flag, done) = (AtomicBool::new(false), AtomicBool::new(false));
+    let (flag, done) = (&flag, &done);
     let (out, signal): (Caught<T>, Option<PyErr>) = py.detach(move || {
         let caller = std::thread::current();
         std::thread::scope(|s| {
             let worker = s.spawn(move || {
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(tubdrum::Cancel::on(flag))));
+                // `done` before the wake-up: the caller must not see the wake-up, find the thread
+                // still finishing, and sleep a whole poll period (found by the benchmarks)
+                done.store(true, Ordering::Release);
                 caller.unpark();
                 r
             });
             let mut signal = None;
-            while !worker.is_finished() {
+            while !done.load(Ordering::Acquire) {
                 std::thread::park_timeout(SIGNAL_POLL);
-                if signal.is_none() && !worker.is_finished() {
+                if signal.is_none() && !done.load(Ordering::Acquire) {
                     if let Err(e) = Python::attach(|py| py.check_signals()) {
                         signal = Some(e);
                         flag.store(true, Ordering::Relaxed);

@@ -74,7 +74,7 @@ fn campbell<'py>(
     let speeds = speeds_from(py, speeds)?;
     let m = machine.inner.clone();
     let solver = solver.to_string();
-    let long = speeds.len() >= 256;
+    let long = speeds.len() >= 4096; // ~40 ms and more answer Ctrl-C
     let cb = run_cancellable(py, long, move |cancel| {
         let solver = Solver::parse(&solver)?;
         modal::campbell_with(&m, &speeds, &CampbellOptions { harmonics, solver }, cancel)

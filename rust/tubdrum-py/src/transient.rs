@@ -109,7 +109,14 @@ fn transient_simulate<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = machine.inner.clone();
     let te: Option<Vec<f64>> = t_eval.map(|a| a.as_array().iter().copied().collect());
-    let long = t_end >= 1.0;
+    // Worth a worker thread (Ctrl-C polling) only when the run is long: more than 5000 cycles of
+    // the drum (or of 10 Hz, for slow profiles), 10⁶ fixed steps or 10⁶ output samples. The
+    // reference run-up (400 revolutions, ~3 ms) stays on the calling thread.
+    let w_max = points.iter().fold(0.0f64, |a, p| a.max(p.1));
+    let cycles = t_end * w_max.max(2.0 * std::f64::consts::PI * 10.0) / (2.0 * std::f64::consts::PI);
+    let fixed_steps = step.map_or(0.0, |h| t_end / h);
+    let samples = te.as_ref().map_or(0, |v| v.len());
+    let long = cycles > 5000.0 || fixed_steps > 1e6 || samples > 1_000_000;
     let r = run_cancellable(py, long, move |cancel| {
         let p = profile(&kind, &points)?;
         let opts = Options {
