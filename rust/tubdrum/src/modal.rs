@@ -425,6 +425,143 @@ impl ModalSystem {
         Ok(out)
     }
 
+    /// The modes at speed ω continued from nearby eigenvalues, without the 12×12 QR: each guess
+    /// (one per oscillatory mode, any order) is refined by Newton steps on the 6×6 pencil
+    /// ([`QuadraticPencil::newton_step`]) until the step is below [`WARM_NEWTON_TOL`]·|λ| (at
+    /// most [`WARM_NEWTON_STEPS`]); the shape is the null vector of the last step, as
+    /// [`Self::mode_array`] computes it at its λ. Also returns the eigenvalues in the order of
+    /// the guesses (the continuation order).
+    ///
+    /// `None` (use [`Self::mode_array`]) unless every check passes: all six converged, each
+    /// clearly oscillatory (Im λ > [`WARM_IM_MARGIN`]·|λ|) and far from zero
+    /// (|λ| > [`WARM_ZERO_MARGIN`]·max|λ|), pairwise separated by more than
+    /// [`WARM_SEPARATION`]·|λ| (six distinct eigenvalues and their conjugates are then all
+    /// twelve: none missed, none found twice; clusters and crossings go to the QR), and
+    /// Σλ = tr S = −tr C̃(ω) to 1e-9 relative. No heap.
+    pub fn mode_array_warm(&self, speed: f64, guess: &[Complex64; NDOF]) -> Option<(ModeArray, [Complex64; NDOF])> {
+        // Guesses already inside the separation margin (a crossing ahead): the QR, at once.
+        for i in 0..NDOF {
+            for j in 0..i {
+                let sep = guess[i].norm_sqr().max(guess[j].norm_sqr()) * (WARM_SEPARATION * WARM_SEPARATION);
+                if !above((guess[i] - guess[j]).norm_sqr(), sep) {
+                    return None;
+                }
+            }
+        }
+        let mut lam = [Complex64::new(0.0, 0.0); NDOF];
+        let mut ys = [CVec6::from_element(Complex64::new(0.0, 0.0)); NDOF];
+        let mut norms = [0.0f64; NDOF];
+        for i in 0..NDOF {
+            let mut l = guess[i];
+            let mut done = None;
+            for _ in 0..WARM_NEWTON_STEPS {
+                let (d, y) = self.pencil.newton_step(speed, l)?;
+                let next = l - d;
+                if d.norm_sqr() <= WARM_NEWTON_TOL * WARM_NEWTON_TOL * next.norm_sqr() {
+                    done = Some((next, y));
+                    break;
+                }
+                l = next;
+            }
+            let (l, y) = done?;
+            let r = l.norm();
+            if !above(l.im, WARM_IM_MARGIN * r) {
+                return None;
+            }
+            lam[i] = l;
+            ys[i] = y;
+            norms[i] = r;
+        }
+        let lam_max = norms.iter().fold(0.0f64, |a, &b| a.max(b));
+        let mut sum_re = 0.0;
+        let mut sum_abs = 0.0;
+        for i in 0..NDOF {
+            if !above(norms[i], WARM_ZERO_MARGIN * lam_max) {
+                return None;
+            }
+            for j in 0..i {
+                let sep = norms[i].max(norms[j]) * WARM_SEPARATION;
+                if !above((lam[i] - lam[j]).norm_sqr(), sep * sep) {
+                    return None;
+                }
+            }
+            sum_re += lam[i].re;
+            sum_abs += norms[i];
+        }
+        let mut trace = 0.0;
+        for i in 0..NDOF {
+            trace += self.pencil.damping[(i, i)] + self.pencil.gyroscopic_per_speed[(i, i)] * speed;
+        }
+        if !above(1e-9 * sum_abs, (2.0 * sum_re + trace).abs()) {
+            return None;
+        }
+        // Ascending |λ| (then Im λ), as `classify`.
+        let mut order = [0usize, 1, 2, 3, 4, 5];
+        order.sort_unstable_by(|&a, &b| norms[a].total_cmp(&norms[b]).then(lam[a].im.total_cmp(&lam[b].im)));
+        let mut out = ModeArray::empty(speed);
+        for (o, &i) in out.modes.iter_mut().zip(order.iter()) {
+            let phi = self.pencil.shape(&ys[i]);
+            *o = self.finish_with_norm(lam[i], phi, 1.0);
+        }
+        out.n_modes = NDOF;
+        Some((out, lam))
+    }
+
+    /// The modes at every speed of an ascending grid (rad/s), in parallel, as [`Self::mode_array`]
+    /// would compute them (to rounding): the grid is cut into fixed chunks of [`WARM_CHUNK`]
+    /// speeds, each chunk's first speed solved by the full QR and the others continued from the
+    /// previous ones ([`Self::mode_array_warm`], guesses extrapolated quadratically from up to
+    /// three previous speeds of the chunk), any speed whose continuation fails its checks by the
+    /// QR again (which restarts the continuation). The results depend only on the grid, not on
+    /// the number of threads.
+    pub fn mode_arrays(&self, speeds: &[f64]) -> Result<Vec<ModeArray>> {
+        check_speeds("speeds", speeds)?;
+        self.mode_arrays_with(speeds, Cancel::NEVER)
+    }
+
+    fn mode_arrays_with(&self, speeds: &[f64], cancel: Cancel<'_>) -> Result<Vec<ModeArray>> {
+        let mut out = vec![ModeArray::empty(f64::NAN); speeds.len()];
+        out.par_chunks_mut(WARM_CHUNK).zip(speeds.par_chunks(WARM_CHUNK)).try_for_each(|(o, w)| {
+            self.mode_chunk(w, o, cancel)
+        })?;
+        Ok(out)
+    }
+
+    /// One chunk of [`Self::mode_arrays`].
+    fn mode_chunk(&self, speeds: &[f64], out: &mut [ModeArray], cancel: Cancel<'_>) -> Result<()> {
+        // The last (up to) three speeds and eigenvalues in continuation order, newest last.
+        let mut hist_w = [0.0f64; 3];
+        let mut hist_l = [[Complex64::new(0.0, 0.0); NDOF]; 3];
+        let mut n_hist = 0usize;
+        for (o, &w) in out.iter_mut().zip(speeds.iter()) {
+            cancel.check()?;
+            if n_hist > 0 {
+                let guess = extrapolate(&hist_w[3 - n_hist..], &hist_l[3 - n_hist..], w);
+                if let Some((ma, cont)) = self.mode_array_warm(w, &guess) {
+                    *o = ma;
+                    hist_w.rotate_left(1);
+                    hist_l.rotate_left(1);
+                    hist_w[2] = w;
+                    hist_l[2] = cont;
+                    n_hist = (n_hist + 1).min(3);
+                    continue;
+                }
+            }
+            let ma = self.mode_array(w)?;
+            if ma.n_modes == NDOF && ma.n_real == 0 && ma.zero_eigenvalues == 0 {
+                hist_w[2] = w;
+                for (h, m) in hist_l[2].iter_mut().zip(ma.modes.iter()) {
+                    *h = m.eigenvalue;
+                }
+                n_hist = 1;
+            } else {
+                n_hist = 0;
+            }
+            *o = ma;
+        }
+        Ok(())
+    }
+
     /// Modes at one speed in fixed-capacity form with either solver (the faer path allocates).
     fn mode_array_with(&self, speed: f64, solver: Solver) -> Result<ModeArray> {
         match solver {
@@ -541,6 +678,42 @@ pub struct Campbell {
 
 fn nan_c() -> Complex64 {
     Complex64::new(f64::NAN, f64::NAN)
+}
+
+/// Speeds per chunk of [`ModalSystem::mode_arrays`] (the Campbell diagram's eigen-solves): the
+/// first of each chunk by the full QR, the rest continued by Newton steps.
+pub const WARM_CHUNK: usize = 32;
+/// Newton steps of [`ModalSystem::mode_array_warm`] are accepted once |δ| ≤ tolerance·|λ|.
+pub const WARM_NEWTON_TOL: f64 = 1e-14;
+/// Most Newton steps per eigenvalue in [`ModalSystem::mode_array_warm`].
+pub const WARM_NEWTON_STEPS: usize = 4;
+/// Continued eigenvalues must have Im λ > margin·|λ| (the QR handles nearly real ones).
+pub const WARM_IM_MARGIN: f64 = 1e-6;
+/// Continued eigenvalues must have |λ| > margin·max|λ| (the QR handles rigid-body modes).
+pub const WARM_ZERO_MARGIN: f64 = 1e-3;
+/// Continued eigenvalues must be pairwise separated by more than this times |λ|.
+pub const WARM_SEPARATION: f64 = 1e-3;
+
+/// a > b, false when either is NaN (a refused check).
+fn above(a: f64, b: f64) -> bool {
+    a > b
+}
+
+/// Lagrange extrapolation of eigenvalue sets known at speeds `w` (1 to 3, ascending) to speed `x`.
+fn extrapolate(w: &[f64], l: &[[Complex64; NDOF]], x: f64) -> [Complex64; NDOF] {
+    let mut out = [Complex64::new(0.0, 0.0); NDOF];
+    for (a, (wa, la)) in w.iter().zip(l.iter()).enumerate() {
+        let mut c = 1.0;
+        for (b, wb) in w.iter().enumerate() {
+            if b != a {
+                c *= (x - wb) / (wa - wb);
+            }
+        }
+        for (o, v) in out.iter_mut().zip(la.iter()) {
+            *o += v * c;
+        }
+    }
+    out
 }
 
 /// Checks a speed grid: 1-D (by construction), non-empty, finite, ≥ 0, strictly ascending.
@@ -675,17 +848,27 @@ pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions)
 pub fn campbell_of_with(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions, cancel: Cancel<'_>) -> Result<Campbell> {
     check_speeds("speeds", speeds)?;
     let solver = options.solver;
-    // Per speed: the modes (no heap on the default path) and each mode's M·φ for the MAC.
-    let all: Vec<(ModeArray, [Tracked; NDOF])> = speeds
-        .par_iter()
+    // Per speed: the modes (no heap on the default path; chunks continued by Newton steps) and
+    // each mode's M·φ for the MAC.
+    let arrays: Vec<ModeArray> = match solver {
+        Solver::Schur => sys.mode_arrays_with(speeds, cancel)?,
+        Solver::Faer => speeds
+            .par_iter()
+            .with_min_len(16)
+            .map(|w| {
+                cancel.check()?;
+                sys.mode_array_with(*w, solver)
+            })
+            .collect::<Result<Vec<_>>>()?,
+    };
+    let all: Vec<(ModeArray, [Tracked; NDOF])> = arrays
+        .into_par_iter()
         .with_min_len(16)
-        .map(|w| {
-            cancel.check()?;
-            let ma = sys.mode_array_with(*w, solver)?;
+        .map(|ma| {
             let tr = core::array::from_fn(|c| Tracked::new(&ma.modes[c].shape, &sys.mass));
-            Ok((ma, tr))
+            (ma, tr)
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect();
 
     let k = speeds.len();
     let mut eigenvalues = vec![[nan_c(); NDOF]; k];
