@@ -41,6 +41,11 @@ pub fn undamped_modes<T: Real>(mass: &Mat6<T>, stiffness: &Mat6<T>) -> Result<Un
         .ok_or(ModelError::new(Item::System, "mass_matrix", ErrorKind::Singular, f64::NAN))?;
     let cmat = (cmat + cmat.transpose()) * c::<T>(0.5);
     let eps = T::default_epsilon();
+    // Entries below ε²·max|C| are flushed to zero: a perturbation far below rounding, but without
+    // it entries near 1e-270 (an attachment at y = 1e-135 m, found by fuzzing) underflow inside
+    // the symmetric QR and the shapes lose M-orthonormality (2e-9 instead of 1e-15).
+    let floor = cmat.amax() * eps * eps;
+    let cmat = cmat.map(|v| if v.abs() < floor { T::zero() } else { v });
     let eig = nalgebra::SymmetricEigen::try_new(cmat, eps, 1000)
         .ok_or(ModelError::new(Item::System, "stiffness_matrix", ErrorKind::NoConvergence, f64::NAN))?;
     let lt = l.transpose();

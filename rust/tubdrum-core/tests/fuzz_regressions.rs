@@ -26,3 +26,4 @@ fn regression_absurd_speed_is_refused_not_solved_inaccurately() {
     let x = k.response(tubdrum_core::error::MAX_SPEED).unwrap();
     assert!(x.iter().all(|c| c.re.is_finite() && c.im.is_finite()));
 }
+
