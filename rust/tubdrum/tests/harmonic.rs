@@ -132,16 +132,17 @@ fn supercritical_limit_is_u_over_total_mass() {
     let m = decoupled(0.4, 40.0);
     let u = 0.2;
     let limit = u / 50.0;
-    let r = unbalance_response(&m, &[1e4, 1e5], None).unwrap();
+    // (speeds within the validated range, at most MAX_SPEED = 1e4 rad/s; ω_n = 25 rad/s)
+    let r = unbalance_response(&m, &[1e3, 1e4], None).unwrap();
     for x in &r.q {
         let amp = x[0].norm();
         assert!((amp - limit).abs() < 1e-3 * limit, "{amp} vs {limit}");
         assert!((x[2].norm() - limit).abs() < 1e-3 * limit);
     }
     // and it approaches from above with error O((ω_n/ω)²)
-    let e4 = (r.q[0][0].norm() - limit).abs();
-    let e5 = (r.q[1][0].norm() - limit).abs();
-    assert!(e5 < e4 / 50.0);
+    let e3 = (r.q[0][0].norm() - limit).abs();
+    let e4 = (r.q[1][0].norm() - limit).abs();
+    assert!(e4 < e3 / 50.0);
 }
 
 #[test]
