@@ -25,6 +25,7 @@ import numpy as np
 
 from . import _core
 from .errors import ArgumentError
+from .progress import Reporter
 from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S
 
 TWO_PI = 2.0 * np.pi
@@ -550,14 +551,15 @@ class Campbell:
 
 
 def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str = "schur",
-             cross_check: bool = False) -> Campbell:
+             cross_check: bool = False, progress: bool | None = None) -> Campbell:
     """Campbell diagram of ``machine`` over ``speeds`` (1-D, rad/s, strictly ascending, ≥ 0).
 
     One call into Rust computes every speed in parallel, tracks the branches by the mass-weighted
     MAC between neighbouring speeds and refines each critical speed, a root of
     f_d,branch(ω) = k·ω/2π for each k in ``harmonics``, by Brent's method to 1e-12 relative.
     ``cross_check=True`` adds the undamped critical speeds of the Hermitian problem
-    A φ = Ω² (M − i (J_p/k)(E₅₃ − E₃₅)) φ, ω = Ω/k (MODEL.md).
+    A φ = Ω² (M − i (J_p/k)(E₅₃ − E₃₅)) φ, ω = Ω/k (MODEL.md). ``progress``: a bar of the speeds
+    solved, for grids of 4096 speeds and more (None: only when stderr is a terminal).
 
     >>> import numpy as np, tubdrum
     >>> cb = tubdrum.reference_machine().campbell(np.linspace(0.0, tubdrum.rpm(1200.0), 201))
@@ -566,7 +568,8 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
     """
     w = _speeds(speeds)
     hs = _harmonics(harmonics)
-    d = _core.campbell(machine._native, w, hs, _solver(solver))
+    with Reporter(progress if len(w) >= 4096 else False, len(w), "campbell", "speed") as cb:
+        d = _core.campbell(machine._native, w, hs, _solver(solver), progress=cb)
     c = d["critical"]
     crit = [CriticalSpeed(float(c["speed"][i]), float(c["harmonic"][i]), int(c["branch"][i]), complex(c["eigenvalues"][i]),
                           whirl_label(c["whirl_index"][i]), float(c["whirl_index"][i]), _dominant(c["energy"][:, i]),

@@ -37,6 +37,7 @@ import numpy as np
 from . import _core
 from .errors import ArgumentError, TubdrumError
 from .harmonic import DIRECTIONS, as_speeds
+from .progress import Reporter
 from .units import COORDINATES, RPM_PER_RAD_S
 
 #: Samples per random block of :func:`monte_carlo`: part of the definition of the random stream
@@ -88,11 +89,12 @@ def _plain(v):
 
 
 def _evaluate(machine, paths, speeds, output, point, mode, at, *, grid=None, rows=None, samples=None,
-              chunk=0, threads=None, max_bytes=1e9):
-    """One Rust call over a block of variants: what each Dask task runs (:mod:`tubdrum.distributed`)."""
+              chunk=0, threads=None, max_bytes=1e9, progress=None):
+    """One Rust call over a block of variants: what each Dask task runs (:mod:`tubdrum.distributed`);
+    ``progress`` is None or a callable given the number of finished variants while it runs."""
     return _core.sweep(machine._native, list(paths), speeds, output=output, point=point, reduce=mode, at=at,
                        grid=grid, rows=rows, samples=samples, chunk=int(chunk), threads=threads,
-                       max_bytes=float(max_bytes))
+                       max_bytes=float(max_bytes), progress=progress)
 
 
 def _check_engine(client, chunk, threads, block=None):
@@ -232,7 +234,7 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
     chunk : variants per parallel task inside Rust (0: default); threads : private pool size (None:
         all cores, or ``RAYON_NUM_THREADS``; on a cluster, the worker's). None changes the results.
     block : variants per Dask task (None: at least four tasks per worker thread); progress : a progress
-        bar of the Dask tasks (None: only when stderr is a terminal).
+        bar of the finished variants (of the tasks on a cluster); None: only when stderr is a terminal.
     """
     _check_engine(client, chunk, threads, block)
     out, point, directions, label = _output_args(machine, output)
@@ -256,8 +258,9 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
             grid.append(vals)
         variants = [dict(zip(paths, combo)) for combo in itertools.product(*grid)]
         if client is None:
-            d = _evaluate(machine, paths, w, out, point, mode, at, grid=grid, chunk=chunk, threads=threads,
-                          max_bytes=max_bytes)
+            with Reporter(progress, len(variants), "sweep", "variant") as cb:
+                d = _evaluate(machine, paths, w, out, point, mode, at, grid=grid, chunk=chunk, threads=threads,
+                              max_bytes=max_bytes, progress=cb)
         else:
             rows = [[v[p] for p in paths] for v in variants]
     elif isinstance(changes, Sequence) and not isinstance(changes, str):
@@ -270,8 +273,9 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
                 raise ArgumentError(f"changes[{i}]: every variant must set the same paths {paths}")
         rows = [[_plain(v[p]) for p in paths] for v in variants]
         if client is None:
-            d = _evaluate(machine, paths, w, out, point, mode, at, rows=rows, chunk=chunk, threads=threads,
-                          max_bytes=max_bytes)
+            with Reporter(progress, len(rows), "sweep", "variant") as cb:
+                d = _evaluate(machine, paths, w, out, point, mode, at, rows=rows, chunk=chunk, threads=threads,
+                              max_bytes=max_bytes, progress=cb)
     else:
         raise ArgumentError(f"changes: expected a dict path -> values or a list of dicts, got {type(changes).__name__}")
     if client is not None:
@@ -456,8 +460,9 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
     if client is None:
         kind, block_args = _block_matrix(cols, seq.entropy, n, 0, n, values=(values_by_path, numeric))
         try:
-            d = _evaluate(machine, paths, w, out, point, mode, at, chunk=chunk, threads=threads,
-                          max_bytes=max_bytes, **{kind: block_args})
+            with Reporter(progress, n, "monte-carlo", "sample") as cb:
+                d = _evaluate(machine, paths, w, out, point, mode, at, chunk=chunk, threads=threads,
+                              max_bytes=max_bytes, progress=cb, **{kind: block_args})
         except TubdrumError as e:
             from .distributed import renumber
 

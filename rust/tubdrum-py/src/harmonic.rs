@@ -4,7 +4,7 @@
 
 use crate::convert::to_value;
 use crate::machine::PyMachine;
-use crate::run_cancellable;
+use crate::{run_cancellable, run_with_progress};
 use num_complex::Complex64;
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
@@ -70,7 +70,7 @@ fn unbalance_response<'py>(
 /// Returns dict(values (n, dim), at_speed (n, dim)) or dict(full (n, k, dim) complex).
 #[pyfunction]
 #[pyo3(signature = (machine, paths, speeds, output="q", point=None, reduce="max", at=0.0, grid=None, rows=None,
-                    samples=None, chunk=0, threads=None, max_bytes=1.0e9))]
+                    samples=None, chunk=0, threads=None, max_bytes=1.0e9, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -87,6 +87,7 @@ fn sweep<'py>(
     chunk: usize,
     threads: Option<usize>,
     max_bytes: f64,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let err = |e: tubdrum::Error| crate::to_py_err(py, e);
     let conv = |lists: Vec<Vec<Bound<'py, PyAny>>>, by_path: bool| -> Result<Vec<Vec<toml::Value>>, tubdrum::Error> {
@@ -153,7 +154,7 @@ fn sweep<'py>(
         Variants::Samples(s) => s.len() / paths.len().max(1),
     };
     let long = n_variants.saturating_mul(w.len().max(1)) >= 100_000;
-    let res = run_cancellable(py, long, move |cancel| {
+    let res = run_with_progress(py, long, progress.as_ref(), move |cancel| {
         let r = tubdrum::sweep::sweep_with(&m, &paths, &variants, &w, &out, red, chunk, threads, max_bytes, cancel)?;
         let k = if matches!(red, Reduce::Full) { w.len() } else { 0 };
         Ok((r, k))

@@ -85,17 +85,35 @@ where
     T: Send,
     F: FnOnce(tubdrum::Cancel<'_>) -> tubdrum::Result<T> + Send,
 {
-    use std::sync::atomic::{AtomicBool, Ordering};
+    run_with_progress(py, long, None, f)
+}
+
+/// [`run_cancellable`] that also reports progress: the analysis counts its finished units of
+/// work (variants, speeds) and, at every poll, `progress(done)` is called with the GIL held (a
+/// Python callable; an exception it raises stops the call like Ctrl-C and is re-raised).
+pub fn run_with_progress<T, F>(py: Python<'_>, long: bool, progress: Option<&Py<PyAny>>, f: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce(tubdrum::Cancel<'_>) -> tubdrum::Result<T> + Send,
+{
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
     if !long {
         return run(py, move || f(tubdrum::Cancel::NEVER));
     }
-    let (flag, done) = (AtomicBool::new(false), AtomicBool::new(false));
-    let (flag, done) = (&flag, &done);
+    let (flag, done, units) = (AtomicBool::new(false), AtomicBool::new(false), AtomicU64::new(0));
+    let (flag, done, units) = (&flag, &done, &units);
+    let report = |py: Python<'_>| -> PyResult<()> {
+        py.check_signals()?;
+        if let Some(cb) = progress {
+            cb.call1(py, (units.load(Ordering::Relaxed),))?;
+        }
+        Ok(())
+    };
     let (out, signal): (Caught<T>, Option<PyErr>) = py.detach(move || {
         let caller = std::thread::current();
         std::thread::scope(|s| {
             let worker = s.spawn(move || {
-                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(tubdrum::Cancel::on(flag))));
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(tubdrum::Cancel::with_progress(flag, units))));
                 // `done` before the wake-up: the caller must not see the wake-up, find the thread
                 // still finishing, and sleep a whole poll period (found by the benchmarks)
                 done.store(true, Ordering::Release);
@@ -106,7 +124,7 @@ where
             while !done.load(Ordering::Acquire) {
                 std::thread::park_timeout(SIGNAL_POLL);
                 if signal.is_none() && !done.load(Ordering::Acquire) {
-                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                    if let Err(e) = Python::attach(&report) {
                         signal = Some(e);
                         flag.store(true, Ordering::Relaxed);
                     }
@@ -118,7 +136,13 @@ where
     });
     match signal {
         Some(e) => Err(e),
-        None => outcome(py, out),
+        None => {
+            // the last report: the bar ends at the total
+            if let (Some(cb), Ok(Ok(_))) = (progress, &out) {
+                cb.call1(py, (units.load(Ordering::Relaxed),))?;
+            }
+            outcome(py, out)
+        }
     }
 }
 

@@ -6,7 +6,7 @@
 
 use crate::convert::cell;
 use crate::machine::PyMachine;
-use crate::{run, run_cancellable};
+use crate::{run, run_with_progress};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -63,19 +63,20 @@ fn modes<'py>(py: Python<'py>, machine: PyRef<'py, PyMachine>, speed: f64, solve
 /// energy (k, n, 6), tracking_mac (k, n), harmonics, and the critical speeds as `critical`:
 /// dict of speed, harmonic, branch, and the mode arrays of `modes`.
 #[pyfunction]
-#[pyo3(signature = (machine, speeds, harmonics=vec![1.0], solver="schur"))]
+#[pyo3(signature = (machine, speeds, harmonics=vec![1.0], solver="schur", progress=None))]
 fn campbell<'py>(
     py: Python<'py>,
     machine: PyRef<'py, PyMachine>,
     speeds: &Bound<'py, PyAny>,
     harmonics: Vec<f64>,
     solver: &str,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let speeds = speeds_from(py, speeds)?;
     let m = machine.inner.clone();
     let solver = solver.to_string();
     let long = speeds.len() >= 4096; // ~40 ms and more answer Ctrl-C
-    let cb = run_cancellable(py, long, move |cancel| {
+    let cb = run_with_progress(py, long, progress.as_ref(), move |cancel| {
         let solver = Solver::parse(&solver)?;
         modal::campbell_with(&m, &speeds, &CampbellOptions { harmonics, solver }, cancel)
     })?;

@@ -535,6 +535,7 @@ impl ModalSystem {
         let mut n_hist = 0usize;
         for (o, &w) in out.iter_mut().zip(speeds.iter()) {
             cancel.check()?;
+            cancel.advance(1);
             if n_hist > 0 {
                 let guess = extrapolate(&hist_w[3 - n_hist..], &hist_l[3 - n_hist..], w);
                 if let Some((ma, cont)) = self.mode_array_warm(w, &guess) {
@@ -857,6 +858,7 @@ pub fn campbell_of_with(sys: &ModalSystem, speeds: &[f64], options: &CampbellOpt
             .with_min_len(16)
             .map(|w| {
                 cancel.check()?;
+                cancel.advance(1);
                 sys.mode_array_with(*w, solver)
             })
             .collect::<Result<Vec<_>>>()?,

@@ -670,6 +670,7 @@ impl LanesOp for ChunkOp<'_, '_> {
                     at[v * dim + d] = best_w[d];
                 }
             }
+            cancel.advance(1);
         }
         Ok(())
     }
