@@ -21,8 +21,11 @@ use tubdrum_core::modal::QuadraticPencil;
 use tubdrum_core::stepper::{Scheme, State, Stepper};
 use tubdrum_core::{CVec6, Complex, Mat6, Vec6};
 
+/// A fuzz target: bytes in, a panic when a promise is broken.
+pub type Target = fn(&[u8]);
+
 /// Every target, by name (the cargo-fuzz binaries and the corpus folders use the same names).
-pub const TARGETS: [(&str, fn(&[u8])); 6] = [
+pub const TARGETS: [(&str, Target); 6] = [
     ("model", model),
     ("harmonic", harmonic),
     ("modal", modal),

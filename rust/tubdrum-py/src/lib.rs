@@ -124,7 +124,7 @@ where
             while !done.load(Ordering::Acquire) {
                 std::thread::park_timeout(SIGNAL_POLL);
                 if signal.is_none() && !done.load(Ordering::Acquire) {
-                    if let Err(e) = Python::attach(&report) {
+                    if let Err(e) = Python::attach(report) {
                         signal = Some(e);
                         flag.store(true, Ordering::Relaxed);
                     }

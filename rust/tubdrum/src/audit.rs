@@ -149,7 +149,7 @@ pub fn principal_frame(s: &Mat3<f64>, reference: &Mat3<f64>) -> Result<Principal
             axes.set_column(k, &a);
         }
         let score = (0..3).map(|k| axes.column(k).dot(&reference.column(k)).abs()).fold(f64::INFINITY, f64::min);
-        if best.as_ref().map_or(true, |b| score > b.0 + 1e-15) {
+        if best.as_ref().is_none_or(|b| score > b.0 + 1e-15) {
             best = Some((score, axes, perm));
         }
     }
