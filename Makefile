@@ -10,7 +10,7 @@ BUILD_STAMP := $(VENV)/.build-stamp
 RUST_SOURCES := $(shell find rust -name '*.rs' -o -name Cargo.toml | grep -v /target/) Cargo.toml pyproject.toml
 PY_SOURCES := $(shell find python -name '*.py' -o -name '*.toml' -o -name '*.pyi')
 
-.PHONY: demo test build rust-test nostd pytest bench fuzz fuzz-libfuzzer clean
+.PHONY: demo test build rust-test nostd lint pytest bench fuzz fuzz-libfuzzer clean
 
 # `make` builds the extension and runs the Rust tests in one profile (release without cross-crate
 # LTO), so the dependencies are compiled once, not once per profile: this halves `make test`'s
@@ -49,7 +49,13 @@ nostd:
 pytest: build
 	$(PY) -m pytest -q tests
 
-test: build rust-test nostd pytest
+# The lints the crates deny (unwrap/expect/panic/indexing in the core and the bindings) hold only where
+# clippy runs: here, as part of `make test`.
+lint:
+	cargo clippy -p tubdrum-core -p tubdrum -p tubdrum-py -p tubdrum-fuzz --lib --quiet
+	cargo clippy -p tubdrum-core --lib --no-default-features --quiet
+
+test: build rust-test nostd lint pytest
 
 # Benchmarks (issue 8): own environment for the optional comparison tools (never needed by `make test`),
 # brief criterion runs, then benches/compare.py regenerates BENCHMARKS.md. A few minutes on 2 cores.
