@@ -92,7 +92,7 @@ impl ErrorKind {
             ErrorKind::NonPositive => "must be > 0",
             ErrorKind::Negative => "must be >= 0",
             ErrorKind::NotSymmetric => "must be a symmetric 3x3 matrix",
-            ErrorKind::NotPositiveDefinite => "must be positive definite (all principal moments > 0)",
+            ErrorKind::NotPositiveDefinite => "must be positive definite (every principal moment > 1e-9 of the largest)",
             ErrorKind::TriangleInequality => {
                 "principal moments must satisfy the triangle inequalities J1 <= J2 + J3 (each moment at most the sum of the other two)"
             }

@@ -171,10 +171,19 @@ pub fn validate_inertia(item: Item, field: &'static str, j: &[[f64; 3]; 3]) -> R
     let eig = nalgebra::SymmetricEigen::try_new(m, 1e-15, 200)
         .ok_or(ModelError::new(item, field, ErrorKind::NotPositiveDefinite, f64::NAN))?;
     let p = eig.eigenvalues;
+    // Positive definite with margin: the symmetric QR deflates off-diagonals below 1e-15 of the
+    // scale, so a principal moment near 1e-298 beside a product of inertia of 2e-16 passed as
+    // positive while J (and M) were indefinite (found by fuzzing). A body whose smallest
+    // principal moment is below 1e-9 of its largest is a line, not a tub; and the Cholesky
+    // factor must exist.
+    let p_max = p.iter().fold(0.0f64, |a, &v| a.max(v));
     for &v in p.iter() {
-        if !(v > 0.0) {
+        if !(v > 1e-9 * p_max) {
             return Err(ModelError::new(item, field, ErrorKind::NotPositiveDefinite, v));
         }
+    }
+    if nalgebra::Cholesky::new(m).is_none() {
+        return Err(ModelError::new(item, field, ErrorKind::NotPositiveDefinite, f64::NAN));
     }
     let (p0, p1, p2) = (p.x, p.y, p.z);
     let slack = 1e-9 * (p0 + p1 + p2);

@@ -27,3 +27,20 @@ fn regression_absurd_speed_is_refused_not_solved_inaccurately() {
     assert!(x.iter().all(|c| c.re.is_finite() && c.im.is_finite()));
 }
 
+
+/// `model` target: J₁ = [[5, 0, 0], [0, 5, ε], [0, ε, 8e-298]] (ε = 2.2e-16) is indefinite
+/// (det of the lower block < 0), but the symmetric QR deflated ε and validation saw the moments
+/// (5, 5, 8e-298) as positive; M then had no Cholesky factor. Validation now asks every principal
+/// moment to exceed 1e-9 of the largest and J₁ to have a Cholesky factor.
+#[test]
+fn regression_nearly_singular_inertia_is_refused() {
+    use tubdrum_core::model::validate_inertia;
+    use tubdrum_core::Item;
+    let eps = f64::EPSILON;
+    let j = [[5.0, 0.0, 0.0], [0.0, 5.0, eps], [0.0, eps, 8.38e-298]];
+    let e = validate_inertia(Item::Tub, "inertia", &j).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::NotPositiveDefinite);
+    assert!(e.to_string().contains("positive definite"), "{e}");
+    // a flat but real body (a disk: J = m r²/4, m r²/4, m r²/2) is still accepted
+    validate_inertia(Item::Tub, "inertia", &[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]]).unwrap();
+}

@@ -31,3 +31,10 @@ fn regression_downward_element_paper_projection() {
 fn regression_absurd_speed_is_refused() {
     replay(tubdrum_fuzz::harmonic, "harmonic/regression-speed-1e40-lost-accuracy");
 }
+
+/// J₁ indefinite by 1e-32 (a moment of 8e-298 beside a product of inertia of 2e-16) passed
+/// validation and M had no Cholesky factor (also tested directly in tubdrum-core).
+#[test]
+fn regression_indefinite_inertia_is_refused() {
+    replay(tubdrum_fuzz::model, "model/regression-indefinite-inertia-passed-validation");
+}
