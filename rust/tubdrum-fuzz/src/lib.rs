@@ -60,7 +60,13 @@ pub fn model(data: &[u8]) {
     assert_eq!(a, a.transpose(), "A not symmetric");
     assert_eq!(d, d.transpose(), "D not symmetric");
     assert!(nalgebra::Cholesky::new(mm).is_some(), "accepted machine has M not positive definite: {mm}");
-    for (name, s) in [("A", a), ("D", d)] {
+    // Assembly rounding: each element adds Tᵀ·K·T with entries up to ‖K‖·(1 + |r|)², so the
+    // sum carries an absolute error of order ε·Σ‖K‖·(1 + |r|)², large relative to max|A| when
+    // big lever arms cancel (a spring 10 km out, pointing along its arm).
+    let rounding = |els: &[tubdrum_core::model::Element<f64>]| {
+        els.iter().map(|e| e.tensor.amax() * (1.0 + e.attach.amax()).powi(2)).sum::<f64>() * 64.0 * f64::EPSILON
+    };
+    for (name, s, round) in [("A", a, rounding(m.springs())), ("D", d, rounding(m.dampers()))] {
         // positive semi-definite to rounding: S/max|S| + 1e-9·I has a Cholesky factor
         // (nalgebra's symmetric QR is not used here: it returns NaN on matrices whose entries
         // span 1e-190 … 1, which accepted layouts produce, e.g. an attachment at y = 1e-98 m)
@@ -71,7 +77,7 @@ pub fn model(data: &[u8]) {
             // zero for every analysis (the undamped modes come out rigid)
             continue;
         }
-        let shifted = s / scale + Mat6::identity() * 1e-9;
+        let shifted = s / scale + Mat6::identity() * (1e-9 + round / scale);
         assert!(nalgebra::Cholesky::new(shifted).is_some(), "{name} indefinite beyond rounding: {name}/max|{name}| = {:e}", s / scale);
     }
     // The undamped modes (A·φ = λ·M·φ): refused, or finite frequencies and M-orthonormal shapes.
