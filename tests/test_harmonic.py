@@ -236,3 +236,21 @@ def test_backward_stable_on_random_machines(seed):
     res = np.abs(np.einsum("kij,kj->ki", Z, x) - F)
     scale = np.einsum("kij,kj->ki", np.abs(Z), np.abs(x)) + np.abs(F)
     assert np.max(res / scale) < 1e-13
+
+
+def test_support_forces_on_demand_equal_the_one_call_path(ref):
+    """`unbalance_response` computes q; the support forces and totals are computed in Rust on first
+    access. They must be bit-identical to computing everything in one call, also for replaced
+    unbalances, and `support_amplitudes` refuses a q of the wrong shape."""
+    from tubdrum import _core
+
+    w = tubdrum.rpm(np.linspace(30.0, 1200.0, 500))
+    r = ref.unbalance_response(w)
+    one = _core.unbalance_response(ref._native, w, None)
+    for k in ("q", "support_forces", "total_force", "total_moment"):
+        np.testing.assert_array_equal(getattr(r, k), one[k], err_msg=k)
+    couple = [{"amount": 0.05, "axial": -0.1}, {"amount": 0.05, "axial": 0.2, "phase_deg": 180.0}]
+    rc = ref.unbalance_response(w, unbalances=couple)
+    np.testing.assert_allclose(rc.total_force, rc.support_forces.sum(axis=1), rtol=1e-13, atol=0)
+    with pytest.raises(tubdrum.ArgumentError, match="q: expected shape"):
+        _core.support_amplitudes(ref._native, w, r.q[:, :5].copy())

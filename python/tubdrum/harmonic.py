@@ -149,9 +149,9 @@ class UnbalanceResponse:
         self.machine_name = machine.name
         self.speeds = speeds
         self.q = d["q"]
-        self.support_forces = d["support_forces"]
-        self.total_force = d["total_force"]
-        self.total_moment = d["total_moment"]
+        # support forces and totals: computed in Rust on first use (most sweeps of a response
+        # need only q or a point), or given
+        self._supports = d if "support_forces" in d else None
         self.support_names = machine.support_names
         self.paper_projection = machine.uses_paper_projection
         self.unbalances = unbalances
@@ -164,6 +164,26 @@ class UnbalanceResponse:
     def speeds_rpm(self) -> np.ndarray:
         """The speeds, rpm."""
         return self.speeds * RPM_PER_RAD_S
+
+    def _support_arrays(self) -> dict:
+        if self._supports is None:
+            self._supports = _core.support_amplitudes(self.machine._native, self.speeds, self.q)
+        return self._supports
+
+    @property
+    def support_forces(self) -> np.ndarray:
+        """(k, n, 3) complex, N: the force each support transmits to the cabinet."""
+        return self._support_arrays()["support_forces"]
+
+    @property
+    def total_force(self) -> np.ndarray:
+        """(k, 3) complex, N: Σ of the support forces."""
+        return self._support_arrays()["total_force"]
+
+    @property
+    def total_moment(self) -> np.ndarray:
+        """(k, 3) complex, N·m: Σ rᵢ × Fᵢ about the tub's centre of mass O."""
+        return self._support_arrays()["total_moment"]
 
     def at(self, point) -> np.ndarray:
         """Complex 0-peak amplitude (k, 3), m, of a tub point: a probe name or [x, y, z] (m).
@@ -386,7 +406,7 @@ def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResp
     """
     w = as_speeds(speeds)
     tup = None if unbalances is None else _unbalance_tuples(unbalances)
-    d = _core.unbalance_response(machine._native, w, tup)
+    d = _core.unbalance_response(machine._native, w, tup, supports=False)
     return UnbalanceResponse(machine, w, d, unbalances)
 
 

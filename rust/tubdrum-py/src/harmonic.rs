@@ -19,16 +19,18 @@ fn shape_err(what: &str) -> tubdrum::Error {
     tubdrum::Error::Numerical(format!("internal error: could not shape the {what} array"))
 }
 
-/// Steady-state response at `speeds` (rad/s): dict with q (k, 6), support_forces (k, n, 3),
-/// total_force (k, 3), total_moment (k, 3), all complex 0-peak amplitudes (m, rad, N, N·m).
-/// `unbalances`: optional list of (amount, mass, radius, axial, phase_deg) replacing the machine's.
+/// Steady-state response at `speeds` (rad/s): dict with q (k, 6) complex 0-peak amplitudes (m, rad)
+/// and, with `supports` (default), support_forces (k, n, 3), total_force (k, 3), total_moment (k, 3)
+/// (N, N·m). `unbalances`: optional list of (amount, mass, radius, axial, phase_deg) replacing the
+/// machine's.
 #[pyfunction]
-#[pyo3(signature = (machine, speeds, unbalances=None))]
+#[pyo3(signature = (machine, speeds, unbalances=None, supports=true))]
 fn unbalance_response<'py>(
     py: Python<'py>,
     machine: &PyMachine,
     speeds: PyReadonlyArray1<'py, f64>,
     unbalances: Option<Vec<UnbalanceTuple>>,
+    supports: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let w: Vec<f64> = speeds.as_array().to_vec();
     let m = machine.inner.clone();
@@ -38,27 +40,69 @@ fn unbalance_response<'py>(
             .collect()
     });
     let long = w.len() >= 1 << 16;
-    let (q, forces, tf, tm, n) = run_cancellable(py, long, move |cancel| {
+    let (q, s) = run_cancellable(py, long, move |cancel| {
         let r = tubdrum::harmonic::unbalance_response_with(&m, &w, specs.as_deref(), cancel)?;
-        let k = r.q.len();
-        let s = r.supports();
-        let n = s.n;
-        let mut flat = Vec::with_capacity(k * 6);
-        for x in &r.q {
-            flat.extend_from_slice(x.as_slice());
-        }
-        let q = Array2::from_shape_vec((k, 6), flat).map_err(|_| shape_err("q"))?;
-        let forces = Array3::from_shape_vec((k, n, 3), s.forces).map_err(|_| shape_err("support_forces"))?;
-        let tf = Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?;
-        let tm = Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?;
-        Ok((q, forces, tf, tm, n))
+        let s = if supports { Some(support_arrays(&r)?) } else { None };
+        Ok((q_array(&r.q)?, s))
     })?;
     let d = PyDict::new(py);
     d.set_item("q", q.into_pyarray(py))?;
+    if let Some(s) = s {
+        put_supports(py, &d, s)?;
+    }
+    Ok(d)
+}
+
+type SupportArrays = (Array3<Complex64>, Array2<Complex64>, Array2<Complex64>, usize);
+
+fn q_array(q: &[tubdrum_core::CVec6<f64>]) -> tubdrum::Result<Array2<Complex64>> {
+    let mut flat = Vec::with_capacity(q.len() * 6);
+    for x in q {
+        flat.extend_from_slice(x.as_slice());
+    }
+    Array2::from_shape_vec((q.len(), 6), flat).map_err(|_| shape_err("q"))
+}
+
+fn support_arrays(r: &tubdrum::harmonic::UnbalanceResponse) -> tubdrum::Result<SupportArrays> {
+    let k = r.q.len();
+    let s = r.supports();
+    let n = s.n;
+    let forces = Array3::from_shape_vec((k, n, 3), s.forces).map_err(|_| shape_err("support_forces"))?;
+    let tf = Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?;
+    let tm = Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?;
+    Ok((forces, tf, tm, n))
+}
+
+fn put_supports(py: Python<'_>, d: &Bound<'_, PyDict>, (forces, tf, tm, n): SupportArrays) -> PyResult<()> {
     d.set_item("support_forces", forces.into_pyarray(py))?;
     d.set_item("total_force", tf.into_pyarray(py))?;
     d.set_item("total_moment", tm.into_pyarray(py))?;
     d.set_item("n_supports", n)?;
+    Ok(())
+}
+
+/// Support forces of a steady-state response q (k, 6) at `speeds` (rad/s): dict with
+/// support_forces (k, n, 3), total_force (k, 3), total_moment (k, 3) (N, N·m). They depend on the
+/// elements only, so a response for replaced unbalances uses the same machine.
+#[pyfunction]
+fn support_amplitudes<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    speeds: PyReadonlyArray1<'py, f64>,
+    q: PyReadonlyArray2<'py, Complex64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let w: Vec<f64> = speeds.as_array().to_vec();
+    let qa = q.as_array();
+    let err = |e| crate::to_py_err(py, e);
+    if qa.ncols() != 6 || qa.nrows() != w.len() {
+        return Err(err(tubdrum::Error::argument("q", format!("expected shape ({}, 6), got {:?}", w.len(), qa.shape()))));
+    }
+    let qv: Vec<tubdrum_core::CVec6<f64>> = qa.rows().into_iter().map(|r| tubdrum_core::CVec6::from_iterator(r.iter().copied())).collect();
+    let model = machine.inner.model;
+    let long = w.len() >= 1 << 16;
+    let s = run_cancellable(py, long, move |_| support_arrays(&tubdrum::harmonic::UnbalanceResponse { speeds: w, q: qv, model }))?;
+    let d = PyDict::new(py);
+    put_supports(py, &d, s)?;
     Ok(d)
 }
 
@@ -177,6 +221,7 @@ fn sweep<'py>(
 /// Registers this module's functions on `tubdrum._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(unbalance_response, m)?)?;
+    m.add_function(wrap_pyfunction!(support_amplitudes, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     Ok(())
 }
