@@ -125,7 +125,10 @@ def bench_unbalance(m, repeat, n_speeds):
     t_td, r = median_time(lambda: m.unbalance_response(w), repeat)
     X = r.q
     base = row("unbalance", "tubdrum unbalance_response (all cores)", t_td, t_td, 0.0, "q", repeat,
-               "incl. support forces")
+               "q; support forces are computed on first access (next row)")
+    t_sf, _ = median_time(lambda: m.unbalance_response(w).support_forces, repeat)
+    row("unbalance", "tubdrum unbalance_response + .support_forces (all cores)", t_sf, t_td, None,
+        "q, support forces, totals", repeat, "what the NumPy/numba rows do not compute")
     code = ("import json,time,statistics,numpy as np,tubdrum;m=tubdrum.reference_machine();"
             f"w=np.linspace(0,{W_TOP!r},{n_speeds});m.unbalance_response(w);ts=[]\n"
             f"for _ in range({repeat}):\n t=time.perf_counter();m.unbalance_response(w);ts.append(time.perf_counter()-t)\n"
@@ -603,7 +606,7 @@ def write_markdown(path, crit_log, wall):
         L += [f"| `{k}` | {fmt_t(v)} |" for k, v in b["calls"].items()]
         L += ["", f"`unbalance_response(speeds)` costs {fmt_t(b['ur_intercept_s'])} per call plus "
               f"{b['ur_per_speed_s'] * 1e9:.0f} ns per speed (from the 1-speed and 10⁴-speed calls, all cores; "
-              "it includes the support forces and totals).", ""]
+              "q only: support forces and totals are computed when first read).", ""]
     sections = [("unbalance", "Unbalance response (reference machine, 10⁴ speeds)"),
                 ("campbell", "Campbell diagram (reference machine, 1000 speeds)"),
                 ("ross", "ROSS: rigid rotor on two elastic bearings"),
