@@ -25,11 +25,11 @@ from __future__ import annotations
 
 import math
 import re
-import sys
 
 import numpy as np
 
 from . import errors
+from .progress import bar as progress_bar
 
 #: retries for unexpected task exceptions (a dead worker is handled by the scheduler, not by this)
 RETRIES = 2
@@ -161,15 +161,7 @@ def run(client, fn, blocks, common_before, common_after, *, noun, label, progres
 
 
 def _bar(progress, total, label):
-    if progress is None:
-        progress = sys.stderr.isatty()
-    if not progress:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None
-    return tqdm(total=total, desc=f"tubdrum {label}", unit="task", leave=False)
+    return progress_bar(progress, total, label, "task")
 
 
 def concat(results, mode):
