@@ -1,0 +1,40 @@
+"""The type stubs `python/tubdrum/_core.pyi` match the extension: the same functions and Machine
+methods, with the same parameter names in the same order (a light stand-in for mypy.stubtest)."""
+
+import ast
+import inspect
+from pathlib import Path
+
+import tubdrum
+from tubdrum import _core
+
+STUB = Path(tubdrum.__file__).with_name("_core.pyi")
+
+
+def _stub_signatures():
+    tree = ast.parse(STUB.read_text())
+    funcs, methods = {}, {}
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef):
+            funcs[node.name] = [a.arg for a in node.args.args]
+        if isinstance(node, ast.ClassDef) and node.name == "Machine":
+            for f in node.body:
+                if isinstance(f, ast.FunctionDef):
+                    methods[f.name] = [a.arg for a in f.args.args if a.arg != "self"]
+    return funcs, methods
+
+
+def _params(obj):
+    return [p for p in inspect.signature(obj).parameters if p not in ("self", "$self")]
+
+
+def test_every_function_and_method_is_stubbed_with_its_parameters():
+    funcs, methods = _stub_signatures()
+    real_funcs = {n: o for n, o in vars(_core).items() if callable(o) and not n.startswith("_") and n != "Machine"}
+    assert set(funcs) == set(real_funcs), (set(funcs) ^ set(real_funcs))
+    for name, obj in real_funcs.items():
+        assert funcs[name] == _params(obj), name
+    real_methods = {n: getattr(_core.Machine, n) for n in dir(_core.Machine) if not n.startswith("_")}
+    assert set(methods) == set(real_methods), (set(methods) ^ set(real_methods))
+    for name, obj in real_methods.items():
+        assert methods[name] == _params(obj), name
