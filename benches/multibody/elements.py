@@ -81,3 +81,23 @@ def check_tensors(machine) -> float:
         (A if kind == "spring" else D)[:] += c * T.T @ np.outer(n, n) @ T
     mat = machine.matrices()
     return max(np.abs(A - mat.A).max() / np.abs(mat.A).max(), np.abs(D - mat.D).max() / np.abs(mat.D).max())
+
+
+def drum_mass_properties(d: dict, unbalance_scale: float = 1.0):
+    """(m₂, centre of mass c (3,), inertia (3, 3) about the axis point): the balanced drum plus its
+    unbalance as a redistribution of the drum's own mass (shared by the MuJoCo and Exudyn models)."""
+    drum = d["drum"]
+    yd = drum.get("center", 0.0)
+    m2 = float(drum["mass"])
+    ja, jp = drum["inertia"]["transverse"], drum["inertia"]["polar"]
+    first = np.zeros(3)
+    I0 = np.diag([ja, jp, ja]).astype(float)
+    for u in d.get("unbalance", []):
+        U = unbalance_scale * (u["amount"] if "amount" in u else u["mass"] * u["radius"])
+        ph = np.radians(u.get("phase_deg", 0.0))
+        rho = np.array([np.cos(ph), 0.0, -np.sin(ph)])
+        dy = u.get("axial", yd) - yd
+        first += U * rho
+        I0[0, 1] = I0[1, 0] = I0[0, 1] - U * rho[0] * dy
+        I0[1, 2] = I0[2, 1] = I0[1, 2] - U * rho[2] * dy
+    return m2, first / m2, I0

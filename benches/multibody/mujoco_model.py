@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .elements import machine_elements
+from .elements import drum_mass_properties, machine_elements
 
 
 def _fmt(v):
@@ -40,20 +40,8 @@ def build_xml(d: dict, timestep: float, integrator: str = "RK4", tendon_length: 
     drum = d["drum"]
     xd, zd = drum.get("axis", [0.0, 0.0])
     yd = drum.get("center", 0.0)
-    m2 = drum["mass"]
-    ja, jp = drum["inertia"]["transverse"], drum["inertia"]["polar"]
     # the unbalance as the drum's own mass distribution (drum frame = tub frame at θ = 0)
-    first = np.zeros(3)
-    I0 = np.diag([ja, jp, ja]).astype(float)
-    for u in (d.get("unbalance", []) if unbalance_mass else []):
-        U = unbalance_scale * (u["amount"] if "amount" in u else u["mass"] * u["radius"])
-        ph = np.radians(u.get("phase_deg", 0.0))
-        rho = np.array([np.cos(ph), 0.0, -np.sin(ph)])
-        dy = u.get("axial", yd) - yd
-        first += U * rho
-        I0[0, 1] = I0[1, 0] = I0[0, 1] - U * rho[0] * dy
-        I0[1, 2] = I0[2, 1] = I0[1, 2] - U * rho[2] * dy
-    c = first / m2
+    m2, c, I0 = drum_mass_properties(d, unbalance_scale if unbalance_mass else 0.0)
     Ic = I0 - m2 * (c @ c * np.eye(3) - np.outer(c, c))
     full = lambda I: _fmt([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
 
