@@ -168,7 +168,7 @@ class Reference:
     ``default_length`` supplies ℓ₀ for angle-form elements that have none (the linear-limit check
     against a binding without the ``length`` field)."""
 
-    def __init__(self, d: dict, default_length=None, gravity=None):
+    def __init__(self, d: dict, default_length=None, gravity=None, unbalance_scale=1.0):
         self.t = _templates()
         self.g = float(d.get("environment", {}).get("gravity", 0.0) if gravity is None else gravity)
         tub, drum = d["tub"], d["drum"]
@@ -186,7 +186,8 @@ class Reference:
         self.points = []  # (μ, c (3,), e, φ)
         if len(unb) == 1 and "mass" not in unb[0] and abs(unb[0].get("axial", yd) - yd) == 0.0:
             U = float(unb[0]["amount"])
-            self.points.append((m2, self.dpt.copy(), U / m2 if m2 > 0 else 0.0, math.radians(unb[0].get("phase_deg", 0.0))))
+            self.points.append((m2, self.dpt.copy(), unbalance_scale * U / m2 if m2 > 0 else 0.0,
+                                math.radians(unb[0].get("phase_deg", 0.0))))
             rest = 0.0
         else:
             rest = m2
@@ -196,7 +197,7 @@ class Reference:
                 mu = float(u["mass"])
                 U = float(u["amount"]) if "amount" in u else mu * float(u["radius"])
                 c = np.array([xd, u.get("axial", yd), zd], float)
-                self.points.append((mu, c, U / mu, math.radians(u.get("phase_deg", 0.0))))
+                self.points.append((mu, c, unbalance_scale * U / mu, math.radians(u.get("phase_deg", 0.0))))
                 rest -= mu
         self.m_rest = rest
         self.springs, self.shears, self.comps, self.dashpots, self.latdamps, self.compdamps = [], [], [], [], [], []
@@ -321,6 +322,27 @@ class Reference:
 
     def point_jacobian(self, q, a):
         return np.array(self.t["point_jac"](*q, *a), float)
+
+    def static(self, q0=None, iterations=40):
+        """The equilibrium of this model at rest (drum at rest, θ = 0), by Newton with a
+        central-difference Jacobian from the drawn configuration; use with unbalance_scale=0 for
+        MODEL.md's q_s. -> (q_s, max |generalized force| there)."""
+        z = np.zeros(6)
+        q = np.zeros(6) if q0 is None else np.array(q0, float)
+        F = lambda qq: self.element_forces(qq, z) - self.inertial(qq, z, 0.0, 0.0, 0.0)[1]
+        for _ in range(iterations):
+            f = F(q)
+            K = np.zeros((6, 6))
+            for j in range(6):
+                dj = np.zeros(6)
+                dj[j] = 1e-7
+                K[:, j] = (F(q + dj) - F(q - dj)) / 2e-7
+            step = np.linalg.solve(K, -f)
+            lim = 0.02 / max(np.abs(step).max(), 0.02)  # globalised: at most 2 cm / 0.02 rad a step
+            q = q + lim * step
+            if np.abs(step).max() < 1e-14:
+                break
+        return q, float(np.abs(F(q)).max())
 
     def jacobians(self, q, w, wd, th=0.0, h=1e-6):
         """Central differences of F(q, q̇) = Q_elements − h at q̇ = 0: (M, −∂F/∂q̇, −∂F/∂q)."""

@@ -9,8 +9,10 @@ tensions (1e-6 relative) and weight shares that sum to 1.
 Potential, with p(a) = r + R(α, β, γ)·a, R = Rx(α)Ry(β)Rz(γ):
 - spring (axial): f₀(ℓ − ℓ₀) + ½k(ℓ − ℓ₀)², ℓ = |b − p(a)|, b = anchor or a ± ℓ₀n (the side away from O);
 - lateral stiffness: ½k_lat|(I − n₀n₀ᵀ)(p(a) − a)|²;  components: ½Σkᵢ(p(a) − a)ᵢ²;
-- gravity: g·Σ mⱼ·zⱼ with the tub at O and the drum (unbalances included, MODEL.md: "every unbalance
-  counted as part of the balanced drum") as m₂ at d.
+- gravity: g·Σ mⱼ·zⱼ with the tub at O and the drum with its unbalances "counted as part of the
+  balanced drum" (MODEL.md): the rest of the drum m₂ − Σμₖ at d and each unbalance mass μₖ on the axis
+  at (x_D, yₖ, z_D) (eₖ → 0), so that the nonlinear model at rest with U = 0 stays at q_s. For the
+  paper's single unbalance given by ``amount`` (μ = m₂ at y_D) that is m₂ at d.
 """
 
 import copy
@@ -70,8 +72,10 @@ class Potential:
     def __init__(self, d):
         self.g = d.get("environment", {}).get("gravity", 0.0)
         xd, zd = d["drum"].get("axis", [0.0, 0.0])
-        self.masses = [(d["tub"]["mass"], np.zeros(3)),
-                       (d["drum"]["mass"], np.array([xd, d["drum"].get("center", 0.0), zd]))]
+        yd = d["drum"].get("center", 0.0)
+        m2 = d["drum"]["mass"]
+        pts = [(u["mass"], np.array([xd, u.get("axial", yd), zd])) for u in d.get("unbalance", []) if "mass" in u]
+        self.masses = [(d["tub"]["mass"], np.zeros(3)), (m2 - sum(m for m, _ in pts), np.array([xd, yd, zd]))] + pts
         self.W = self.g * sum(m for m, _ in self.masses)
         self.springs = d.get("spring", [])
 

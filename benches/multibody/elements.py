@@ -101,3 +101,153 @@ def drum_mass_properties(d: dict, unbalance_scale: float = 1.0):
         I0[0, 1] = I0[1, 0] = I0[0, 1] - U * rho[0] * dy
         I0[1, 2] = I0[2, 1] = I0[1, 2] - U * rho[2] * dy
     return m2, first / m2, I0
+
+
+# ----------------------------------------------------------------------------- the large-motion model
+# MODEL.md, "Large motion, gravity and nonlinear elements": every element joins the tub point a to a
+# world point b (an anchor, or a ± ℓ₀·n on the side away from O), with tension f₀ + k(ℓ − ℓ₀).
+# A one-dimensional tool element (tendon, spring-damper) between a and b is that element exactly.
+# The two other kinds are potentials on the point's displacement u = p(a) − a in fixed world
+# directions (lateral stiffness: the two normals of the drawn direction n₀; components: X, Y, Z); a
+# long 1-D element of length L along such a direction t reproduces ½k(u·t)² with a force error
+#   k·(|u_⊥|²/(2L)·t + (u·t)·u_⊥/L) + O(k|u|³/L²),  i.e. ≈ |u|/L relative to k|u|,
+# and a stiffness error about a static offset u_s of ≈ k·|u_s|/L. With L = LONG = 1e4 m and the
+# reference's 46 mm sag that is 5e-6 of the bellows' own force, 6e-7 of the machine's vertical
+# stiffness (1500 of 12857 N/m): below 1e-6 of any response, against the 1e-4 agreement sought; the
+# static pose moves by k·|u_s|²/(2L)/k_machine ≈ 1e-7 m (measured: 1.6e-8 m in x at L = 1e4 m).
+# Rounding of ℓ − L in double at L = 1e4 m is 2e-12 m, 2e-9 of a millimetre amplitude.
+LONG = 1.0e4
+
+
+def world_end(e: dict) -> np.ndarray:
+    """b of MODEL.md: the anchor, or a + ℓ₀·n when n·a ≥ 0, else a − ℓ₀·n."""
+    a = np.asarray(e["attach"], float)
+    if "anchor" in e:
+        return np.asarray(e["anchor"], float)
+    if "length" not in e:
+        raise ValueError(f"element at {a.tolist()} has no length (the large-motion model needs it)")
+    n = direction(e)
+    return a + e["length"] * n if n @ a >= 0 else a - e["length"] * n
+
+
+def large_motion_elements(d: dict, long_length: float = LONG):
+    """The scenario's elements as 1-D ones for the large-motion model:
+    [(kind "spring"|"damper", name, a (3,), b (3,), coefficient, rest length)], rest length = ℓ₀ − f₀/k
+    for axial springs (so that the tension in the drawn configuration is f₀), the drawn length for
+    the long auxiliary elements (zero force there), None for dampers."""
+    out = []
+    axes = np.eye(3)
+    for kind, key, lat in (("spring", "stiffness", "lateral_stiffness"), ("damper", "damping", "lateral_damping")):
+        for i, e in enumerate(d.get(kind, [])):
+            name = e.get("name", f"{kind}{i}")
+            a = np.asarray(e["attach"], float)
+            if "components" in e:
+                for j, c in enumerate(e["components"]):
+                    if c > 0:
+                        out.append((kind, f"{name} {'xyz'[j]}", a, a + long_length * axes[j], float(c),
+                                    long_length if kind == "spring" else None))
+                continue
+            if e.get("projection", "tensor") == "paper":
+                raise ValueError("the paper's projections have no large-motion form")
+            c = float(e.get(key, 0.0))
+            if c > 0:
+                b = world_end(e)
+                l0 = float(np.linalg.norm(b - a))
+                rest = l0 - float(e.get("preload", 0.0)) / c if kind == "spring" else None
+                out.append((kind, name, a, b, c, rest))
+            elif kind == "spring" and e.get("preload", 0.0):
+                raise ValueError("preload without stiffness")
+            cl = float(e.get(lat, 0.0))
+            if cl > 0:
+                for j, t in enumerate(_normals(direction(e))):
+                    out.append((kind, f"{name} lateral {j}", a, a + long_length * t, cl,
+                                long_length if kind == "spring" else None))
+    return out
+
+
+def drum_bodies(d: dict, unbalance_scale: float = 1.0):
+    """MODEL.md's drum as one rigid body on the axis (the drive's prescribed θ): the rest of the drum
+    (m₂ − Σμₖ, J_a, J_p at d) plus each unbalance as a point mass μₖ at (x_D + eₖcos φₖ, yₖ,
+    z_D − eₖ sin φₖ) (the drum frame at θ = 0), eₖ = Uₖ/μₖ; a single unbalance at y_D given only by
+    ``amount`` has μ = m₂. -> (m₂, centre of mass (3,) relative to the axis point d, inertia (3, 3)
+    about the centre of mass). ``unbalance_scale`` scales eₖ (0: the balanced drum of q_s)."""
+    drum = d["drum"]
+    xd, zd = drum.get("axis", [0.0, 0.0])
+    yd = float(drum.get("center", 0.0))
+    m2 = float(drum["mass"])
+    ja, jp = drum["inertia"]["transverse"], drum["inertia"]["polar"]
+    unb = d.get("unbalance", [])
+    pts = []
+    if len(unb) == 1 and "mass" not in unb[0] and unb[0].get("axial", yd) == yd:
+        ph = np.radians(unb[0].get("phase_deg", 0.0))
+        e = unbalance_scale * float(unb[0]["amount"]) / m2
+        pts.append((m2, np.array([e * np.cos(ph), 0.0, -e * np.sin(ph)])))
+    else:
+        for u in unb:
+            mu = float(u["mass"])
+            U = float(u["amount"]) if "amount" in u else mu * float(u["radius"])
+            ph = np.radians(u.get("phase_deg", 0.0))
+            e = unbalance_scale * U / mu
+            pts.append((mu, np.array([e * np.cos(ph), u.get("axial", yd) - yd, -e * np.sin(ph)])))
+    rest = m2 - sum(mu for mu, _ in pts)
+    if rest < -1e-12 * m2:
+        raise ValueError("unbalance masses exceed the drum's mass")
+    com = sum((mu * c for mu, c in pts), np.zeros(3)) / m2  # the rest sits at the axis point (0)
+    I = np.diag([ja, jp, ja]).astype(float) + max(rest, 0.0) * (com @ com * np.eye(3) - np.outer(com, com))
+    for mu, c in pts:
+        r = c - com
+        I += mu * (r @ r * np.eye(3) - np.outer(r, r))
+    return m2, com, I
+
+
+def rotation(q) -> np.ndarray:
+    """R = Rx(α)·Ry(β)·Rz(γ) of a pose [x, y, z, α, β, γ]."""
+    a, b, g = q[3], q[4], q[5]
+    ca, sa, cb, sb, cg, sg = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(g), np.sin(g)
+    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    Rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
+    return Rx @ Ry @ Rz
+
+
+def quaternion(q) -> np.ndarray:
+    """[w, x, y, z] of R(q) (MuJoCo's order)."""
+    a, b, g = q[3] / 2, q[4] / 2, q[5] / 2
+    qx = np.array([np.cos(a), np.sin(a), 0, 0])
+    qy = np.array([np.cos(b), 0, np.sin(b), 0])
+    qz = np.array([np.cos(g), 0, 0, np.sin(g)])
+
+    def mul(p, r):
+        w1, x1, y1, z1 = p
+        w2, x2, y2, z2 = r
+        return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+    return mul(mul(qx, qy), qz)
+
+
+def profile_of(d: dict, speed_end: float | None = None, duration: float | None = None):
+    """[(t, ω)] piecewise-linear: the scenario's [operation] profile (rpm → rad/s) or a ramp."""
+    if speed_end is not None:
+        return [(0.0, 0.0), (float(duration), float(speed_end))]
+    return [(float(t), float(r) * np.pi / 30.0) for t, r in d["operation"]["profile"]]
+
+
+class Profile:
+    """θ(t), ω(t), ω̇(t) of a piecewise-linear speed table (held constant after its end)."""
+
+    def __init__(self, table):
+        self.t = np.array([p[0] for p in table], float)
+        self.w = np.array([p[1] for p in table], float)
+        seg = np.diff(self.t)
+        self.acc = np.diff(self.w) / np.where(seg > 0, seg, 1.0)
+        self.th = np.concatenate([[0.0], np.cumsum(0.5 * (self.w[1:] + self.w[:-1]) * seg)])
+
+    def __call__(self, t):
+        if len(self.t) == 1 or t <= self.t[0]:
+            return self.w[0] * (t - self.t[0]), self.w[0], 0.0
+        if t >= self.t[-1]:
+            return self.th[-1] + self.w[-1] * (t - self.t[-1]), self.w[-1], 0.0
+        i = int(np.searchsorted(self.t, t, side="right") - 1)
+        dt = t - self.t[i]
+        return self.th[i] + self.w[i] * dt + 0.5 * self.acc[i] * dt * dt, self.w[i] + self.acc[i] * dt, self.acc[i]
