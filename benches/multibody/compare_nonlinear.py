@@ -13,7 +13,9 @@ and along the reference run-up (0 → 1200 rpm in 20 s, the file's ``[operation]
   1.2° under its weight.
 
 Tools: MuJoCo RK4 at 0.5 ms and 0.25 ms (its self-convergence tells its own error); Exudyn (implicit
-generalized-α, drum on a prescribed generic joint) when installed; tubdrum nonlinear (dopri5 at a
+generalized-α ρ∞ 0.9, drum on a prescribed generic joint) when installed, at 0.5, 0.25 and 0.125 ms:
+it is second order (3.3e-4 → 8.4e-5 of the peak from 0.5 to 0.25 ms at 600 rpm against the sympy
+reference), so the Richardson extrapolation (4u(h/2) − u(h))/3 of the two finest is also compared; tubdrum nonlinear (dopri5 at a
 ladder of rtol; the coarsest reaching 1e-4 of the peak against the finest is the timed one) and
 linear, when the binding has them; and, for the constant-speed cases, the sympy reference of
 tests/large_motion_reference.py integrated by SciPy DOP853 (slow, but independent of all three).
@@ -189,12 +191,18 @@ def main(argv=None):
             print(f"  peak |u| (MuJoCo 0.25 ms) {peak * 1e3:.3f} mm; MuJoCo 0.5 ms vs 0.25 ms "
                   f"{rel(mj['u'], mj2['u']):.1e}; static pose {mj2['static']} (residual {mj2['static_residual']:.1e})")
             if have_ex:
-                for dt in (1e-3, 5e-4):
+                for dt in (5e-4, 2.5e-4, 1.25e-4):
                     try:
                         R[f"exudyn {dt:g}"] = run_exudyn(d, table, t_end, dt, sample)
                         print(f"  exudyn gen-α dt={dt:g}: {R[f'exudyn {dt:g}']['time']:.2f} s", flush=True)
                     except Exception as e:  # noqa: BLE001
                         print(f"  exudyn dt={dt:g} failed: {e!r}")
+                if "exudyn 0.000125" in R and "exudyn 0.00025" in R:
+                    # generalized-α is second order: Richardson's extrapolation of the two finest steps
+                    u1, u2 = R["exudyn 0.00025"]["u"], R["exudyn 0.000125"]["u"]
+                    n = min(len(u1), len(u2))
+                    R["exudyn richardson"] = dict(u=(4 * u2[:n] - u1[:n]) / 3, time=R["exudyn 0.000125"]["time"]
+                                                  + R["exudyn 0.00025"]["time"])
             if have_nl:
                 for rtol in (1e-6, 1e-8, 1e-10):
                     R[f"tubdrum nonlinear {rtol:g}"] = run_tubdrum(d, table, t_end, sample, "nonlinear", rtol)
@@ -216,22 +224,25 @@ def main(argv=None):
 
             print("  max |Δu| / peak:")
             cmp("mujoco 0.0005", "mujoco 0.00025", "MuJoCo 0.5 ms vs MuJoCo 0.25 ms")
-            if "exudyn 0.0005" in R:
-                cmp("exudyn 0.001", "exudyn 0.0005", "Exudyn 1 ms vs Exudyn 0.5 ms")
-                cmp("exudyn 0.0005", "mujoco 0.00025", "Exudyn 0.5 ms vs MuJoCo 0.25 ms")
+            if "exudyn 0.000125" in R:
+                cmp("exudyn 0.0005", "exudyn 0.00025", "Exudyn 0.5 ms vs Exudyn 0.25 ms")
+                cmp("exudyn 0.00025", "exudyn 0.000125", "Exudyn 0.25 ms vs Exudyn 0.125 ms")
+                cmp("exudyn 0.000125", "mujoco 0.00025", "Exudyn 0.125 ms vs MuJoCo 0.25 ms")
+                cmp("exudyn richardson", "mujoco 0.00025", "Exudyn Richardson(0.25, 0.125) vs MuJoCo")
             if have_nl:
                 fine = "tubdrum nonlinear 1e-10"
                 for rtol in (1e-6, 1e-8):
                     cmp(f"tubdrum nonlinear {rtol:g}", fine, f"tubdrum nonlinear rtol {rtol:g} vs rtol 1e-10")
                 cmp(fine, "mujoco 0.00025", "tubdrum nonlinear vs MuJoCo 0.25 ms")
-                cmp(fine, "exudyn 0.0005", "tubdrum nonlinear vs Exudyn 0.5 ms")
+                cmp(fine, "exudyn richardson", "tubdrum nonlinear vs Exudyn Richardson")
                 cmp("tubdrum linear", "mujoco 0.00025", "tubdrum linear vs MuJoCo 0.25 ms")
                 cmp("tubdrum linear", fine, "tubdrum linear vs tubdrum nonlinear")
                 if "sympy" in R:
                     cmp(fine, "sympy", "tubdrum nonlinear vs sympy reference")
             if "sympy" in R:
                 cmp("sympy", "mujoco 0.00025", "sympy reference vs MuJoCo 0.25 ms")
-                cmp("sympy", "exudyn 0.0005", "sympy reference vs Exudyn 0.5 ms")
+                cmp("sympy", "exudyn 0.000125", "sympy reference vs Exudyn 0.125 ms")
+                cmp("sympy", "exudyn richardson", "sympy reference vs Exudyn Richardson")
             times = {k: round(v["time"], 4) for k, v in R.items()}
             if have_nl:
                 # the timed tubdrum run: the coarsest rtol within 1e-4 of the peak of the finest

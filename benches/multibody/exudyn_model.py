@@ -118,3 +118,128 @@ class RunUp:
     def probe_at(self, t_eval, sample_dt: float = 1e-3, probe: int = 0):
         t, u = self.run(sample_dt, probe)
         return np.column_stack([np.interp(t_eval, t, u[:, i]) for i in range(3)])
+
+
+# ============================================================================ large-motion model
+# The MuJoCo large-motion model's twin (mujoco_model.py, "large-motion model"; RunUp above is left as
+# it was): gravity on both bodies; each element a spring-damper between the tub point a and MODEL.md's
+# world point b with reference length ℓ₀ − f₀/k (so the drawn tension is the preload f₀); bellows and
+# lateral elements as long (elements.LONG) spring-dampers along fixed world directions; MODEL.md's
+# drum (rest + unbalance point masses, ``elements.drum_bodies``) as one body on the prescribed generic
+# joint, which is exact (no servo). Both bodies keep the drawn configuration as their reference and
+# start displaced to the static pose (the joint's frames come from the reference configuration, where
+# tub and drum have the same relative pose as at the start). The static pose: Newton on the sympy
+# reference (tests/large_motion_reference.py, balanced drum, the same model) unless ``pose0`` is given.
+class LargeMotionRun:
+    def __init__(self, machine_dict: dict, table, t_end: float, timestep: float, spectral_radius: float = 0.9,
+                 unbalance_scale: float = 1.0, pose0=None, long_length: float | None = None):
+        import exudyn  # noqa: F401  (fails early if missing)
+
+        from .elements import Profile
+
+        self.d = machine_dict
+        self.table = table
+        self.profile = Profile(table)
+        self.t_end = float(t_end)
+        self.timestep = float(timestep)
+        self.spectral_radius = spectral_radius
+        self.unbalance_scale = unbalance_scale
+        self.long_length = long_length
+        if pose0 is None:
+            import sys
+            from pathlib import Path
+
+            sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
+            import large_motion_reference as LMR
+
+            pose0, _ = LMR.Reference(machine_dict, unbalance_scale=0.0).static()
+        self.pose0 = np.asarray(pose0, float)
+
+    def _build(self, sample_dt: float, probe: int, omega0=None):
+        """``omega0``: the drum's initial angular velocity handed to CreateRigidBody (global axes)."""
+        import exudyn as exu
+        import exudyn.utilities  # noqa: F401
+        from exudyn.utilities import ObjectGround, RigidBodyInertia, SensorBody
+
+        from .elements import LONG, drum_bodies, large_motion_elements, rotation
+
+        d = self.d
+        g = float(d.get("environment", {}).get("gravity", 0.0))
+        grav = [0.0, 0.0, -g]
+        SC = exu.SystemContainer()
+        mbs = SC.AddSystem()
+        ground = mbs.AddObject(ObjectGround())
+        nt = exu.NodeType.RotationEulerParameters
+        tub = d["tub"]
+        J1 = np.asarray(tub["inertia"], float)
+        J1 = np.diag(J1) if J1.ndim == 1 else J1
+        q0 = self.pose0
+        R0 = rotation(q0)
+        r0 = q0[:3]
+        b_tub = mbs.CreateRigidBody(inertia=RigidBodyInertia(float(tub["mass"]), J1), referencePosition=[0.0, 0.0, 0.0],
+                                    initialDisplacement=list(r0), initialRotationMatrix=R0, gravity=grav, nodeType=nt)
+        xd, zd = d["drum"].get("axis", [0.0, 0.0])
+        pd = np.array([xd, d["drum"].get("center", 0.0), zd], float)
+        m2, c, Ic = drum_bodies(d, self.unbalance_scale)
+        # RigidBodyInertia(mass, inertia about the COM, com): Exudyn's body reference point is the axis point
+        w0 = self.profile(0.0)[1]
+        b_drum = mbs.CreateRigidBody(inertia=RigidBodyInertia(m2, Ic, c, inertiaTensorAtCOM=True), referencePosition=pd,
+                                     initialDisplacement=list(r0 + R0 @ pd - pd), initialRotationMatrix=R0,
+                                     initialAngularVelocity=list(R0 @ np.array([0.0, w0, 0.0]) if omega0 is None else omega0),
+                                     gravity=grav, nodeType=nt)
+        self._drum = b_drum
+        prof = self.profile
+
+        def theta(mbs, t, item, par):
+            return [0.0, 0.0, 0.0, 0.0, prof(t)[0], 0.0]
+
+        def theta_t(mbs, t, item, par):
+            return [0.0, 0.0, 0.0, 0.0, prof(t)[1], 0.0]
+
+        mbs.CreateGenericJoint(itemNumbers=[b_tub, b_drum], position=pd, constrainedAxes=[1] * 6, useGlobalFrame=True,
+                               offsetUserFunction=theta, offsetUserFunction_t=theta_t, show=False)
+        for kind, _, a, b, coef, rest in large_motion_elements(d, self.long_length or LONG):
+            k, h = (coef, 0.0) if kind == "spring" else (0.0, coef)
+            ref_len = rest if kind == "spring" else float(np.linalg.norm(b - a))
+            mbs.CreateSpringDamper(itemNumbers=[b_tub, ground], localPosition0=a, localPosition1=b,
+                                   referenceLength=ref_len, stiffness=k, damping=h, show=False)
+        p = np.asarray(d["probe"][probe]["point"], float)
+        sens = mbs.AddSensor(SensorBody(bodyNumber=b_tub, localPosition=p, storeInternal=True, writeToFile=False,
+                                        outputVariableType=exu.OutputVariableType.Position))
+        mbs.Assemble()
+        s = exu.SimulationSettings()
+        ti = s.timeIntegration
+        ti.endTime = self.t_end
+        ti.numberOfSteps = int(round(self.t_end / self.timestep))
+        ti.generalizedAlpha.spectralRadius = self.spectral_radius
+        ti.verboseMode = 0
+        s.solutionSettings.writeSolutionToFile = False
+        s.solutionSettings.sensorsWritePeriod = sample_dt
+        s.displayComputationTime = False
+        s.displayStatistics = False
+        return exu, mbs, s, sens
+
+    def run(self, sample_dt: float = 1e-3, probe: int = 0):
+        """-> (t (k,), u (k, 3): the probe's displacement from its static position)."""
+        from .elements import rotation
+
+        # CreateRigidBody's initialAngularVelocity does not come out as given on a rotated Euler-parameter
+        # node (Exudyn 1.13.6: R0·e_y·ω requested at a 1.15° tilt, 1.5× its z component delivered, so the
+        # start violated the joint's velocity level and the tub took an impulse of millimetres).
+        # The map is linear: correct the request until the body's initial angular velocity is R0·e_y·ω(0).
+        target = rotation(self.pose0) @ np.array([0.0, self.profile(0.0)[1], 0.0])
+        om = target.copy()
+        for _ in range(8):
+            exu, mbs, s, sens = self._build(sample_dt, probe, om)
+            got = np.asarray(mbs.GetObjectOutputBody(self._drum, exu.OutputVariableType.AngularVelocity, localPosition=[0.0] * 3,
+                                                     configuration=exu.ConfigurationType.Initial), float)
+            err = target - got
+            if np.abs(err).max() <= 1e-13 * max(np.abs(target).max(), 1.0):
+                break
+            om = om + err
+        self.initial_omega_error = float(np.abs(err).max())
+        ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        if ok is False:
+            raise RuntimeError("Exudyn SolveDynamic did not converge")
+        data = np.asarray(mbs.GetSensorStoredData(sens))
+        return data[:, 0], data[:, 1:4] - data[0, 1:4]
