@@ -95,7 +95,7 @@ pub extern "C" fn tubdrum_fw_estimate_and_limit(
 ) -> TubdrumFwResult {
     let mut out = TubdrumFwResult::default();
     // the controller's model: the reference machine without unbalance
-    let Ok(model) = reference_builder::<f32>().map(|b| b.build()) else {
+    let Ok(model) = reference_builder::<f32>().and_then(|b| b.build()) else {
         out.error = -1;
         return out;
     };
@@ -107,7 +107,7 @@ pub extern "C" fn tubdrum_fw_estimate_and_limit(
             phase_deg: phase_deg as f64,
             ..UnbalanceSpec::default()
         })?;
-        Ok(b.build())
+        b.build()
     }) {
         Ok(m) => m,
         Err(_) => {

@@ -41,7 +41,7 @@ pub fn point_transfer<T: Real>(r: &Vec3<T>) -> Matrix3x6<T> {
 pub fn element_sum<T: Real>(elements: &[Element<T>]) -> Mat6<T> {
     let mut out = Mat6::zeros();
     for e in elements {
-        let t = point_transfer(&e.attach);
+        let t = e.transfer;
         out += t.transpose() * e.tensor * t;
     }
     // Symmetrise exactly: the products above are symmetric up to rounding.
@@ -54,8 +54,17 @@ impl<T: Real> Machine<T> {
         skew(&self.drum_center)
     }
 
-    /// Mass matrix M (6×6, symmetric positive definite): kg, kg·m, kg·m².
+    /// Mass matrix M (6×6, symmetric positive definite): kg, kg·m, kg·m²; about the static
+    /// equilibrium when the machine has one (Bᵀ·M_b·B there, [`crate::large_motion`]).
     pub fn mass_matrix(&self) -> Mat6<T> {
+        match &self.equilibrium {
+            Some(eq) => eq.mass,
+            None => self.drawn_mass_matrix(),
+        }
+    }
+
+    /// The mass matrix in the drawn configuration (tub axes): the formula above.
+    pub fn drawn_mass_matrix(&self) -> Mat6<T> {
         let m2 = self.drum_mass;
         let s = self.drum_skew();
         let mut m = Mat6::zeros();
@@ -76,6 +85,9 @@ impl<T: Real> Machine<T> {
     // indices are the constants ALPHA/BETA/GAMMA < 6 on a fixed 6×6 matrix / 6-vector; user data never chooses one
     #[allow(clippy::indexing_slicing)]
     pub fn gyroscopic(&self, omega: T) -> Mat6<T> {
+        if let Some(eq) = &self.equilibrium {
+            return eq.gyroscopic_per_speed * omega;
+        }
         let mut g = Mat6::zeros();
         let jw = self.drum_polar_inertia * omega;
         g[(ALPHA, GAMMA)] = -jw;
@@ -87,19 +99,44 @@ impl<T: Real> Machine<T> {
     // indices are the constants ALPHA/BETA/GAMMA < 6 on a fixed 6×6 matrix / 6-vector; user data never chooses one
     #[allow(clippy::indexing_slicing)]
     pub fn k_omegadot(&self) -> Mat6<T> {
+        if let Some(eq) = &self.equilibrium {
+            return eq.k_omegadot;
+        }
         let mut k = Mat6::zeros();
         k[(ALPHA, GAMMA)] = -self.drum_polar_inertia;
         k
     }
 
-    /// Stiffness matrix A = Σ T(rᵢ)ᵀ·Kᵢ·T(rᵢ) over the springs: N/m, N, N·m.
+    /// Stiffness matrix A = Σ T(rᵢ)ᵀ·Kᵢ·T(rᵢ) over the springs: N/m, N, N·m; with gravity or
+    /// preload the Hessian of the potential at the static equilibrium.
     pub fn stiffness_matrix(&self) -> Mat6<T> {
-        element_sum(self.springs())
+        match &self.equilibrium {
+            Some(eq) => eq.stiffness,
+            None => element_sum(self.springs()),
+        }
     }
 
-    /// Damping matrix D = Σ T(rᵢ)ᵀ·Hᵢ·T(rᵢ) over the dampers: N·s/m, N·s, N·m·s.
+    /// The part of A due to gravity and tension (zero without them): N/m, N, N·m.
+    pub fn geometric_stiffness(&self) -> Mat6<T> {
+        match &self.equilibrium {
+            Some(eq) => eq.geometric,
+            None => Mat6::zeros(),
+        }
+    }
+
+    /// Damping matrix D = Σ T(rᵢ)ᵀ·Hᵢ·T(rᵢ) over the dampers: N·s/m, N·s, N·m·s (Σ Jᵀ·H_p·J at
+    /// the static equilibrium when there is one).
     pub fn damping_matrix(&self) -> Mat6<T> {
-        element_sum(self.dampers())
+        match &self.equilibrium {
+            Some(eq) => eq.damping,
+            None => element_sum(self.dampers()),
+        }
+    }
+
+    /// The map from q to the displacement of tub point r: T(r), or ∂p(r)/∂q at the static
+    /// equilibrium (m/m, m/rad).
+    pub fn point_map(&self, r: &Vec3<T>) -> Matrix3x6<T> {
+        crate::large_motion::point_map(self, r)
     }
 
     /// Application point pₖ = (x_D, yₖ, z_D) of an unbalance in plane yₖ.
@@ -123,6 +160,16 @@ impl<T: Real> Machine<T> {
             q += Vec6::new(f.x, f.y, f.z, mom.x, mom.y, mom.z);
         }
         q[BETA] -= self.drum_polar_inertia * omegadot;
+        if let Some(eq) = &self.equilibrium {
+            // each unbalance's weight at its rotating position: Uₖ·ρₖ × g_b about O
+            for u in self.unbalances() {
+                let th = theta + u.phase;
+                let rho = Vec3::new(th.cos(), T::zero(), -th.sin()) * u.amount;
+                let mom = rho.cross(&eq.gravity_tub);
+                q += Vec6::new(T::zero(), T::zero(), T::zero(), mom.x, mom.y, mom.z);
+            }
+            return eq.wrench_map * q;
+        }
         q
     }
 
@@ -144,23 +191,51 @@ impl<T: Real> Machine<T> {
                 *fk += e * *vk;
             }
         }
-        f
+        match &self.equilibrium {
+            Some(eq) => wrench_map_c(&eq.wrench_map, &f),
+            None => f,
+        }
     }
 
-    /// Steady-state forcing amplitude F(ω) = ω²·[`Machine::forcing_shape`]: Q(t) = Re(F·e^{iωt}) at constant ω.
+    /// The speed-independent part of the forcing amplitude (N·m): with gravity, each unbalance's
+    /// weight at its rotating position, a 1× moment Uₖ·e^{iφₖ}·(1, 0, i) × g_b about O (zero
+    /// without gravity).
+    pub fn forcing_gravity(&self) -> CVec6<T> {
+        let zero = Complex::new(T::zero(), T::zero());
+        let mut f = CVec6::from_element(zero);
+        let Some(eq) = &self.equilibrium else { return f };
+        let g = eq.gravity_tub.map(|v| Complex::new(v, T::zero()));
+        for u in self.unbalances() {
+            let e = Complex::new(u.phase.cos(), u.phase.sin()) * u.amount;
+            let dir = CVec3::new(Complex::new(T::one(), T::zero()), zero, Complex::new(T::zero(), T::one()));
+            let mom = dir.cross(&g);
+            for (fk, mk) in f.iter_mut().skip(3).zip(mom.iter()) {
+                *fk += e * *mk;
+            }
+        }
+        wrench_map_c(&eq.wrench_map, &f)
+    }
+
+    /// Steady-state forcing amplitude F(ω) = ω²·[`Machine::forcing_shape`] + [`Machine::forcing_gravity`]:
+    /// Q(t) = Re(F·e^{iωt}) at constant ω.
     pub fn forcing_amplitude(&self, omega: T) -> CVec6<T> {
-        self.forcing_shape() * Complex::new(omega * omega, T::zero())
+        let f = self.forcing_shape() * Complex::new(omega * omega, T::zero());
+        if self.equilibrium.is_some() {
+            f + self.forcing_gravity()
+        } else {
+            f
+        }
     }
 
     /// Force element `e` transmits to the cabinet: Kᵢ·T(rᵢ)·q (+ Hᵢ·T(rᵢ)·q̇ for a damper: pass its
     /// velocity form). For a spring pass q; for a damper pass q̇. N.
     pub fn element_force(e: &Element<T>, q: &Vec6<T>) -> Vec3<T> {
-        e.tensor * (point_transfer(&e.attach) * q)
+        e.tensor * (e.transfer * q)
     }
 
     /// Steady-state support-force amplitude of a spring, Kᵢ·T(rᵢ)·X, or a damper, iω·Hᵢ·T(rᵢ)·X. N.
     pub fn element_force_amplitude(e: &Element<T>, is_damper: bool, omega: T, x: &CVec6<T>) -> CVec3<T> {
-        let t = point_transfer(&e.attach);
+        let t = e.transfer;
         let mut u = CVec3::from_element(Complex::new(T::zero(), T::zero()));
         for (ur, trow) in u.iter_mut().zip(t.row_iter()) {
             for (xk, tk) in x.iter().zip(trow.iter()) {
@@ -177,4 +252,15 @@ impl<T: Real> Machine<T> {
         }
         f
     }
+}
+
+/// W·f for a real 6×6 W and a complex 6-vector f.
+fn wrench_map_c<T: Real>(w: &Mat6<T>, f: &CVec6<T>) -> CVec6<T> {
+    let mut out = CVec6::from_element(Complex::new(T::zero(), T::zero()));
+    for (o, row) in out.iter_mut().zip(w.row_iter()) {
+        for (fk, wk) in f.iter().zip(row.iter()) {
+            *o += *fk * *wk;
+        }
+    }
+    out
 }

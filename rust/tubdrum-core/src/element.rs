@@ -78,6 +78,46 @@ pub struct ElementSpec {
     pub components: Option<[f64; 3]>,
     /// Tensor or paper projection.
     pub projection: Projection,
+    /// ℓ₀, the drawn length from `attach` to the world end, m (elements given by angles; for an
+    /// anchor it is implied). Needed by gravity and preload (springs) and by the large-motion model.
+    pub length: Option<f64>,
+    /// f₀, the spring's tension in the drawn configuration, N (springs only; default 0).
+    pub preload: Option<f64>,
+}
+
+/// How an element acts in the large-motion model (MODEL.md, "Axial elements").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    /// Along the line from the tub point to its world end: axial constant, lateral shear constant.
+    Axial,
+    /// The paper's diagonal projection: a small-motion device with no large-motion counterpart.
+    Paper,
+    /// A diagonal tensor (k_x, k_y, k_z) in world axes (bellows, rubber feet).
+    Components,
+}
+
+/// An element's geometry and constants, as the large-motion model needs them.
+///
+/// For [`Form::Axial`], `direction` is the unit vector n̂ from the tub point `attach` towards the
+/// world end, so that the world end is b = attach + ℓ₀·n̂ (MODEL.md: for an element given by angles,
+/// +n when n·attach ≥ 0, else −n; for an anchor, b = anchor). n̂·n̂ᵀ equals the small-motion
+/// tensor's n·nᵀ, so the sign changes nothing in the linear model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Geometry {
+    /// How the element acts.
+    pub form: Form,
+    /// n̂, unit (zero for `components`).
+    pub direction: [f64; 3],
+    /// Axial k (N/m) or h (N·s/m); 0 for `components`.
+    pub axial: f64,
+    /// Lateral k_lat (N/m) or h_lat (N·s/m).
+    pub lateral: f64,
+    /// (k_x, k_y, k_z) or (h_x, h_y, h_z) of a `components` element.
+    pub components: [f64; 3],
+    /// ℓ₀, m, when known (anchor: |anchor − attach|; angles: `length`).
+    pub length: Option<f64>,
+    /// f₀, N (springs).
+    pub preload: f64,
 }
 
 /// Unit direction of an element from its anchor or angles (None for `components`).
@@ -181,4 +221,75 @@ pub fn element_tensor(spec: &ElementSpec, kind: ElementKind, index: u16) -> Resu
             Ok([[kx, 0.0, 0.0], [0.0, ky, 0.0], [0.0, 0.0, kz]])
         }
     }
+}
+
+/// Validates an element's large-motion fields (`length`, `preload`) and returns its geometry.
+///
+/// `length` belongs to elements given by angles (an anchor implies it, `components` has none);
+/// `preload` to axial springs.
+pub fn element_geometry(spec: &ElementSpec, kind: ElementKind, index: u16) -> Result<Geometry> {
+    let item = kind.item(index);
+    element_tensor(spec, kind, index)?;
+    if let Some(l) = spec.length {
+        if spec.anchor.is_some() || spec.components.is_some() {
+            return Err(ModelError::new(item, "length", ErrorKind::NotAllowedHere, l));
+        }
+        crate::error::length(item, "length", l)?;
+        if !(l > 0.0) {
+            return Err(ModelError::new(item, "length", ErrorKind::NonPositive, l));
+        }
+    }
+    let preload = match spec.preload {
+        None => 0.0,
+        Some(f) => {
+            if kind == ElementKind::Damper || spec.components.is_some() {
+                return Err(ModelError::new(item, "preload", ErrorKind::NotAllowedHere, f));
+            }
+            finite(item, "preload", f)?;
+            if libm::fabs(f) > crate::error::MAX_CONSTANT {
+                return Err(ModelError::new(item, "preload", ErrorKind::ConstantTooLarge, f));
+            }
+            f
+        }
+    };
+    if let Some(comp) = spec.components {
+        return Ok(Geometry {
+            form: Form::Components,
+            direction: [0.0; 3],
+            axial: 0.0,
+            lateral: 0.0,
+            components: comp,
+            length: None,
+            preload,
+        });
+    }
+    let form = match spec.projection {
+        Projection::Tensor => Form::Axial,
+        Projection::Paper => Form::Paper,
+    };
+    let (n, _, _) = match direction(spec, item)? {
+        Some(d) => d,
+        None => return Err(ModelError::new(item, "direction", ErrorKind::MissingDirection, f64::NAN)),
+    };
+    let (dir, length) = match spec.anchor {
+        Some(anchor) => {
+            let d = [anchor[0] - spec.attach[0], anchor[1] - spec.attach[1], anchor[2] - spec.attach[2]];
+            (n, Some(libm::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])))
+        }
+        None => {
+            // the world end lies on the side of the attachment away from O
+            let a = spec.attach;
+            let side = if n[0] * a[0] + n[1] * a[1] + n[2] * a[2] >= 0.0 { 1.0 } else { -1.0 };
+            ([side * n[0], side * n[1], side * n[2]], spec.length)
+        }
+    };
+    Ok(Geometry {
+        form,
+        direction: dir,
+        axial: spec.axial.unwrap_or(0.0),
+        lateral: spec.lateral.unwrap_or(0.0),
+        components: [0.0; 3],
+        length,
+        preload,
+    })
 }

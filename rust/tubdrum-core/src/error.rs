@@ -24,6 +24,8 @@ pub enum Item {
     Argument,
     /// The machine as a whole (a property of the assembled system).
     System,
+    /// `[environment]` (gravity).
+    Environment,
 }
 
 impl fmt::Display for Item {
@@ -36,6 +38,7 @@ impl fmt::Display for Item {
             Item::Damper(i) => write!(f, "damper[{i}]"),
             Item::Probe(i) => write!(f, "probe[{i}]"),
             Item::Argument => write!(f, "argument"),
+            Item::Environment => write!(f, "environment"),
             Item::System => write!(f, "machine"),
         }
     }
@@ -82,6 +85,14 @@ pub enum ErrorKind {
     Singular,
     /// A numerical procedure did not converge.
     NoConvergence,
+    /// A field the large-motion model needs (gravity, preload, nonlinear runs) is absent.
+    MissingForLargeMotion,
+    /// The paper projection has no large-motion counterpart.
+    PaperProjection,
+    /// The potential has no stable minimum reachable from the drawn configuration.
+    NoStableEquilibrium,
+    /// Cardan angle β at ±90°: the angular-velocity map is singular.
+    GimbalLock,
 }
 
 impl ErrorKind {
@@ -113,6 +124,16 @@ impl ErrorKind {
             ErrorKind::SpeedTooLarge => "is too large: speeds must be at most 1e4 rad/s (about 95 500 rpm)",
             ErrorKind::Singular => "makes the system singular or too ill-conditioned to solve",
             ErrorKind::NoConvergence => "made a numerical procedure fail to converge",
+            ErrorKind::MissingForLargeMotion => {
+                "is required by gravity, preload and the large-motion model (give the element's drawn length l0 > 0, m)"
+            }
+            ErrorKind::PaperProjection => {
+                "must be \"tensor\" with gravity, preload or the large-motion model (the paper's projection is a small-motion device)"
+            }
+            ErrorKind::NoStableEquilibrium => {
+                "leaves the tub with no stable static equilibrium under its weight and preloads (too soft, or buckling)"
+            }
+            ErrorKind::GimbalLock => "reached beta = +-90 deg, where the Cardan angles are singular",
         }
     }
 }

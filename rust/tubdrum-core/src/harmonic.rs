@@ -39,6 +39,10 @@ pub struct HarmonicSystem<T: Real> {
     pub polar_inertia: T,
     /// F(ω)/ω², kg·m.
     pub forcing_shape: CVec6<T>,
+    /// About a static equilibrium (gravity, preload): G(ω)/ω in full (its small-angle entries
+    /// beyond the α–γ pair break the kernel's structure) and the speed-independent forcing
+    /// (the unbalances' weight moments, N·m). Such systems are solved by [`solve_complex6`].
+    pub general: Option<(Mat6<T>, CVec6<T>)>,
 }
 
 impl<T: Real> HarmonicSystem<T> {
@@ -50,6 +54,10 @@ impl<T: Real> HarmonicSystem<T> {
             damping: machine.damping_matrix(),
             polar_inertia: machine.drum_polar_inertia,
             forcing_shape: machine.forcing_shape(),
+            general: machine
+                .equilibrium
+                .as_ref()
+                .map(|eq| (eq.gyroscopic_per_speed, machine.forcing_gravity())),
         }
     }
 
@@ -59,6 +67,9 @@ impl<T: Real> HarmonicSystem<T> {
     pub fn dynamic_stiffness(&self, omega: T) -> (Mat6<T>, Mat6<T>) {
         let w2 = omega * omega;
         let re = self.stiffness - self.mass * w2;
+        if let Some((g1, _)) = &self.general {
+            return (re, self.damping * omega + g1 * w2);
+        }
         let mut im = self.damping * omega;
         // iω·G(ω): G[α,γ] = −J_p·ω, G[γ,α] = +J_p·ω
         im[(ALPHA, GAMMA)] -= self.polar_inertia * w2;
@@ -73,7 +84,10 @@ impl<T: Real> HarmonicSystem<T> {
         if omega == T::zero() {
             return Ok(CVec6::from_element(Complex::new(T::zero(), T::zero())));
         }
-        let f = self.forcing_shape * Complex::new(omega * omega, T::zero());
+        let mut f = self.forcing_shape * Complex::new(omega * omega, T::zero());
+        if let Some((_, f_static)) = &self.general {
+            f += f_static;
+        }
         self.response_to(omega, &f)
     }
 
@@ -477,7 +491,7 @@ impl<T: Real> SteadyStateKernel<T> {
                 }
                 *wl = v;
             }
-            let bad = self.solve_lanes::<L>(&w, &mut out);
+            let bad = if self.system.general.is_some() { [true; L] } else { self.solve_lanes::<L>(&w, &mut out) };
             for (l, ((&omega, &bad_l), out_l)) in chunk.iter().zip(bad.iter()).zip(out.iter()).enumerate() {
                 let x = if omega == T::zero() {
                     zero6

@@ -14,7 +14,9 @@
 //! - [`element`]: element direction and projection → 3×3 stiffness/damping tensors;
 //! - [`assembly`]: M, G, D, A, K_ω̇, forcing Q(t) and F(ω), point transfer T(r), support forces;
 //! - [`modal`]: the undamped generalized symmetric eigenproblem A φ = λ M φ;
-//! - [`harmonic`]: the steady-state solve (A − ω²M + iω(G + D)) X = F.
+//! - [`harmonic`]: the steady-state solve (A − ω²M + iω(G + D)) X = F;
+//! - [`large_motion`]: the exact model with gravity, preload and finite rotations, its static
+//!   equilibrium and the linearisation about it (which every linear analysis then uses).
 //!
 //! All numerics are generic over [`Real`] (f32 or f64).
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -25,6 +27,7 @@ pub mod element;
 pub mod error;
 pub mod firmware;
 pub mod harmonic;
+pub mod large_motion;
 pub mod modal;
 pub mod model;
 pub mod profile;

@@ -4,9 +4,11 @@
 //! Validation works on the `f64` input specs and then converts to the computing type `T`, so an
 //! `f32` firmware model is validated exactly like the host's `f64` one.
 
-use crate::element::{element_tensor, ElementKind, ElementSpec};
+use crate::element::{element_geometry, ElementKind, ElementSpec, Form};
+use crate::large_motion::Equilibrium;
 use crate::error::{finite, finite3, length, non_negative, positive, ErrorKind, Item, ModelError, Result, MAX_CONSTANT};
 use crate::{c, Mat3, Real, Vec3};
+use nalgebra::Matrix3x6;
 
 /// Most `[[spring]]` entries the core holds.
 pub const MAX_SPRINGS: usize = 16;
@@ -67,15 +69,47 @@ pub struct Unbalance<T> {
     pub axial: T,
     /// φₖ, rad.
     pub phase: T,
+    /// μₖ, the unbalance's point mass in the large-motion model, kg (`mass`; `None` for an
+    /// `amount`-only entry).
+    pub mass: Option<T>,
 }
 
-/// A validated element: attachment point rᵢ (m) and 3×3 tensor Kᵢ or Hᵢ in tub axes.
+/// A validated element: attachment point rᵢ (m), its linear 3×3 tensor Kᵢ or Hᵢ and transfer
+/// map, and its large-motion geometry.
+///
+/// Without gravity and preload the tensor is the small-motion one in tub axes and `transfer` is
+/// T(rᵢ); linearised about a static equilibrium q_s they are the tangent tensor at q_s in world
+/// axes (k·êêᵀ + k_lat·(I − n₀n₀ᵀ) + the tension's (f/ℓ)·(I − êêᵀ) for a spring) and ∂p(rᵢ)/∂q at
+/// q_s, so that the support-force increment is always `tensor · transfer · q`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Element<T: Real> {
     /// rᵢ, m.
     pub attach: Vec3<T>,
     /// Kᵢ (N/m) or Hᵢ (N·s/m).
     pub tensor: Mat3<T>,
+    /// The map from q to the attachment point's displacement: T(rᵢ), or ∂p(rᵢ)/∂q at q_s.
+    pub transfer: Matrix3x6<T>,
+    /// How the element acts.
+    pub form: Form,
+    /// n̂: unit direction from the tub point towards the world end (zero for `components`).
+    pub direction: Vec3<T>,
+    /// Axial k (N/m) or h (N·s/m).
+    pub axial: T,
+    /// Lateral k_lat (N/m) or h_lat (N·s/m).
+    pub lateral: T,
+    /// (k_x, k_y, k_z) or (h_x, h_y, h_z) of a `components` element, world axes.
+    pub components: Vec3<T>,
+    /// ℓ₀, m, when known.
+    pub length: Option<T>,
+    /// f₀, the tension in the drawn configuration, N (springs).
+    pub preload: T,
+}
+
+impl<T: Real> Element<T> {
+    /// The world end b = rᵢ + ℓ₀·n̂ (m), when the length is known.
+    pub fn world_end(&self) -> Option<Vec3<T>> {
+        self.length.map(|l| self.attach + self.direction * l)
+    }
 }
 
 /// The validated machine in computing precision `T`.
@@ -101,6 +135,11 @@ pub struct Machine<T: Real> {
     n_dampers: usize,
     probes: [Vec3<T>; MAX_PROBES],
     n_probes: usize,
+    /// g, m/s² along −Z of the world (0: the paper's model).
+    pub gravity: T,
+    /// The static equilibrium and the linearisation about it, when gravity or preload is present
+    /// (`None`: the drawn configuration is the equilibrium and the linear model is MODEL.md's).
+    pub equilibrium: Option<Equilibrium<T>>,
 }
 
 impl<T: Real> Machine<T> {
@@ -115,6 +154,14 @@ impl<T: Real> Machine<T> {
     /// The dampers, in file order.
     pub fn dampers(&self) -> &[Element<T>] {
         self.dampers.get(..self.n_dampers).unwrap_or(&[])
+    }
+    /// The springs, mutable (the linearisation replaces their tensors and transfer maps).
+    pub(crate) fn springs_mut(&mut self) -> &mut [Element<T>] {
+        self.springs.get_mut(..self.n_springs).unwrap_or(&mut [])
+    }
+    /// The dampers, mutable.
+    pub(crate) fn dampers_mut(&mut self) -> &mut [Element<T>] {
+        self.dampers.get_mut(..self.n_dampers).unwrap_or(&mut [])
     }
     /// The probe points, m, in file order.
     pub fn probes(&self) -> &[Vec3<T>] {
@@ -143,6 +190,11 @@ impl<T: Real> Machine<T> {
         let mut m = *self;
         m.n_unbalances = 0;
         m
+    }
+    /// `true` when gravity or a spring preload is modelled: then the linear analyses linearise
+    /// about the static equilibrium instead of the drawn configuration.
+    pub fn has_static_load(&self) -> bool {
+        self.gravity > T::zero() || self.springs().iter().any(|e| e.preload != T::zero())
     }
 }
 
@@ -202,6 +254,8 @@ pub struct MachineBuilder<T: Real> {
     machine: Machine<T>,
     drum_radius: Option<f64>,
     drum_center_y: f64,
+    drum_mass: f64,
+    unbalance_mass: f64,
 }
 
 /// The transpose of a row-major 3×3 array.
@@ -234,8 +288,19 @@ impl<T: Real> MachineBuilder<T> {
         if let Some(r) = drum.radius {
             positive(Item::Drum, "radius", r)?;
         }
-        let zero_elem = Element { attach: Vec3::zeros(), tensor: Mat3::zeros() };
-        let zero_unb = Unbalance { amount: T::zero(), axial: T::zero(), phase: T::zero() };
+        let zero_elem = Element {
+            attach: Vec3::zeros(),
+            tensor: Mat3::zeros(),
+            transfer: Matrix3x6::zeros(),
+            form: Form::Components,
+            direction: Vec3::zeros(),
+            axial: T::zero(),
+            lateral: T::zero(),
+            components: Vec3::zeros(),
+            length: None,
+            preload: T::zero(),
+        };
+        let zero_unb = Unbalance { amount: T::zero(), axial: T::zero(), phase: T::zero(), mass: None };
         let machine = Machine {
             tub_mass: c(tub.mass),
             tub_inertia: mat3(&tub.inertia).map(c),
@@ -251,8 +316,16 @@ impl<T: Real> MachineBuilder<T> {
             n_dampers: 0,
             probes: [Vec3::zeros(); MAX_PROBES],
             n_probes: 0,
+            gravity: T::zero(),
+            equilibrium: None,
         };
-        Ok(MachineBuilder { machine, drum_radius: drum.radius, drum_center_y: drum.center })
+        Ok(MachineBuilder {
+            machine,
+            drum_radius: drum.radius,
+            drum_center_y: drum.center,
+            drum_mass: drum.mass,
+            unbalance_mass: 0.0,
+        })
     }
 
     /// Adds an unbalance; `amount`, or `mass` and `radius` (exactly one of the two forms).
@@ -281,8 +354,15 @@ impl<T: Real> MachineBuilder<T> {
         };
         let axial = length(item, "axial", u.axial.unwrap_or(self.drum_center_y))?;
         let phase = finite(item, "phase_deg", u.phase_deg)?.to_radians();
+        if let Some(m) = u.mass {
+            self.unbalance_mass += m;
+            if self.unbalance_mass > self.drum_mass * (1.0 + 1e-12) {
+                // the unbalance masses are part of the drum's: Σμₖ ≤ m₂
+                return Err(ModelError::new(item, "mass", ErrorKind::OutOfRange, m));
+            }
+        }
         if let Some(slot) = self.machine.unbalances.get_mut(i) {
-            *slot = Unbalance { amount: c(amount), axial: c(axial), phase: c(phase) };
+            *slot = Unbalance { amount: c(amount), axial: c(axial), phase: c(phase), mass: u.mass.map(c) };
         }
         self.machine.n_unbalances += 1;
         Ok(self)
@@ -298,9 +378,22 @@ impl<T: Real> MachineBuilder<T> {
         if *n >= cap {
             return Err(ModelError::new(item, "attach", ErrorKind::TooMany(cap), f64::NAN));
         }
-        let t = element_tensor(spec, kind, *n as u16)?;
+        let t = crate::element::element_tensor(spec, kind, *n as u16)?;
+        let g = element_geometry(spec, kind, *n as u16)?;
+        let attach = to_vec3(spec.attach);
         if let Some(slot) = list.get_mut(*n) {
-            *slot = Element { attach: to_vec3(spec.attach), tensor: mat3(&t).map(c) };
+            *slot = Element {
+                attach,
+                tensor: mat3(&t).map(c),
+                transfer: crate::assembly::point_transfer(&attach),
+                form: g.form,
+                direction: to_vec3(g.direction),
+                axial: c(g.axial),
+                lateral: c(g.lateral),
+                components: to_vec3(g.components),
+                length: g.length.map(c),
+                preload: c(g.preload),
+            };
         }
         *n += 1;
         Ok(self)
@@ -331,8 +424,28 @@ impl<T: Real> MachineBuilder<T> {
         Ok(self)
     }
 
-    /// The machine built so far.
-    pub fn build(&self) -> Machine<T> {
-        self.machine
+    /// Sets g, m/s² along −Z of the world (`[environment] gravity`; 0, the default, is the
+    /// paper's model without gravity). At most 1000 m/s² (a centrifuge's test rig, not a planet).
+    pub fn set_gravity(&mut self, g: f64) -> Result<&mut Self> {
+        non_negative(Item::Environment, "gravity", g)?;
+        if g > 1.0e3 {
+            return Err(ModelError::new(Item::Environment, "gravity", ErrorKind::OutOfRange, g));
+        }
+        self.machine.gravity = c(g);
+        Ok(self)
+    }
+
+    /// The validated machine. With gravity or a spring preload this finds the static equilibrium
+    /// (MODEL.md, "Large motion, gravity and nonlinear elements") and linearises about it; errors
+    /// name a spring whose `length` is missing, a paper-projection element (no large-motion
+    /// counterpart) and a layout with no stable equilibrium.
+    pub fn build(&self) -> Result<Machine<T>> {
+        let mut m = self.machine;
+        if m.has_static_load() {
+            crate::large_motion::require_static_geometry(&m)?;
+            let eq = crate::large_motion::static_equilibrium(&m)?;
+            crate::large_motion::apply_linearisation(&mut m, eq);
+        }
+        Ok(m)
     }
 }

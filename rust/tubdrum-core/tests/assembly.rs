@@ -29,7 +29,7 @@ fn build(springs: &[ElementSpec], dampers: &[ElementSpec], d: [f64; 3]) -> Machi
         b.add_damper(s).unwrap();
     }
     b.add_unbalance(&UnbalanceSpec { amount: Some(0.1), ..Default::default() }).unwrap();
-    b.build()
+    b.build().unwrap()
 }
 
 fn rel_close(a: f64, b: f64, tol: f64) -> bool {
@@ -196,7 +196,7 @@ fn arb_machine() -> impl Strategy<Value = Machine<f64>> {
             for s in &dampers {
                 b.add_damper(s).unwrap();
             }
-            b.build()
+            b.build().unwrap()
         })
 }
 
@@ -257,7 +257,7 @@ proptest! {
         let mut b = m;
         // attach two unbalances through a fresh builder is not exposed; use the machine's forcing
         // with its (possibly empty) unbalance list extended via with_single_unbalance.
-        b = b.with_single_unbalance(tubdrum_core::model::Unbalance { amount: 0.2, axial: 0.05, phase: 0.7 });
+        b = b.with_single_unbalance(tubdrum_core::model::Unbalance { amount: 0.2, axial: 0.05, phase: 0.7, mass: None });
         let f = b.forcing_amplitude(w);
         let q = b.forcing(th, w, 0.0);
         let rot = nalgebra::Complex::new(th.cos(), th.sin());

@@ -142,7 +142,7 @@ fn reference_machine() -> tubdrum_core::Machine<f64> {
     b.add_damper(&inclined([0.15, -0.060810, -0.25], 175.0, None, 70.0, -1.0)).expect("damper");
     b.add_damper(&ElementSpec { attach: [0.0, 0.20, 0.05], components: Some([36.397, 150.0, 100.0]), ..Default::default() })
         .expect("bellows damper");
-    b.build()
+    b.build().unwrap()
 }
 
 #[test]

@@ -39,7 +39,7 @@ pub fn machine_with(unbalances: &[(f64, f64, f64)]) -> Machine<f64> {
     for &(a, y, p) in unbalances {
         b.add_unbalance(&UnbalanceSpec { amount: Some(a), axial: Some(y), phase_deg: p, ..Default::default() }).unwrap();
     }
-    b.build()
+    b.build().unwrap()
 }
 
 /// Accelerometers at the top of the tub's front and rear (±0.175 m), along X and Z.

@@ -18,7 +18,7 @@ fn regression_absurd_speed_is_refused_not_solved_inaccurately() {
     b.add_spring(&ElementSpec { attach: [0.2, 0.1, 0.3], components: Some([6000.0, 3000.0, 6000.0]), ..Default::default() }).unwrap();
     b.add_spring(&ElementSpec { attach: [-0.2, -0.1, 0.3], components: Some([6000.0, 3000.0, 6000.0]), ..Default::default() }).unwrap();
     b.add_damper(&ElementSpec { attach: [0.0, 0.0, -0.3], components: Some([100.0, 100.0, 100.0]), ..Default::default() }).unwrap();
-    let m = b.build();
+    let m = b.build().unwrap();
     let k = SteadyStateKernel::new(&m);
     let e = k.response(1.6926e40).unwrap_err();
     assert_eq!((e.field, e.kind), ("speeds", ErrorKind::SpeedTooLarge));

@@ -15,7 +15,7 @@ fn f32_stepper_time_does_not_drift() {
     b.add_unbalance(&UnbalanceSpec { amount: Some(0.185), ..Default::default() }).unwrap();
     b.add_spring(&ElementSpec { attach: [0.0, 0.0, 0.2], components: Some([3000.0, 3000.0, 9000.0]), ..Default::default() }).unwrap();
     b.add_damper(&ElementSpec { attach: [0.0, 0.0, -0.2], components: Some([80.0, 80.0, 200.0]), ..Default::default() }).unwrap();
-    let m = b.build();
+    let m = b.build().unwrap();
     let profile = Profile::<f32>::constant(60.0).unwrap();
     let h = 1.0e-3f32;
     let mut st = Stepper::new(&m, &profile, Scheme::newmark_average(), h).unwrap();

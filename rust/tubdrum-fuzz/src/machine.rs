@@ -88,7 +88,7 @@ pub fn decode_machine(inp: &mut Input) -> Option<Machine<f64>> {
     for _ in 0..inp.count(3) {
         b.add_probe(inp.vec3(-0.5, 0.5)).ok()?;
     }
-    Some(b.build())
+    b.build().ok()
 }
 
 /// A speed profile from bytes: constant, ramp, smooth ramp, or a table of up to MAX_KNOTS + 1

@@ -74,7 +74,54 @@ impl PyMachine {
         d.set_item("G", mat6(py, &mat.gyroscopic))?;
         d.set_item("D", mat6(py, &mat.damping))?;
         d.set_item("A", mat6(py, &mat.stiffness))?;
+        d.set_item("A_geometric", mat6(py, &mat.geometric))?;
         Ok(d)
+    }
+
+    /// The static equilibrium: q (6,), tensions (n_springs,), weight_shares (n_springs + n_dampers,),
+    /// spring_forces (n_springs, 3).
+    fn static_equilibrium<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let m = self.inner.clone();
+        let st = run(py, move || m.static_equilibrium())?;
+        let d = PyDict::new(py);
+        d.set_item("q", Array1::from_vec(st.q.to_vec()).into_pyarray(py))?;
+        d.set_item("tensions", Array1::from_vec(st.tensions).into_pyarray(py))?;
+        d.set_item("weight_shares", Array1::from_vec(st.weight_shares).into_pyarray(py))?;
+        let n = st.spring_forces.len();
+        let flat: Vec<f64> = st.spring_forces.iter().flatten().copied().collect();
+        let sf = numpy::ndarray::Array2::from_shape_vec((n, 3), flat)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        d.set_item("spring_forces", sf.into_pyarray(py))?;
+        d.set_item("A_geometric", mat6(py, &st.geometric))?;
+        Ok(d)
+    }
+
+    /// q̈ (6,) of the exact large-motion model at pose, pose_rate, drum angle theta, speed, accel.
+    fn nonlinear_acceleration<'py>(
+        &self,
+        py: Python<'py>,
+        pose: [f64; 6],
+        pose_rate: [f64; 6],
+        theta: f64,
+        speed: f64,
+        accel: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.inner.clone();
+        let a = run(py, move || m.nonlinear_acceleration(pose, pose_rate, theta, speed, accel))?;
+        Ok(Array1::from_vec(a.to_vec()).into_pyarray(py).into_any())
+    }
+
+    /// The 3×6 map from the linear q to the displacement of tub point `point`: T(r), or ∂p/∂q at
+    /// the static equilibrium.
+    fn point_map<'py>(&self, py: Python<'py>, point: [f64; 3]) -> PyResult<Bound<'py, PyAny>> {
+        if point.iter().any(|v| !v.is_finite()) {
+            return Err(crate::to_py_err(py, tubdrum::Error::argument("point", "must be 3 finite numbers, m")));
+        }
+        let j = self.inner.model.point_map(&tubdrum_core::Vec3::new(point[0], point[1], point[2]));
+        let flat: Vec<f64> = (0..3).flat_map(|r| (0..6).map(move |c| j[(r, c)])).collect();
+        let a = numpy::ndarray::Array2::from_shape_vec((3, 6), flat)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        Ok(a.into_pyarray(py).into_any())
     }
 
     /// Complex forcing amplitude F(ω) (6,): Q(t) = Re(F·e^{iωt}).
@@ -124,6 +171,8 @@ impl PyMachine {
         d.set_item("center_of_mass", m.center_of_mass().to_vec())?;
         d.set_item("drum_center", vec![m.model.drum_center.x, m.model.drum_center.y, m.model.drum_center.z])?;
         d.set_item("paper_projection", s.uses_paper_projection())?;
+        d.set_item("gravity", m.model.gravity)?;
+        d.set_item("static_load", m.model.has_static_load())?;
         let unb = PyList::empty(py);
         for u in m.model.unbalances() {
             unb.append((u.amount, u.axial, u.phase))?;

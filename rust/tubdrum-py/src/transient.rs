@@ -89,7 +89,7 @@ fn transient_steady_state<'py>(
 /// support_forces (k, n, 3)) and the method used, step and work counters.
 #[pyfunction]
 #[pyo3(signature = (machine, kind, points, t_end, t_eval=None, method="auto".to_string(), rtol=1e-8, atol=None,
-                    step=None, rho_inf=0.9, q0=None, qdot0=None, accelerations=false))]
+                    step=None, rho_inf=0.9, q0=None, qdot0=None, accelerations=false, model="linear".to_string()))]
 #[allow(clippy::too_many_arguments)]
 fn transient_simulate<'py>(
     py: Python<'py>,
@@ -106,6 +106,7 @@ fn transient_simulate<'py>(
     q0: Option<Vec<f64>>,
     qdot0: Option<Vec<f64>>,
     accelerations: bool,
+    model: String,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = machine.inner.clone();
     let te: Option<Vec<f64>> = t_eval.map(|a| a.as_array().iter().copied().collect());
@@ -120,6 +121,7 @@ fn transient_simulate<'py>(
     let r = run_cancellable(py, long, move |cancel| {
         let p = profile(&kind, &points)?;
         let opts = Options {
+            model: transient::Model::parse(&model)?,
             method: Method::parse(&method, rho_inf)?,
             t_eval: te,
             rtol,
@@ -134,6 +136,8 @@ fn transient_simulate<'py>(
     let d = PyDict::new(py);
     let k = r.t.len();
     d.set_item("method", r.method.name())?;
+    d.set_item("model", r.model.name())?;
+    d.set_item("pose", rows(py, r.pose, 6)?)?;
     d.set_item("t", Array1::from_vec(r.t).into_pyarray(py))?;
     d.set_item("q", rows(py, r.q, 6)?)?;
     d.set_item("qdot", rows(py, r.qdot, 6)?)?;

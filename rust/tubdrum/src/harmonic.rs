@@ -148,10 +148,26 @@ pub fn point_amplitude(x: &CVec6<f64>, r: &Vec3<f64>) -> CVec3<f64> {
     CVec3::new(u + b * r.z - g * r.y, v + g * r.x - a * r.z, w + a * r.y - b * r.x)
 }
 
+/// The amplitude J·X of a point whose map from q is J (3×6: T(r), or ∂p/∂q at a static equilibrium).
+pub fn mapped_amplitude(x: &CVec6<f64>, map: &nalgebra::Matrix3x6<f64>) -> CVec3<f64> {
+    let zero = Complex::new(0.0, 0.0);
+    let mut u = CVec3::new(zero, zero, zero);
+    for (ur, row) in u.iter_mut().zip(map.row_iter()) {
+        for (xk, jk) in x.iter().zip(row.iter()) {
+            *ur += *xk * *jk;
+        }
+    }
+    u
+}
+
 impl UnbalanceResponse {
     /// Complex amplitude of tub point r (m) at every speed.
     pub fn at(&self, r: [f64; 3]) -> Vec<CVec3<f64>> {
         let r = Vec3::new(r[0], r[1], r[2]);
+        if self.model.equilibrium.is_some() {
+            let map = self.model.point_map(&r);
+            return self.q.iter().map(|x| mapped_amplitude(x, &map)).collect();
+        }
         self.q.iter().map(|x| point_amplitude(x, &r)).collect()
     }
 
@@ -171,10 +187,11 @@ impl UnbalanceResponse {
 
     /// Every support force and the totals in one pass (parallel over speeds), as flat arrays.
     pub fn supports(&self) -> SupportAmplitudes {
-        let elems: Vec<(bool, Vec3<f64>, tubdrum_core::Mat3<f64>)> = self
+        let linearised = self.model.equilibrium.is_some();
+        let elems: Vec<(bool, Vec3<f64>, tubdrum_core::Mat3<f64>, nalgebra::Matrix3x6<f64>)> = self
             .model
             .supports()
-            .map(|(kind, e)| (matches!(kind, tubdrum_core::element::ElementKind::Damper), e.attach, e.tensor))
+            .map(|(kind, e)| (matches!(kind, tubdrum_core::element::ElementKind::Damper), e.attach, e.tensor, e.transfer))
             .collect();
         let n = elems.len();
         let k = self.q.len();
@@ -191,8 +208,8 @@ impl UnbalanceResponse {
             .for_each(|(((q, w), f), (tf, tm))| {
                 for (s, (x, &omega)) in q.iter().zip(w).enumerate() {
                     let (mut sf, mut sm) = ([zero; 3], [zero; 3]);
-                    for (i, (is_damper, r, t)) in elems.iter().enumerate() {
-                        let u = point_amplitude(x, r);
+                    for (i, (is_damper, r, t, map)) in elems.iter().enumerate() {
+                        let u = if linearised { mapped_amplitude(x, map) } else { point_amplitude(x, r) };
                         let factor = if *is_damper { Complex::new(0.0, omega) } else { Complex::new(1.0, 0.0) };
                         let mut fi = [zero; 3];
                         for (a, o) in fi.iter_mut().enumerate() {

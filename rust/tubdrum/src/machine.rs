@@ -16,6 +16,24 @@ pub struct Matrices {
     pub damping: Mat6<f64>,
     /// A + ω̇·K_ω̇, N/m etc.
     pub stiffness: Mat6<f64>,
+    /// The part of A due to gravity and tension (zero without them), N/m etc.
+    pub geometric: Mat6<f64>,
+}
+
+/// The static equilibrium under gravity and preloads (MODEL.md, "Gravity").
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticEquilibrium {
+    /// q_s from the drawn configuration: x, y, z (m), α, β, γ (rad).
+    pub q: [f64; 6],
+    /// Each spring's tension, N (NaN for a `components` element, which has none).
+    pub tensions: Vec<f64>,
+    /// Each spring's, then each damper's, vertical force on the tub as a fraction of the weight
+    /// (dampers carry none at rest; NaN without gravity).
+    pub weight_shares: Vec<f64>,
+    /// Each spring's force on the tub at q_s, world axes, N.
+    pub spring_forces: Vec<[f64; 3]>,
+    /// The linearisation's A_geometric, N/m etc.
+    pub geometric: Mat6<f64>,
 }
 
 /// A validated machine: the scenario (names, source) and the `f64` core model.
@@ -67,7 +85,57 @@ impl Machine {
             gyroscopic: m.gyroscopic(speed),
             damping: m.damping_matrix(),
             stiffness: m.stiffness_matrix() + m.k_omegadot() * accel,
+            geometric: m.geometric_stiffness(),
         })
+    }
+
+    /// The static equilibrium: q_s, tensions and weight shares (q_s = 0, tensions = preloads
+    /// without gravity and preload: the drawn configuration is then the equilibrium).
+    pub fn static_equilibrium(&self) -> Result<StaticEquilibrium> {
+        use tubdrum_core::element::Form;
+        let m = &self.model;
+        let q_s = m.equilibrium.map(|e| e.pose).unwrap_or_else(tubdrum_core::Vec6::zeros);
+        let mut forces = vec![(0.0, tubdrum_core::Vec3::zeros()); m.springs().len()];
+        tubdrum_core::large_motion::spring_forces(m, &q_s, &mut forces);
+        let weight = m.gravity * m.total_mass();
+        let tensions = m
+            .springs()
+            .iter()
+            .zip(&forces)
+            .map(|(e, (t, _))| if e.form == Form::Components { f64::NAN } else { *t })
+            .collect();
+        let share = |fz: f64| if weight > 0.0 { fz / weight } else { f64::NAN };
+        let mut weight_shares: Vec<f64> = forces.iter().map(|(_, f)| share(f.z)).collect();
+        weight_shares.extend(m.dampers().iter().map(|_| share(0.0)));
+        Ok(StaticEquilibrium {
+            q: [q_s[0], q_s[1], q_s[2], q_s[3], q_s[4], q_s[5]],
+            tensions,
+            weight_shares,
+            spring_forces: forces.iter().map(|(_, f)| [f.x, f.y, f.z]).collect(),
+            geometric: m.geometric_stiffness(),
+        })
+    }
+
+    /// q̈ of the exact large-motion model at pose q (m, rad from the drawn configuration), rate
+    /// q̇, drum angle θ (rad), speed ω (rad/s) and acceleration ω̇ (rad/s²).
+    pub fn nonlinear_acceleration(&self, q: [f64; 6], qdot: [f64; 6], theta: f64, speed: f64, accel: f64) -> Result<[f64; 6]> {
+        for (name, v) in [("pose", &q), ("pose_rate", &qdot)] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(Error::argument(name, format!("must be 6 finite numbers (got {v:?})")));
+            }
+        }
+        let theta = check_finite("theta", theta)?;
+        let speed = check_finite("speed", speed)?;
+        let accel = check_finite("accel", accel)?;
+        tubdrum_core::large_motion::require_large_motion(&self.model)?;
+        let drive = tubdrum_core::large_motion::Drive { theta, omega: speed, omegadot: accel };
+        let a = tubdrum_core::large_motion::acceleration(
+            &self.model,
+            &tubdrum_core::Vec6::from_row_slice(&q),
+            &tubdrum_core::Vec6::from_row_slice(&qdot),
+            &drive,
+        )?;
+        Ok([a[0], a[1], a[2], a[3], a[4], a[5]])
     }
 
     /// Steady-state forcing amplitude F(ω): Q(t) = Re(F·e^{iωt}), N and N·m.

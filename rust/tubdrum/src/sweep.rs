@@ -149,6 +149,7 @@ struct Specs {
     springs: Vec<ElementSpec>,
     dampers: Vec<ElementSpec>,
     probes: Vec<[f64; 3]>,
+    gravity: f64,
 }
 
 impl Specs {
@@ -160,6 +161,7 @@ impl Specs {
             springs: sc.springs.iter().map(|e| e.spec).collect(),
             dampers: sc.dampers.iter().map(|e| e.spec).collect(),
             probes: sc.probes.iter().map(|p| p.point).collect(),
+            gravity: sc.gravity,
         }
     }
 
@@ -170,6 +172,7 @@ impl Specs {
         self.springs.clone_from(&o.springs);
         self.dampers.clone_from(&o.dampers);
         self.probes.clone_from(&o.probes);
+        self.gravity = o.gravity;
     }
 
     fn build(&self) -> Result<tubdrum_core::Machine<f64>> {
@@ -186,7 +189,8 @@ impl Specs {
         for p in &self.probes {
             b.add_probe(*p)?;
         }
-        Ok(b.build())
+        b.set_gravity(self.gravity)?;
+        Ok(b.build()?)
     }
 
     fn list(&mut self, l: List) -> &mut Vec<ElementSpec> {

@@ -83,9 +83,41 @@ impl Method {
     }
 }
 
+/// Which equations a run integrates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    /// MODEL.md's linear equations (about the static equilibrium when there is gravity or preload).
+    Linear,
+    /// The exact large-motion equations ([`tubdrum_core::large_motion`]): finite rotations,
+    /// element geometry, gravity, the unbalance as point masses, the drive reaction.
+    Nonlinear,
+}
+
+impl Model {
+    /// Parses `"linear" | "nonlinear" | "auto"`; `auto` is the linear model until the machine has
+    /// an element only the nonlinear model can represent.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "linear" | "auto" => Ok(Model::Linear),
+            "nonlinear" | "large-motion" => Ok(Model::Nonlinear),
+            _ => Err(Error::argument("model", format!("unknown model {name:?}; use \"linear\", \"nonlinear\" or \"auto\""))),
+        }
+    }
+
+    /// The name results report.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Model::Linear => "linear",
+            Model::Nonlinear => "nonlinear",
+        }
+    }
+}
+
 /// Options of [`simulate`].
 #[derive(Clone, Debug)]
 pub struct Options {
+    /// The equations.
+    pub model: Model,
     /// The method.
     pub method: Method,
     /// Output times, s: sorted, in [0, t_end]; `None`: uniform, [`SAMPLES_PER_PERIOD`] per period.
@@ -108,6 +140,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Options {
+            model: Model::Linear,
             method: Method::Auto,
             t_eval: None,
             rtol: 1e-8,
@@ -134,8 +167,13 @@ pub struct Stats {
 /// A time history. Arrays are row-major: `q[6·k + j]` is coordinate j at sample k.
 #[derive(Clone, Debug)]
 pub struct Transient {
+    /// The equations integrated.
+    pub model: Model,
     /// The method used (never `Auto`).
     pub method: Method,
+    /// The pose from the drawn configuration (k, 6), m and rad: q_s + q. Equal to `q` when the
+    /// machine has no static load.
+    pub pose: Vec<f64>,
     /// t, s (k,).
     pub t: Vec<f64>,
     /// q (k, 6): m, rad.
@@ -325,6 +363,9 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
             (0..n).map(|i| (t_end * i as f64 / (n - 1) as f64).min(t_end)).collect()
         }
     };
+    if opts.model == Model::Nonlinear {
+        return simulate_nonlinear(machine, profile, t_end, opts, t_eval, wc, cancel);
+    }
     let method = match opts.method {
         Method::Auto if profile.is_constant() => Method::Exact,
         Method::Auto => Method::Dopri5,
@@ -417,8 +458,14 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
         None
     };
     let support_forces = support_forces(machine, &out_q, &out_v);
+    let pose = match &machine.model.equilibrium {
+        Some(eq) => out_q.chunks_exact(6).flat_map(|q| (0..6).map(move |j| q[j] + eq.pose[j])).collect(),
+        None => out_q.clone(),
+    };
     Ok(Transient {
+        model: Model::Linear,
         method,
+        pose,
         t: t_eval,
         q: out_q,
         qdot: out_v,
@@ -427,6 +474,116 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
         speed,
         accel,
         support_forces,
+        n_supports: n_sup,
+        step: step_used,
+        stats,
+    })
+}
+
+/// The exact model's run ([`Model::Nonlinear`]) from rest at the static equilibrium (plus q₀, q̇₀).
+fn simulate_nonlinear(
+    machine: &Machine,
+    profile: &Profile<f64>,
+    t_end: f64,
+    opts: &Options,
+    t_eval: Vec<f64>,
+    wc: f64,
+    cancel: Cancel<'_>,
+) -> Result<Transient> {
+    let model = &machine.model;
+    tubdrum_core::large_motion::require_large_motion(model)?;
+    let method = match opts.method {
+        Method::Auto | Method::Dopri5 => Method::Dopri5,
+        other => {
+            return Err(Error::argument(
+                "method",
+                format!("the nonlinear model runs with \"dopri5\" (or \"auto\"); {:?} is for the linear model", other.name()),
+            ))
+        }
+    };
+    let q_s = model.equilibrium.map(|e| e.pose).unwrap_or_else(Vec6::zeros);
+    let k = t_eval.len();
+    let mut out_p = vec![0.0; 6 * k];
+    let mut out_v = vec![0.0; 6 * k];
+    let mut z0 = SVector::<f64, 12>::zeros();
+    z0.fixed_rows_mut::<6>(0).copy_from(&(q_s + Vec6::from_row_slice(&opts.q0)));
+    z0.fixed_rows_mut::<6>(6).copy_from(&Vec6::from_row_slice(&opts.qdot0));
+    let rhs = rhs::NonlinearRhs { model, profile };
+    let period = 2.0 * std::f64::consts::PI / wc;
+    let mut step_used = None;
+    let control = match opts.step {
+        Some(h) => {
+            check_steps(t_end, h)?;
+            step_used = Some(h);
+            dopri::Control::Fixed(h)
+        }
+        None => {
+            let atol_q = opts.atol.unwrap_or(opts.rtol * response_scale(machine, profile, wc, opts));
+            dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
+        }
+    };
+    let stats = {
+        let mut emit = |i: usize, _t: f64, z: &SVector<f64, 12>| {
+            out_p[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(0).as_slice());
+            out_v[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(6).as_slice());
+        };
+        dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
+    };
+    let mut theta = Vec::with_capacity(k);
+    let mut speed = Vec::with_capacity(k);
+    let mut accel = Vec::with_capacity(k);
+    for &t in &t_eval {
+        let s = profile.state(t);
+        theta.push(s.theta);
+        speed.push(s.omega);
+        accel.push(s.omegadot);
+    }
+    let out_q: Vec<f64> = out_p.chunks_exact(6).flat_map(|p| (0..6).map(move |j| p[j] - q_s[j])).collect();
+    let qddot = if opts.accelerations {
+        let mut a = vec![0.0; 6 * k];
+        for i in 0..k {
+            let p = Vec6::from_row_slice(&out_p[6 * i..6 * i + 6]);
+            let v = Vec6::from_row_slice(&out_v[6 * i..6 * i + 6]);
+            a[6 * i..6 * i + 6].copy_from_slice(rhs::SecondOrder::accel(&rhs, t_eval[i], &p, &v).as_slice());
+        }
+        Some(a)
+    } else {
+        None
+    };
+    // support forces: what each element transmits to the cabinet, minus its static share
+    let n_sup = model.springs().len() + model.dampers().len();
+    let mut support = Vec::with_capacity(k * 3 * n_sup);
+    let mut springs = vec![(0.0, tubdrum_core::Vec3::zeros()); model.springs().len()];
+    let mut static_springs = springs.clone();
+    let mut dampers = vec![tubdrum_core::Vec3::zeros(); model.dampers().len()];
+    tubdrum_core::large_motion::spring_forces(model, &q_s, &mut static_springs);
+    for i in 0..k {
+        let p = Vec6::from_row_slice(&out_p[6 * i..6 * i + 6]);
+        let v = Vec6::from_row_slice(&out_v[6 * i..6 * i + 6]);
+        tubdrum_core::large_motion::spring_forces(model, &p, &mut springs);
+        tubdrum_core::large_motion::damper_forces(model, &p, &v, &mut dampers);
+        for ((_, f), (_, f0)) in springs.iter().zip(&static_springs) {
+            support.extend_from_slice((f0 - f).as_slice());
+        }
+        for f in &dampers {
+            support.extend_from_slice((-f).as_slice());
+        }
+    }
+    if !out_p.iter().all(|v| v.is_finite()) {
+        return Err(Error::Numerical("the nonlinear run became non-finite (gimbal lock or an unstable machine)".into()));
+    }
+    Ok(Transient {
+        model: Model::Nonlinear,
+        method,
+        pose: out_p,
+        t: t_eval,
+        q: out_q,
+        qdot: out_v,
+        qddot,
+        theta,
+        speed,
+        accel,
+        support_forces: support,
         n_supports: n_sup,
         step: step_used,
         stats,

@@ -140,7 +140,7 @@ pub fn orbit_peak<T: Real>(u: &CVec3<T>) -> T {
 /// Unit-unbalance forcing shape of plane y: F/ω² for U = 1 kg·m, φ = 0 at p = (x_D, y, z_D)
 /// (MODEL.md: F = U·ω²·e^{iφ}·[1, 0, i; p × (1, 0, i)]), in kg·m and kg·m².
 pub fn plane_forcing_shape<T: Real>(machine: &crate::Machine<T>, axial: T) -> CVec6<T> {
-    let unit = crate::model::Unbalance { amount: T::one(), axial, phase: T::zero() };
+    let unit = crate::model::Unbalance { amount: T::one(), axial, phase: T::zero(), mass: None };
     machine.with_single_unbalance(unit).forcing_shape()
 }
 

@@ -66,5 +66,5 @@ pub fn reference_builder<T: Real>() -> Result<MachineBuilder<T>> {
 pub fn reference_machine<T: Real>(amount: f64, axial: f64, phase_deg: f64) -> Result<Machine<T>> {
     let mut b = reference_builder::<T>()?;
     b.add_unbalance(&UnbalanceSpec { amount: Some(amount), axial: Some(axial), phase_deg, ..UnbalanceSpec::default() })?;
-    Ok(b.build())
+    b.build()
 }

@@ -26,7 +26,6 @@
 //! in f32 loses ≈ ε·t per step, which becomes a phase error ω·δt over a long run.
 
 use super::{arg, finite_arg, positive_arg, to_f64};
-use crate::assembly::point_transfer;
 use crate::error::{ErrorKind, Item, ModelError, Result};
 use crate::profile::{Profile, SpeedState};
 use crate::stepper::{Scheme, State};
@@ -226,15 +225,15 @@ pub fn ramp_peak<T: Real>(
         return Err(arg("t_end", ErrorKind::OutOfRange, to_f64(t_end)));
     }
     let steps: u64 = to_f64(steps_f) as u64;
-    let t_point = point_transfer(point);
+    let t_point = machine.point_map(point);
     // resultant support force = Σ Kᵢ·T(rᵢ)·q + Σ Hᵢ·T(rᵢ)·q̇
     let mut fk = Matrix3x6::<T>::zeros();
     let mut fh = Matrix3x6::<T>::zeros();
     for e in machine.springs() {
-        fk += e.tensor * point_transfer(&e.attach);
+        fk += e.tensor * e.transfer;
     }
     for e in machine.dampers() {
-        fh += e.tensor * point_transfer(&e.attach);
+        fh += e.tensor * e.transfer;
     }
     let z = T::zero();
     let mut s = twin.start(z, Vec6::zeros(), Vec6::zeros(), profile.state(z))?;

@@ -267,7 +267,7 @@ fn shift_changes(list: &str, elems: &[crate::scenario::NamedElement], c: &Vec3<f
 }
 
 fn rotated(elements: &[Element<f64>], r: &Mat3<f64>) -> Vec<Element<f64>> {
-    elements.iter().map(|e| Element { attach: e.attach, tensor: r * e.tensor * r.transpose() }).collect()
+    elements.iter().map(|e| Element { tensor: r * e.tensor * r.transpose(), ..*e }).collect()
 }
 
 fn mm(v: f64) -> String {

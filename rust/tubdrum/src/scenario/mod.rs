@@ -15,18 +15,19 @@ use toml::{Table, Value};
 use tubdrum_core::element::{ElementKind, ElementSpec, Projection};
 use tubdrum_core::model::{DrumSpec, TubSpec, UnbalanceSpec};
 
-const TOP_KEYS: &[&str] = &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation"];
+const TOP_KEYS: &[&str] = &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation", "environment"];
+const ENVIRONMENT_KEYS: &[&str] = &["gravity"];
 const TUB_KEYS: &[&str] = &["mass", "inertia"];
 const DRUM_KEYS: &[&str] = &["mass", "inertia", "axis", "center", "length", "radius"];
 const DRUM_INERTIA_KEYS: &[&str] = &["transverse", "polar"];
 const UNBALANCE_KEYS: &[&str] = &["amount", "mass", "radius", "axial", "phase_deg", "name"];
 const SPRING_KEYS: &[&str] = &[
     "name", "attach", "stiffness", "lateral_stiffness", "anchor", "angle_deg", "splay", "rotation_deg", "components",
-    "projection",
+    "projection", "length", "preload",
 ];
 const DAMPER_KEYS: &[&str] = &[
     "name", "attach", "damping", "lateral_damping", "anchor", "angle_deg", "splay", "rotation_deg", "components",
-    "projection",
+    "projection", "length",
 ];
 const PROBE_KEYS: &[&str] = &["name", "point"];
 const OPERATION_KEYS: &[&str] = &["speed_rpm", "profile"];
@@ -84,6 +85,8 @@ pub struct Scenario {
     pub probes: Vec<Probe>,
     /// `[operation]`.
     pub operation: Operation,
+    /// `[environment] gravity`, m/s² along −Z (0: the paper's model, no gravity).
+    pub gravity: f64,
 }
 
 fn inertia(v: &Value, path: &str) -> Result<[[f64; 3]; 3]> {
@@ -142,10 +145,12 @@ fn element(t: &Table, kind: ElementKind, index: usize) -> Result<NamedElement> {
         rotation_deg: r.number_opt("rotation_deg")?,
         components: r.numbers_opt::<3>("components")?,
         projection,
+        length: r.number_opt("length")?,
+        preload: if kind == ElementKind::Spring { r.number_opt("preload")? } else { None },
     };
     let name = r.string_opt("name")?.map(str::to_string).unwrap_or_else(|| format!("{list}[{index}]"));
     // Validate now so that the error carries this entry's path.
-    tubdrum_core::element::element_tensor(&spec, kind, index as u16)?;
+    tubdrum_core::element::element_geometry(&spec, kind, index as u16)?;
     Ok(NamedElement { name, spec })
 }
 
@@ -278,6 +283,14 @@ impl Scenario {
             }
         };
 
+        let gravity = match top.table_opt("environment")? {
+            None => 0.0,
+            Some(et) => {
+                let r = Tbl::open(et, "environment", ENVIRONMENT_KEYS)?;
+                r.number_opt("gravity")?.unwrap_or(0.0)
+            }
+        };
+
         let scenario = Scenario {
             source: table,
             name,
@@ -289,6 +302,7 @@ impl Scenario {
             dampers,
             probes,
             operation,
+            gravity,
         };
         // Full validation through the core, so that every error surfaces at load time; with
         // lengths and constants bounded the matrices cannot overflow, checked here as a safety net.
@@ -315,7 +329,8 @@ impl Scenario {
         for p in &self.probes {
             b.add_probe(p.point)?;
         }
-        Ok(b.build())
+        b.set_gravity(self.gravity)?;
+        Ok(b.build()?)
     }
 
     /// The source as TOML text (parses back to an identical scenario).

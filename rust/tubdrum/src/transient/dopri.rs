@@ -1,5 +1,6 @@
 //! Dormand–Prince 5(4) (Dormand & Prince 1980; Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4–5)
-//! on the first-order system z = [q; q̇], ż = [q̇; q̈(t, q, q̇)] ([`super::rhs::Rhs`]).
+//! on the first-order system z = [q; q̇], ż = [q̇; q̈(t, q, q̇)] (any [`SecondOrder`] system: the
+//! linear [`super::rhs::Rhs`] or the exact [`super::rhs::NonlinearRhs`]).
 //!
 //! - Order: the propagated solution is 5th order (local extrapolation), the embedded 4th-order
 //!   solution only estimates the error; global error O(h⁵) at fixed step (measured in the tests).
@@ -11,7 +12,7 @@
 //! - The profile's knots (where ω̇ may jump) are step boundaries: the integrator restarts there, so
 //!   the order is not lost to a kink in the forcing.
 
-use super::rhs::Rhs;
+use super::rhs::SecondOrder;
 use super::Stats;
 use crate::error::{Error, Result};
 use nalgebra::SVector;
@@ -77,7 +78,7 @@ pub enum Control {
 /// ż at t; `left`: the left limit of ω̇ at a knot (every stage but the first of a step lies in
 /// (t₀, t₁], inside the step's own segment).
 #[inline]
-fn f(rhs: &Rhs<'_>, t: f64, z: &Z, left: bool) -> Z {
+fn f<R: SecondOrder>(rhs: &R, t: f64, z: &Z, left: bool) -> Z {
     let q: Vec6<f64> = z.fixed_rows::<6>(0).into_owned();
     let v: Vec6<f64> = z.fixed_rows::<6>(6).into_owned();
     let a = if left { rhs.accel_left(t, &q, &v) } else { rhs.accel(t, &q, &v) };
@@ -89,8 +90,8 @@ fn f(rhs: &Rhs<'_>, t: f64, z: &Z, left: bool) -> Z {
 
 /// Integrates from (0, z0) to `t_end` and calls `emit(t, z)` at every `t_eval` (sorted, in [0, t_end]).
 #[allow(clippy::too_many_arguments)]
-pub fn integrate(
-    rhs: &Rhs<'_>,
+pub fn integrate<R: SecondOrder>(
+    rhs: &R,
     z0: Z,
     t_end: f64,
     breaks: &[f64],

@@ -13,6 +13,7 @@
 //! `Machine::forcing` in the tests).
 
 use crate::error::{Error, Result};
+use tubdrum_core::large_motion::{acceleration, Drive};
 use tubdrum_core::assembly::{ALPHA, GAMMA};
 use tubdrum_core::profile::{Profile, SpeedState};
 use tubdrum_core::{Mat6, Vec6};
@@ -90,5 +91,52 @@ impl<'a> Rhs<'a> {
     #[inline]
     pub fn accel_left(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         self.accel_at(&self.profile.state_left(t), q, v)
+    }
+}
+
+/// A second-order system q̈ = f(t, q, q̇) for the explicit integrators.
+pub trait SecondOrder {
+    /// q̈ at t (right limit of ω̇ at a profile knot); NaN entries signal a failed evaluation.
+    fn accel(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64>;
+    /// q̈ at t with the left limit of ω̇ at a knot.
+    fn accel_left(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64>;
+}
+
+impl SecondOrder for Rhs<'_> {
+    #[inline]
+    fn accel(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
+        Rhs::accel(self, t, q, v)
+    }
+    #[inline]
+    fn accel_left(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
+        Rhs::accel_left(self, t, q, v)
+    }
+}
+
+/// The exact (large-motion) equations of motion under a speed profile: q is the pose from the
+/// drawn configuration ([`tubdrum_core::large_motion::acceleration`]).
+#[derive(Clone, Copy, Debug)]
+pub struct NonlinearRhs<'a> {
+    /// The machine.
+    pub model: &'a tubdrum_core::Machine<f64>,
+    /// The speed profile.
+    pub profile: &'a Profile<f64>,
+}
+
+impl NonlinearRhs<'_> {
+    fn eval(&self, s: &SpeedState<f64>, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
+        let drive = Drive { theta: s.theta, omega: s.omega, omegadot: s.omegadot };
+        acceleration(self.model, q, v, &drive).unwrap_or_else(|_| Vec6::from_element(f64::NAN))
+    }
+}
+
+impl SecondOrder for NonlinearRhs<'_> {
+    #[inline]
+    fn accel(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
+        self.eval(&self.profile.state(t), q, v)
+    }
+    #[inline]
+    fn accel_left(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
+        self.eval(&self.profile.state_left(t), q, v)
     }
 }
