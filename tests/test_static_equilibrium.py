@@ -286,3 +286,25 @@ def test_pendulum_stiffness_of_hanging_springs():
             axx += f / ell * (1 - ehat[0] ** 2)
     assert m.matrices().A_geometric[0, 0] == pytest.approx(axx, rel=1e-6)
     print(f"reference: A_geometric[x,x] = {axx:.1f} N/m against the file's 2×1200 N/m stand-in")
+
+
+@pytest.mark.skipif(not hasattr(tubdrum.Machine, "nonlinear_acceleration"), reason="nonlinear model not built yet")
+@pytest.mark.parametrize("which", ["reference", "asymmetric"])
+def test_static_equilibrium_is_at_rest_in_the_nonlinear_model(which):
+    """q_s is where the nonlinear model rests: with the unbalances' eccentricities → 0 (radius × 1e-9,
+    the masses kept: MODEL.md's rest of the drum at d and each μₖ on the axis at yₖ) and the drum at
+    rest, q̈(q_s, 0) = 0 to rounding (1e-9 of g). The asymmetric machine's unbalance masses sit at
+    yₖ = 0.12 and −0.05 m, not at y_D = 0.04 m: a q_s computed with the whole drum at d is not at
+    rest there (its first moment differs by Σμₖ(yₖ − y_D) = 0.019 kg·m)."""
+    import large_motion_reference as L
+
+    d = L.asymmetric() if which == "asymmetric" else _ref()
+    for u in d["unbalance"]:
+        if "radius" in u:
+            u["radius"] *= 1e-9
+        else:
+            u["amount"] *= 1e-9
+    m = tubdrum.Machine.from_dict(d)
+    qs = np.asarray(m.static_equilibrium().q, float)
+    a = np.asarray(m.nonlinear_acceleration(qs, np.zeros(6), 0.0, 0.0, 0.0), float)
+    assert np.abs(a).max() < 1e-9 * 9.81, a
