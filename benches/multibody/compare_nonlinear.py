@@ -16,9 +16,10 @@ Tools: MuJoCo RK4 at 0.5 ms and 0.25 ms (its self-convergence tells its own erro
 generalized-α ρ∞ 0.9, drum on a prescribed generic joint) when installed, at 0.5, 0.25 and 0.125 ms:
 it is second order (3.3e-4 → 8.4e-5 of the peak from 0.5 to 0.25 ms at 600 rpm against the sympy
 reference), so the Richardson extrapolation (4u(h/2) − u(h))/3 of the two finest is also compared; tubdrum nonlinear (dopri5 at a
-ladder of rtol; the coarsest reaching 1e-4 of the peak against the finest is the timed one) and
-linear, when the binding has them; and, for the constant-speed cases, the sympy reference of
-tests/large_motion_reference.py integrated by SciPy DOP853 (slow, but independent of all three).
+ladder of rtol 1e-4 … 1e-10; the coarsest reaching 1e-4 of the peak against the finest is the timed one) and
+linear, when the binding has them; and the sympy reference of tests/large_motion_reference.py
+integrated by SciPy DOP853 at rtol 1e-10 (slow, ~1 ms a right-hand side, but independent of all
+three; with --quick only at constant speed).
 
 Metric: max over time of |u_A(t) − u_B(t)| / max over time of |u_B(t)|, u the front-edge probe's
 displacement from its static position (each tool from its own static equilibrium), on a 1 ms grid.
@@ -48,6 +49,7 @@ from multibody.elements import profile_of, rotation  # noqa: E402
 import large_motion_reference as LMR  # noqa: E402
 
 W_TOP = 1200.0 * math.pi / 30.0
+RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-10)  # tubdrum's ladder; the last is the reference
 
 
 def machines():
@@ -204,12 +206,12 @@ def main(argv=None):
                     R["exudyn richardson"] = dict(u=(4 * u2[:n] - u1[:n]) / 3, time=R["exudyn 0.000125"]["time"]
                                                   + R["exudyn 0.00025"]["time"])
             if have_nl:
-                for rtol in (1e-6, 1e-8, 1e-10):
+                for rtol in RTOLS:
                     R[f"tubdrum nonlinear {rtol:g}"] = run_tubdrum(d, table, t_end, sample, "nonlinear", rtol)
                 R["tubdrum linear"] = run_tubdrum(d, table, t_end, sample, "linear", 1e-10)
                 print(f"  tubdrum static pose {R['tubdrum linear']['static']}; MuJoCo's − tubdrum's "
                       f"{mj2['static'] - R['tubdrum linear']['static']}")
-            if run == "constant" and not args.no_sympy:
+            if (run == "constant" or not args.quick) and not args.no_sympy:
                 R["sympy"] = run_sympy(d, table, t_end, sample)
                 print(f"  sympy reference DOP853 rtol 1e-10: {R['sympy']['time']:.1f} s, {R['sympy']['nfev']} RHS; "
                       f"static pose {R['sympy']['static']}", flush=True)
@@ -231,7 +233,7 @@ def main(argv=None):
                 cmp("exudyn richardson", "mujoco 0.00025", "Exudyn Richardson(0.25, 0.125) vs MuJoCo")
             if have_nl:
                 fine = "tubdrum nonlinear 1e-10"
-                for rtol in (1e-6, 1e-8):
+                for rtol in RTOLS[:-1]:
                     cmp(f"tubdrum nonlinear {rtol:g}", fine, f"tubdrum nonlinear rtol {rtol:g} vs rtol 1e-10")
                 cmp(fine, "mujoco 0.00025", "tubdrum nonlinear vs MuJoCo 0.25 ms")
                 cmp(fine, "exudyn richardson", "tubdrum nonlinear vs Exudyn Richardson")
@@ -247,7 +249,7 @@ def main(argv=None):
             if have_nl:
                 # the timed tubdrum run: the coarsest rtol within 1e-4 of the peak of the finest
                 fine = R["tubdrum nonlinear 1e-10"]["u"]
-                ok = [r for r in (1e-6, 1e-8, 1e-10) if rel(R[f"tubdrum nonlinear {r:g}"]["u"], fine) < 1e-4 or r == 1e-10]
+                ok = [r for r in RTOLS if rel(R[f"tubdrum nonlinear {r:g}"]["u"], fine) < 1e-4 or r == 1e-10]
                 best = f"tubdrum nonlinear {ok[0]:g}"
                 print(f"  wall: {best} {R[best]['time']:.3f} s, MuJoCo RK4 0.5 ms {mj['time']:.2f} s "
                       f"(ratio {mj['time'] / R[best]['time']:.0f}x), tubdrum linear {R['tubdrum linear']['time']:.3f} s")
