@@ -150,7 +150,7 @@ def test_nonlinear_acceleration_matches_sympy(name):
     d = _machines(large=True)[name]
     m = tubdrum.Machine.from_dict(d)
     ref = L.Reference(d)
-    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    rng = np.random.default_rng({"reference": 1, "asymmetric": 2, "random": 3}[name])
     worst = 0.0
     for _ in range(24):
         pose, rate, th, w, wd = _random_state(rng)
