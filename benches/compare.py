@@ -15,6 +15,8 @@ accuracy agreement: the max relative difference of the compared quantity against
 - run-up 0 → 1200 rpm in 20 s: SciPy DOP853 (NumPy RHS), numba RK4, MuJoCo (benches/multibody);
   every run also goes into benches/results/transient_work_precision.{png,csv};
 - run-up in Exudyn (benches/multibody/exudyn_model.py): implicit generalized-α, drum on a generic joint;
+- the large-motion model's run-up (gravity, 0.22 m springs): tubdrum nonlinear against MuJoCo and Exudyn
+  (benches/multibody/compare_nonlinear.py has the full comparison, with a second machine);
 - scaling: sweep cost vs speeds and variants, 1 vs 2 threads (RAYON_NUM_THREADS in subprocesses).
 """
 
@@ -423,6 +425,68 @@ def bench_exudyn(m, repeat, quick, ref, te, wp, rec):
         print(f"  exudyn     vs MuJoCo (dt {fine_dt:g} / {dt_mj:g}): {RESULTS['exudyn']['vs_mujoco']['error']:8.1e}")
 
 
+def bench_nonlinear(repeat, quick):
+    """The large-motion model (MODEL.md, "Large motion, gravity and nonlinear elements") on its reference
+    run-up: the reference machine with gravity and 0.22 m springs (benches/multibody/compare_nonlinear.py,
+    case "reference"), 0 → 1200 rpm in 20 s from rest at the static equilibrium. tubdrum nonlinear
+    (dopri5) at a ladder of rtol, agreement against its own rtol 1e-10 run; the ratio base is the fastest
+    run within 1e-4 of the peak. MuJoCo / Exudyn large-motion models (benches/multibody), agreement
+    against tubdrum nonlinear at rtol 1e-10; tubdrum linear (about q_s) for the physics difference."""
+    import inspect
+
+    import tubdrum.transient
+
+    if not (hasattr(tubdrum.Machine, "nonlinear_acceleration")
+            and "model" in inspect.signature(tubdrum.transient.simulate).parameters):
+        RESULTS["errors"].append("nonlinear run-up: tubdrum has no simulate(model='nonlinear') yet")
+        return
+    from multibody import compare_nonlinear as C
+
+    d = C.machines()["reference"]
+    table = C.profile_of(d)
+    t_end = 5.0 if quick else 20.0
+    sample = 1e-3
+    fine = C.run_tubdrum(d, table, t_end, sample, "nonlinear", 1e-10)
+    u_ref = fine["u"]
+    peak = float(np.linalg.norm(u_ref, axis=1).max())
+    RESULTS["nonlinear_peak_m"] = peak
+    runs = []
+    for rtol in (1e-5, 1e-6, 1e-7, 1e-8, 1e-10):
+        t, r = median_time(lambda rtol=rtol: C.run_tubdrum(d, table, t_end, sample, "nonlinear", rtol), repeat)
+        runs.append((rtol, t, C.rel(r["u"], u_ref)))
+    ok = [r for r in runs if r[2] <= 1e-4]
+    base = min(ok, key=lambda r: r[1]) if ok else runs[-1]
+    for rtol, t, e in runs:
+        row("nonlinear", f"tubdrum nonlinear dopri5 rtol={rtol:g}", t, base[1], e, "front-edge history (vs rtol 1e-10)",
+            repeat, "ratio base" if (rtol, t, e) == base else "")
+    t, lin = median_time(lambda: C.run_tubdrum(d, table, t_end, sample, "linear", 1e-8), repeat)
+    row("nonlinear", "tubdrum linear about q_s (auto)", t, base[1], C.rel(lin["u"], u_ref),
+        "front-edge history (vs nonlinear)", repeat, "the agreement column is the physics the linear model drops")
+    try:
+        import mujoco  # noqa: F401
+
+        for dt in (5e-4, 2.5e-4):
+            t, r = median_time(lambda dt=dt: C.run_mujoco(d, table, t_end, dt, sample), 1, warmup=0)
+            row("nonlinear", f"MuJoCo RK4 dt={dt:g} s (large-motion model)", t, base[1], C.rel(u_ref, r["u"]),
+                "front-edge history (vs tubdrum nonlinear)", 1, f"drive error {r['drive']:.1e} rad")
+    except ImportError as e:
+        RESULTS["errors"].append(f"nonlinear run-up: MuJoCo: {e!r}")
+    try:
+        import exudyn  # noqa: F401
+
+        ex = {}
+        for dt in (2.5e-4, 1.25e-4):
+            t, ex[dt] = median_time(lambda dt=dt: C.run_exudyn(d, table, t_end, dt, sample), 1, warmup=0)
+            row("nonlinear", f"Exudyn generalized-α dt={dt:g} s (large-motion model)", t, base[1],
+                C.rel(u_ref[:len(ex[dt]["u"])], ex[dt]["u"][:len(u_ref)]), "front-edge history (vs tubdrum nonlinear)", 1)
+        n = min(len(ex[2.5e-4]["u"]), len(ex[1.25e-4]["u"]), len(u_ref))
+        rich = (4 * ex[1.25e-4]["u"][:n] - ex[2.5e-4]["u"][:n]) / 3
+        row("nonlinear", "Exudyn Richardson of the two steps", ex[2.5e-4]["time"] + ex[1.25e-4]["time"], base[1],
+            C.rel(u_ref[:n], rich), "front-edge history (vs tubdrum nonlinear)", 1, "generalized-α is second order")
+    except ImportError:
+        pass
+
+
 def work_precision_plot(wp):
     """benches/results/transient_work_precision.{png,csv}: wall time against error, one series per tool."""
     out = HERE / "results"
@@ -610,7 +674,9 @@ def write_markdown(path, crit_log, wall):
     sections = [("unbalance", "Unbalance response (reference machine, 10⁴ speeds)"),
                 ("campbell", "Campbell diagram (reference machine, 1000 speeds)"),
                 ("ross", "ROSS: rigid rotor on two elastic bearings"),
-                ("run-up", "Run-up 0 → 1200 rpm in 20 s (reference machine)")]
+                ("run-up", "Run-up 0 → 1200 rpm in 20 s (reference machine)"),
+                ("nonlinear", "Large-motion model: run-up 0 → 1200 rpm in 20 s (reference machine, gravity 9.81, "
+                              "0.22 m springs, from the static equilibrium)")]
     for key, title in sections:
         rows = [r for r in R["rows"] if r["section"] == key]
         if not rows:
@@ -829,7 +895,7 @@ def main():
     ap.add_argument("--markdown", default=None)
     ap.add_argument("--criterion-log", default=None)
     ap.add_argument("--from-json", default=None, help="only regenerate the markdown from a saved run")
-    ap.add_argument("--only", default=None, help="comma list: binding,unbalance,campbell,ross,runup,scaling")
+    ap.add_argument("--only", default=None, help="comma list: binding,unbalance,campbell,ross,runup,nonlinear,scaling")
     args = ap.parse_args()
     repeat = args.repeat or (3 if args.quick else 7)
     if args.from_json:
@@ -872,6 +938,8 @@ def main():
     if want("runup"):
         bench_runup(m, repeat, args.quick)
     check_exudyn()
+    if want("nonlinear"):
+        bench_nonlinear(repeat, args.quick)
     if want("scaling"):
         bench_scaling(m, 3, args.quick)
     RESULTS["uptime_after"] = sh("uptime")

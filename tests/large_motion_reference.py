@@ -36,11 +36,15 @@ import functools
 import math
 
 import numpy as np
-import sympy as sp
 
-_Q = sp.symbols("x y z al be ga", real=True)
-_QD = sp.symbols("xd yd zd ald bed gad", real=True)
-_TH, _W, _WD, _G = sp.symbols("th w wd g", real=True)
+try:  # the machine builders below need no sympy (the multibody benches use them)
+    import sympy as sp
+
+    _Q = sp.symbols("x y z al be ga", real=True)
+    _QD = sp.symbols("xd yd zd ald bed gad", real=True)
+    _TH, _W, _WD, _G = sp.symbols("th w wd g", real=True)
+except ImportError:  # pragma: no cover
+    sp = None
 
 
 def _rot_sym(al, be, ga):

@@ -6,7 +6,8 @@ Run:  python benches/multibody/compare_nonlinear.py [--quick] [--json FILE] [--c
 
 Cases, each at constant speed (from rest at the static equilibrium, the drum spinning at ω from t = 0)
 and along the reference run-up (0 → 1200 rpm in 20 s, the file's ``[operation] profile``):
-- (a) ``reference``: the reference machine with gravity 9.81, 0.22 m springs, 0.30 m dampers;
+- (a) ``reference``: the reference machine with gravity 9.81, 0.22 m springs, 0.20 m dampers (the
+  shipped file's lengths);
 - (b) ``tilted``: a machine tubdrum was not tuned for (tests/large_motion_reference.asymmetric with
   0.30 m springs and dampers): offset drum axis, full inertia, two unbalances (mass + radius) in
   different planes, anchors, rotated elements, preload, lateral stiffness and damping; it tilts by
@@ -54,7 +55,7 @@ RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-10)  # tubdrum's ladder; the last is t
 
 def machines():
     ref = tomllib.loads((ROOT / "python/tubdrum/machines/reference.toml").read_text())
-    a = LMR.reference_large(ref, gravity=9.81, spring_length=0.22, damper_length=0.30)
+    a = LMR.reference_large(ref, gravity=9.81, spring_length=0.22, damper_length=0.20)  # the shipped lengths
     b = LMR.asymmetric()
     b["spring"][0]["length"] = 0.30
     b["damper"][0]["length"] = 0.30
@@ -109,9 +110,11 @@ def tubdrum_profile(tubdrum, table):
     return tubdrum.Profile.table([tuple(p) for p in table])
 
 
-def run_tubdrum(d, table, t_end, sample, model, rtol, method="dopri5"):
+def run_tubdrum(d, table, t_end, sample, model, rtol, method=None):
+    """method: dopri5 for the nonlinear model, "auto" (the exact linear integrator) for the linear."""
     import tubdrum
 
+    method = method or ("dopri5" if model == "nonlinear" else "auto")
     m = tubdrum.Machine.from_dict(d)
     t_eval = np.arange(int(round(t_end / sample)) + 1) * sample
     t_eval[-1] = min(t_eval[-1], t_end)
@@ -211,7 +214,7 @@ def main(argv=None):
                 R["tubdrum linear"] = run_tubdrum(d, table, t_end, sample, "linear", 1e-10)
                 print(f"  tubdrum static pose {R['tubdrum linear']['static']}; MuJoCo's − tubdrum's "
                       f"{mj2['static'] - R['tubdrum linear']['static']}")
-            if (run == "constant" or not args.quick) and not args.no_sympy:
+            if (run == "constant" or not args.quick) and not args.no_sympy and LMR.sp is not None:
                 R["sympy"] = run_sympy(d, table, t_end, sample)
                 print(f"  sympy reference DOP853 rtol 1e-10: {R['sympy']['time']:.1f} s, {R['sympy']['nfev']} RHS; "
                       f"static pose {R['sympy']['static']}", flush=True)

@@ -251,3 +251,63 @@ class Profile:
         i = int(np.searchsorted(self.t, t, side="right") - 1)
         dt = t - self.t[i]
         return self.th[i] + self.w[i] * dt + 0.5 * self.acc[i] * dt * dt, self.w[i] + self.acc[i] * dt, self.acc[i]
+
+
+def static_pose(d: dict, long_length: float | None = None, iterations: int = 50):
+    """The static pose of the multibody models (NumPy, no tool needed): the minimum of gravity on the
+    tub, the balanced drum's rest and its unbalance masses on the axis (``drum_bodies`` with
+    eccentricity 0) plus the 1-D springs of ``large_motion_elements`` (the long auxiliary ones
+    included, as the tools have them), by Newton with a central-difference Hessian of the analytic
+    gradient. -> (pose (6,), max |∂V/∂q|)."""
+    g = float(d.get("environment", {}).get("gravity", 0.0))
+    xd, zd = d["drum"].get("axis", [0.0, 0.0])
+    pd = np.array([xd, d["drum"].get("center", 0.0), zd], float)
+    m2, com, _ = drum_bodies(d, 0.0)
+    masses = [(float(d["tub"]["mass"]), np.zeros(3)), (m2, pd + com)]
+    springs = [(a, b, k, rest) for kind, _, a, b, k, rest in large_motion_elements(d, long_length or LONG)
+               if kind == "spring"]
+
+    def dR(q):
+        a, b, c_ = q[3], q[4], q[5]
+        def rx(t, o):
+            c, s = np.cos(t), np.sin(t)
+            return np.array([[1, 0, 0], [0, c, -s], [0, s, c]]) if o == 0 else np.array([[0, 0, 0], [0, -s, -c], [0, c, -s]])
+        def ry(t, o):
+            c, s = np.cos(t), np.sin(t)
+            return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) if o == 0 else np.array([[-s, 0, c], [0, 0, 0], [-c, 0, -s]])
+        def rz(t, o):
+            c, s = np.cos(t), np.sin(t)
+            return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) if o == 0 else np.array([[-s, -c, 0], [c, -s, 0], [0, 0, 0]])
+        return (rx(a, 0) @ ry(b, 0) @ rz(c_, 0),
+                [rx(a, 1) @ ry(b, 0) @ rz(c_, 0), rx(a, 0) @ ry(b, 1) @ rz(c_, 0), rx(a, 0) @ ry(b, 0) @ rz(c_, 1)])
+
+    def grad(q):
+        R, D = dR(q)
+        G = np.zeros(6)
+
+        def add(f, a):  # f = ∂V/∂p at the point a
+            G[:3] += f
+            for j in range(3):
+                G[3 + j] += f @ (D[j] @ a)
+
+        for m, c in masses:
+            add(np.array([0.0, 0.0, g * m]), c)
+        for a, b, k, rest in springs:
+            p = q[:3] + R @ a
+            ell = np.linalg.norm(b - p)
+            add(-k * (ell - rest) * (b - p) / ell, a)
+        return G
+
+    q = np.zeros(6)
+    for _ in range(iterations):
+        f = grad(q)
+        H = np.zeros((6, 6))
+        for j in range(6):
+            dq = np.zeros(6)
+            dq[j] = 1e-7
+            H[:, j] = (grad(q + dq) - grad(q - dq)) / 2e-7
+        step = np.linalg.solve(0.5 * (H + H.T), -f)
+        q = q + step * min(1.0, 0.02 / max(np.abs(step).max(), 1e-300))
+        if np.abs(step).max() < 1e-15:
+            break
+    return q, float(np.abs(grad(q)).max())

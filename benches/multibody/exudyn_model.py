@@ -128,8 +128,8 @@ class RunUp:
 # drum (rest + unbalance point masses, ``elements.drum_bodies``) as one body on the prescribed generic
 # joint, which is exact (no servo). Both bodies keep the drawn configuration as their reference and
 # start displaced to the static pose (the joint's frames come from the reference configuration, where
-# tub and drum have the same relative pose as at the start). The static pose: Newton on the sympy
-# reference (tests/large_motion_reference.py, balanced drum, the same model) unless ``pose0`` is given.
+# tub and drum have the same relative pose as at the start). The static pose: ``elements.static_pose``
+# (Newton on the same 1-D springs and masses, NumPy) unless ``pose0`` is given.
 class LargeMotionRun:
     def __init__(self, machine_dict: dict, table, t_end: float, timestep: float, spectral_radius: float = 0.9,
                  unbalance_scale: float = 1.0, pose0=None, long_length: float | None = None):
@@ -146,13 +146,9 @@ class LargeMotionRun:
         self.unbalance_scale = unbalance_scale
         self.long_length = long_length
         if pose0 is None:
-            import sys
-            from pathlib import Path
+            from .elements import static_pose
 
-            sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
-            import large_motion_reference as LMR
-
-            pose0, _ = LMR.Reference(machine_dict, unbalance_scale=0.0).static()
+            pose0, _ = static_pose(machine_dict, long_length)
         self.pose0 = np.asarray(pose0, float)
 
     def _build(self, sample_dt: float, probe: int, omega0=None):
