@@ -4,7 +4,8 @@ constant-speed run from rest at the static equilibrium, the front-edge probe's d
 Tolerance, from measurements (benches/multibody/compare_nonlinear.py and the module docstring of
 mujoco_model.py): MuJoCo's own RK4 step error at 0.25 ms is 6e-7 of the peak (0.5 ms vs 0.25 ms);
 its largest error is the drive, a PD servo (kp = 4e6 N·m/rad) that lags the prescribed θ(t) by the
-disturbance torque / kp: 7.6e-6 of the peak against the sympy reference at 600 rpm; the long tendons
+disturbance torque / kp: 5.5e-6 (reference) and 2.7e-6 (tilted) of the peak against the sympy reference
+at 600 rpm over 0.5 s (7.6e-6 over 1 s); the long tendons
 standing in for the bellows' world-axis potential add < 1e-6. So 3e-5 of the peak (4× the measured
 servo error) separates agreement from a model difference (the linear model differs by ~10 % at
 resonance, BENCHMARKS.md; gravity's 1× moment U·g at 600 rpm alone is g/ω² = 2.5e-3 of the
