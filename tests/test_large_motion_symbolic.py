@@ -243,3 +243,27 @@ def test_forcing_at_static_equilibrium(name):
         dQ = F(ref) - F(ref0)
         dQl = np.asarray(m.forcing_at(th, w, wd)) - np.asarray(m0.forcing_at(th, w, wd))
         assert np.abs(dQ - dQl).max() < 1e-5 * np.abs(dQl).max(), (dQ, dQl)
+
+
+@need_static
+def test_output_maps_at_static_equilibrium():
+    """The output maps about q_s (MODEL.md: "T(r) becomes ∂p(a)/∂q at q_s"): a linear run's .at(a)
+    is ∂p(a)/∂q(q_s)·q (the Jacobian from the sympy kinematics), and a nonlinear run's .pose, .q and
+    .at(a) are the pose, pose − q_s and p(a) at the pose − p(a) at q_s (the docstring's choice; MODEL.md
+    writes p(a) − a, which differs by the static displacement p_s(a) − a)."""
+    d = L.asymmetric()
+    m = tubdrum.Machine.from_dict(d)
+    ref = L.Reference(d)
+    qs = np.asarray(m.static_equilibrium().q, float)
+    a = np.asarray(d["probe"][0]["point"], float)
+    te = np.linspace(0.0, 0.3, 31)
+    lin = m.simulate(tubdrum.Profile.constant(60.0), 0.3, t_eval=te, model="linear")
+    J = ref.point_jacobian(qs, a)
+    np.testing.assert_allclose(np.asarray(lin.at(a)), np.asarray(lin.q) @ J.T, rtol=0,
+                               atol=1e-12 * np.abs(lin.at(a)).max())
+    nl = m.simulate(tubdrum.Profile.constant(60.0), 0.3, t_eval=te, model="nonlinear", method="dopri5", rtol=1e-9)
+    assert nl.model == "nonlinear"
+    pose = np.asarray(nl.pose, float)
+    np.testing.assert_allclose(np.asarray(nl.q), pose - qs, rtol=0, atol=1e-15)
+    p = np.array([ref.point(q, a) for q in pose])
+    np.testing.assert_allclose(np.asarray(nl.at(a)), p - ref.point(qs, a), rtol=0, atol=1e-14)
