@@ -248,3 +248,30 @@ def test_energy_balance_with_drive_power(damping):
     print(f"damping={damping}: drive work {W[-1]:.3f} J, energy exchanged {scale:.3f} J, balance error "
           f"{err:.2e} J ({err / scale:.1e})")
     assert err < 1e-7 * scale
+
+
+def test_generalized_alpha_nonlinear_is_second_order():
+    """The fixed-step generalized-α of the nonlinear model (firmware use) against its dopri5 at rtol
+    1e-11, on a 1 s spin-up to 60 rad/s of the reference with gravity: a second-order method's error
+    falls by 4 per halved step (accepted 3–5.5; the leading term dominates when ω·h ≪ 1: the top
+    natural frequency is 2.7 Hz and the drum's 60 rad/s, so ω·h ≤ 0.03 at h = 5e-4 s)."""
+    import large_motion_reference as L
+
+    d = L.reference_large(copy.deepcopy(tubdrum.reference_machine().to_dict()))
+    m = tubdrum.Machine.from_dict(d)
+    te = np.linspace(0.0, 1.0, 1001)
+    prof = tubdrum.Profile.table([(0.0, 0.0), (1.0, 60.0)])
+    u0 = np.asarray(m.simulate(prof, 1.0, t_eval=te, model="nonlinear", method="dopri5", rtol=1e-11).at("front edge top"))
+    errs = []
+    for h in (5e-4, 2.5e-4, 1.25e-4):
+        try:
+            tr = m.simulate(prof, 1.0, t_eval=te, model="nonlinear", method="generalized-alpha", step=h)
+        except ValueError as e:
+            if "generalized" in str(e):
+                pytest.skip(f"no fixed-step nonlinear integrator yet: {e}")
+            raise
+        errs.append(np.abs(np.asarray(tr.at("front edge top")) - u0).max() / np.abs(u0).max())
+    print("generalized-alpha errors", errs)
+    assert errs[-1] < 1e-3
+    for e1, e2 in zip(errs, errs[1:]):
+        assert 3.0 < e1 / e2 < 5.5
