@@ -110,18 +110,22 @@ def tubdrum_profile(tubdrum, table):
     return tubdrum.Profile.table([tuple(p) for p in table])
 
 
-def run_tubdrum(d, table, t_end, sample, model, rtol, method=None):
-    """method: dopri5 for the nonlinear model, "auto" (the exact linear integrator) for the linear."""
+def run_tubdrum(d, table, t_end, sample, model, rtol, method=None, q0_pose=None):
+    """method: dopri5 for the nonlinear model, "auto" (the exact linear integrator) for the linear;
+    q0_pose: start the nonlinear run at this pose instead of tubdrum's q_s (displacements then from it)."""
     import tubdrum
 
     method = method or ("dopri5" if model == "nonlinear" else "auto")
     m = tubdrum.Machine.from_dict(d)
     t_eval = np.arange(int(round(t_end / sample)) + 1) * sample
     t_eval[-1] = min(t_eval[-1], t_end)
-    t0 = time.perf_counter()
-    tr = m.simulate(tubdrum_profile(tubdrum, table), t_end, t_eval=t_eval, model=model, method=method, rtol=rtol)
-    el = time.perf_counter() - t0
     qs = np.asarray(m.static_equilibrium().q, float)
+    kw = {} if q0_pose is None else {"q0": np.asarray(q0_pose, float) - qs}
+    t0 = time.perf_counter()
+    tr = m.simulate(tubdrum_profile(tubdrum, table), t_end, t_eval=t_eval, model=model, method=method, rtol=rtol, **kw)
+    el = time.perf_counter() - t0
+    if q0_pose is not None:
+        qs = np.asarray(q0_pose, float)
     if model == "nonlinear":
         pose = np.asarray(tr.pose, float)
         u = probe_displacement(d, np.vstack([qs, pose]))[1:]
@@ -212,6 +216,15 @@ def main(argv=None):
                 for rtol in RTOLS:
                     R[f"tubdrum nonlinear {rtol:g}"] = run_tubdrum(d, table, t_end, sample, "nonlinear", rtol)
                 R["tubdrum linear"] = run_tubdrum(d, table, t_end, sample, "linear", 1e-10)
+                # the same nonlinear run started at the multibody models' static pose (their balanced
+                # drum has the unbalance masses on the axis, MODEL.md's rest of the drum at d): shows
+                # what is left when both start from one equilibrium
+                from multibody.elements import static_pose
+
+                q_mb, _ = static_pose(d)
+                if np.abs(q_mb - R["tubdrum linear"]["static"]).max() > 1e-7:
+                    R["tubdrum nonlinear from multibody q_s"] = run_tubdrum(d, table, t_end, sample, "nonlinear", 1e-10,
+                                                                            q0_pose=q_mb)
                 print(f"  tubdrum static pose {R['tubdrum linear']['static']}; MuJoCo's − tubdrum's "
                       f"{mj2['static'] - R['tubdrum linear']['static']}")
             if (run == "constant" or not args.quick) and not args.no_sympy and LMR.sp is not None:
@@ -240,6 +253,7 @@ def main(argv=None):
                     cmp(f"tubdrum nonlinear {rtol:g}", fine, f"tubdrum nonlinear rtol {rtol:g} vs rtol 1e-10")
                 cmp(fine, "mujoco 0.00025", "tubdrum nonlinear vs MuJoCo 0.25 ms")
                 cmp(fine, "exudyn richardson", "tubdrum nonlinear vs Exudyn Richardson")
+                cmp("tubdrum nonlinear from multibody q_s", "mujoco 0.00025", "tubdrum nonlinear from MuJoCo's q_s vs MuJoCo")
                 cmp("tubdrum linear", "mujoco 0.00025", "tubdrum linear vs MuJoCo 0.25 ms")
                 cmp("tubdrum linear", fine, "tubdrum linear vs tubdrum nonlinear")
                 if "sympy" in R:
