@@ -26,7 +26,29 @@ def test_shipped_reference_is_the_shared_one(ref):
     shared = pathlib.Path(__file__).resolve().parents[2] / "shared" / "machines" / "reference.toml"
     if not shared.exists():
         pytest.skip("../shared not present")
-    assert tubdrum.load(shared).to_dict() == ref.to_dict()
+    # the shipped file is the shared one plus the drawn lengths the large-motion model needs
+    # (which change nothing without gravity and preload)
+    d = ref.to_dict()
+    lengths = [e.pop("length", None) for e in d["spring"] + d["damper"]]
+    assert lengths == [0.22, 0.22, None, 0.20, 0.20, None]
+    assert tubdrum.load(shared).to_dict() == d
+    stripped = tubdrum.Machine.from_dict(d)
+    a, b = ref.matrices(100.0, 3.0), stripped.matrices(100.0, 3.0)
+    for name in ("M", "G", "D", "A"):
+        assert np.array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_hanging_is_the_reference_with_gravity(ref):
+    """hanging.toml = reference.toml + [environment] gravity, without the lateral stand-in for the
+    pendulum stiffness (the tension gives it)."""
+    h = tubdrum.shipped_machine("hanging").to_dict()
+    assert h.pop("environment") == {"gravity": 9.81}
+    d = ref.to_dict()
+    for e in d["spring"]:
+        if "angle_deg" in e:
+            e.pop("lateral_stiffness")
+    h.pop("name"), d.pop("name")
+    assert h == d
 
 
 def test_load_file(tmp_path, ref):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from . import _core
 from .errors import ArgumentError, NumericalError, ResourceError, ScenarioError, TubdrumError
-from .machine import Machine, Matrices, load, reference_machine, reference_path
+from .machine import Machine, Matrices, StaticEquilibrium, load, reference_machine, reference_path, shipped_machine
 from .transient import Profile
 from .units import hz, rpm, to_rpm
 
@@ -26,6 +26,8 @@ __all__ = [
     "Profile",
     "load",
     "reference_machine",
+    "shipped_machine",
+    "StaticEquilibrium",
     "reference_path",
     "rpm",
     "to_rpm",

@@ -21,13 +21,48 @@ from .errors import ArgumentError, ScenarioError
 class Matrices:
     """System matrices of M q̈ + (G + D) q̇ + A q = Q at one speed (SI units, (6, 6) float64).
 
-    ``A`` includes ``accel * K_ω̇`` when an acceleration was given.
+    ``A`` includes ``accel * K_ω̇`` when an acceleration was given. With gravity or a spring
+    preload every matrix is the linearisation about the static equilibrium, and ``A_geometric`` is
+    the part of ``A`` proportional to forces (the tensions' pendulum terms, the weights acting on
+    the turned tub); it is zero in the paper's model.
     """
 
     M: np.ndarray
     G: np.ndarray
     D: np.ndarray
     A: np.ndarray
+    A_geometric: np.ndarray = None
+
+
+@dataclass(frozen=True)
+class StaticEquilibrium:
+    """The tub's rest position under its weight and the spring preloads (exact geometry).
+
+    Attributes
+    ----------
+    q : (6,) float — q_s from the drawn configuration: x, y, z in m, α, β, γ in rad (finite
+        Cardan angles, R = Rx(α)·Ry(β)·Rz(γ))
+    sag : float, m — z of the tub's centre of mass, negative when the tub sinks
+    tensions : (n_springs,) float, N — each spring's tension at q_s (NaN for a ``components``
+        element, which has no axis)
+    weight_shares : (n_springs + n_dampers,) float — each element's vertical force on the tub as
+        a fraction of the machine's weight (dampers carry none at rest; NaN without gravity)
+    spring_forces : (n_springs, 3) float, N — each spring's force on the tub, world axes
+    A_geometric : (6, 6) float — the part of the linearised A due to gravity and tension
+    model : str — which model produced it (the exact potential, minimised by load continuation)
+    """
+
+    q: np.ndarray
+    sag: float
+    tensions: np.ndarray
+    weight_shares: np.ndarray
+    spring_forces: np.ndarray
+    A_geometric: np.ndarray
+    model: str = "exact potential (large-motion model), stable minimum by load continuation"
+
+    def __repr__(self) -> str:
+        t = ", ".join(f"{v:.1f}" for v in self.tensions if np.isfinite(v))
+        return f"<StaticEquilibrium sag={self.sag * 1e3:.2f} mm, tensions [{t}] N>"
 
 
 class Machine:
@@ -157,7 +192,64 @@ class Machine:
     def matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
         """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²)."""
         d = self._native.matrices(_scalar("speed", speed), _scalar("accel", accel))
-        return Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"])
+        return Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"], A_geometric=d["A_geometric"])
+
+    @property
+    def gravity(self) -> float:
+        """g, m/s² (``[environment] gravity``; 0 is the paper's model without gravity)."""
+        return float(self._info["gravity"])
+
+    @property
+    def has_static_load(self) -> bool:
+        """True when gravity or a spring preload is modelled: the linear analyses then linearise
+        about :meth:`static_equilibrium` instead of the drawn configuration."""
+        return bool(self._info["static_load"])
+
+    def static_equilibrium(self) -> StaticEquilibrium:
+        """The stable static equilibrium under gravity and preloads (exact element geometry).
+
+        Without gravity and preload the drawn configuration is the equilibrium (q = 0) and the
+        tensions are zero.
+
+        >>> import tubdrum
+        >>> m = tubdrum.shipped_machine("hanging")
+        >>> st = m.static_equilibrium()
+        >>> round(st.sag * 1e3, 1)
+        -46.2
+        """
+        d = self._native.static_equilibrium()
+        return StaticEquilibrium(q=d["q"], sag=float(d["q"][2]), tensions=d["tensions"],
+                                 weight_shares=d["weight_shares"], spring_forces=d["spring_forces"],
+                                 A_geometric=d["A_geometric"])
+
+    def point_map(self, point) -> np.ndarray:
+        """The (3, 6) map from the linear q to the displacement of a tub point (probe name or
+        [x, y, z], m): T(r) = [I | −[r]×], or ∂p/∂q at the static equilibrium."""
+        return self._native.point_map(self.point(point).tolist())
+
+    def nonlinear_acceleration(self, pose, pose_rate, theta: float, speed: float, accel: float = 0.0) -> np.ndarray:
+        """q̈ (6,) of the exact large-motion model.
+
+        Parameters
+        ----------
+        pose : (6,) — x, y, z (m) of the tub's centre of mass from the drawn configuration and
+            finite Cardan angles α, β, γ (rad)
+        pose_rate : (6,) — their rates, m/s and rad/s
+        theta : drum angle relative to the tub, rad
+        speed, accel : ω (rad/s) and ω̇ (rad/s²) of the drum
+
+        Returns
+        -------
+        (6,) float — m/s² and rad/s²
+        """
+        vecs = []
+        for name, v in (("pose", pose), ("pose_rate", pose_rate)):
+            a = np.asarray(v, dtype=float).ravel()
+            if a.shape != (6,):
+                raise ArgumentError(f"{name}: expected 6 numbers (x, y, z, alpha, beta, gamma), got {v!r}")
+            vecs.append(a.tolist())
+        return self._native.nonlinear_acceleration(vecs[0], vecs[1], _scalar("theta", theta),
+                                                   _scalar("speed", speed), _scalar("accel", accel))
 
     def forcing(self, speed: float) -> np.ndarray:
         """Complex forcing amplitude F (6,) at constant ``speed`` (rad/s): Q(t) = Re(F e^{iωt})."""
@@ -257,10 +349,24 @@ def load(path: str | os.PathLike) -> Machine:
         raise ScenarioError(f"{p}: {e}") from None
 
 
+#: The machines shipped inside the package, by name: the reference front loader in the paper's
+#: model (no gravity) and the same machine hanging on its springs under gravity.
+SHIPPED_MACHINES = ("reference", "hanging")
+
+
+def shipped_machine(name: str) -> Machine:
+    """A machine shipped with the package: ``"reference"`` (paper Table 1 + assumed geometry, the
+    paper's model without gravity) or ``"hanging"`` (the same tub with gravity, its springs' tension
+    giving the pendulum stiffness)."""
+    if name not in SHIPPED_MACHINES:
+        raise ArgumentError(f"name: unknown shipped machine {name!r}; allowed: {', '.join(SHIPPED_MACHINES)}")
+    text = resources.files("tubdrum").joinpath(f"machines/{name}.toml").read_text(encoding="utf-8")
+    return Machine.from_toml(text)
+
+
 def reference_machine() -> Machine:
     """The reference front loader (paper Table 1 + assumed geometry), shipped with the package."""
-    text = resources.files("tubdrum").joinpath("machines/reference.toml").read_text(encoding="utf-8")
-    return Machine.from_toml(text)
+    return shipped_machine("reference")
 
 
 def reference_path() -> str:

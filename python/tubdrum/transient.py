@@ -284,8 +284,13 @@ class TransientResult:
     q, qdot : (k, 6) float — [x, y, z] in m (m/s), [α, β, γ] in rad (rad/s)
     qddot : (k, 6) float or None — only with ``accelerations=True``
     theta, speed, accel : (k,) float — drum angle (rad), speed (rad/s), acceleration (rad/s²)
-    support_forces : (k, n_supports, 3) float, N — force each element transmits to the cabinet,
+    support_forces : (k, n_supports, 3) float, N — force each element transmits to the cabinet
+        beyond its static share,
         springs Kᵢ·T(rᵢ)·q then dampers Hᵢ·T(rᵢ)·q̇, in :attr:`support_names` order
+    model : str — the equations integrated: "linear" (MODEL.md's linear model, about the static
+        equilibrium when there is gravity or preload) or "nonlinear" (the exact large-motion model)
+    pose : (k, 6) float — the pose from the drawn configuration, q_s + q (m, rad; finite Cardan
+        angles in the nonlinear model)
     method : str — the integrator used ("exact", "dopri5", "newmark", "generalized-alpha")
     step : float or None — the fixed step, s
     n_steps, n_rejected, n_rhs : int — work counters
@@ -313,6 +318,8 @@ class TransientResult:
     _machine: object = field(repr=False, default=None)
     linearity_ratio: float = 0.0
     warnings: list = field(default_factory=list)
+    model: str = "linear"
+    pose: np.ndarray = None
 
     @property
     def speed_rpm(self) -> np.ndarray:
@@ -330,13 +337,28 @@ class TransientResult:
         return (point if isinstance(point, str) else f"({r[0]:g}, {r[1]:g}, {r[2]:g}) m"), r
 
     def at(self, point) -> np.ndarray:
-        """Displacement (k, 3) of a tub point (probe name or [x, y, z], m): u + ψ × r = T(r)·q, m."""
+        """Displacement (k, 3) of a tub point (probe name or [x, y, z], m) from its static position, m.
+
+        Linear model: T(r)·q = u + ψ × r (∂p/∂q·q about a static equilibrium). Nonlinear model:
+        the exact p(r) at the pose minus p(r) at the static equilibrium (finite rotations).
+        """
         _, r = self._point(point)
+        native = self._machine._native
+        if self.model == "nonlinear":
+            rest = native.point_motion(np.asarray(self.pose[:1] - self.q[:1]), r.tolist())
+            return native.point_motion(np.ascontiguousarray(self.pose), r.tolist()) - rest
+        if self._machine.has_static_load:
+            return self.q @ native.point_map(r.tolist()).T
         return self.q[:, :3] + np.cross(self.q[:, 3:], r)
 
     def velocity_at(self, point) -> np.ndarray:
-        """Velocity (k, 3) of a tub point, m/s."""
+        """Velocity (k, 3) of a tub point, m/s (exact, ṙ + R·(Ω × r), in the nonlinear model)."""
         _, r = self._point(point)
+        native = self._machine._native
+        if self.model == "nonlinear":
+            return native.point_motion(np.ascontiguousarray(self.pose), r.tolist(), np.ascontiguousarray(self.qdot))
+        if self._machine.has_static_load:
+            return self.qdot @ native.point_map(r.tolist()).T
         return self.qdot[:, :3] + np.cross(self.qdot[:, 3:], r)
 
     def envelope(self, point=None) -> Envelope:
@@ -438,8 +460,12 @@ class TransientResult:
 
 
 def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: float = 1e-8, atol=None,
-             step=None, rho_inf: float = 0.9, q0=None, qdot0=None, accelerations: bool = False) -> TransientResult:
+             step=None, rho_inf: float = 0.9, q0=None, qdot0=None, accelerations: bool = False,
+             model: str = "auto") -> TransientResult:
     """Integrates the equations of motion from rest (θ(0) = 0) under a speed profile.
+
+    The tub starts at rest in its static equilibrium (the drawn configuration without gravity and
+    preload).
 
     Parameters
     ----------
@@ -457,6 +483,11 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
     rho_inf : spectral radius at infinity of "generalized-alpha", in [0, 1]
     q0, qdot0 : initial state (6,), default rest
     accelerations : also return q̈
+    model : "linear" | "nonlinear" | "auto". "nonlinear" integrates the exact large-motion model
+        (finite rotations, element geometry, gravity, the unbalance as point masses, the drive
+        reaction; needs every element's ``length`` and, unless there is one unbalance in the drum's
+        plane, each unbalance's ``mass``) with "dopri5"; "auto" is "linear" for the elements tubdrum
+        has today, all of which the linear model represents.
 
     Returns
     -------
@@ -478,6 +509,8 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         te = None
     if not isinstance(method, str):
         raise ArgumentError(f"method: expected a string, got {method!r}")
+    if model not in ("linear", "nonlinear", "auto"):
+        raise ArgumentError(f"model: expected \"linear\", \"nonlinear\" or \"auto\", got {model!r}")
     rtol = _number("rtol", rtol)
     atol = None if atol is None else _number("atol", atol)
     step = None if step is None else _number("step", step)
@@ -492,10 +525,12 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
             raise ArgumentError(f"{name}: expected 6 finite numbers (x, y, z, alpha, beta, gamma), got {v!r}")
         vecs.append(a.tolist())
     d = _core.transient_simulate(machine._native, profile.kind, profile._points, t_end, te, method, rtol, atol, step,
-                                 rho_inf, vecs[0], vecs[1], bool(accelerations))
+                                 rho_inf, vecs[0], vecs[1], bool(accelerations), model)
     return TransientResult(
         machine_name=machine.name,
         method=d["method"],
+        model=d["model"],
+        pose=d["pose"],
         t=d["t"],
         q=d["q"],
         qdot=d["qdot"],

@@ -161,16 +161,23 @@ impl<T: Real> Machine<T> {
         }
         q[BETA] -= self.drum_polar_inertia * omegadot;
         if let Some(eq) = &self.equilibrium {
-            // each unbalance's weight at its rotating position: Uₖ·ρₖ × g_b about O
-            for u in self.unbalances() {
-                let th = theta + u.phase;
-                let rho = Vec3::new(th.cos(), T::zero(), -th.sin()) * u.amount;
-                let mom = rho.cross(&eq.gravity_tub);
-                q += Vec6::new(T::zero(), T::zero(), T::zero(), mom.x, mom.y, mom.z);
-            }
-            return eq.wrench_map * q;
+            return eq.wrench_map * q + self.forcing_gravity_at(theta);
         }
         q
+    }
+
+    /// The unbalances' weight moments at drum angle θ (rad): Σ W·[0; Uₖ·ρₖ × g_b] (N·m), the part
+    /// of Q(t) that does not scale with ω² (zero without gravity).
+    pub fn forcing_gravity_at(&self, theta: T) -> Vec6<T> {
+        let mut q = Vec6::zeros();
+        let Some(eq) = &self.equilibrium else { return q };
+        for u in self.unbalances() {
+            let th = theta + u.phase;
+            let rho = Vec3::new(th.cos(), T::zero(), -th.sin()) * u.amount;
+            let mom = rho.cross(&eq.gravity_tub);
+            q += Vec6::new(T::zero(), T::zero(), T::zero(), mom.x, mom.y, mom.z);
+        }
+        eq.wrench_map * q
     }
 
     /// Complex forcing amplitude per unit ω²: F(ω)/ω² = Σ Uₖ·e^{iφₖ}·[1, 0, i; pₖ × (1, 0, i)] (kg·m, kg·m²).

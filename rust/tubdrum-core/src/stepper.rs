@@ -150,6 +150,10 @@ impl<'a, T: Real> Stepper<'a, T> {
     // constant indices ALPHA, GAMMA < 6 on 6-vectors; user data never chooses an index
     #[allow(clippy::indexing_slicing)]
     fn apply_ck(&self, omega: T, omegadot: T, v: &Vec6<T>, q: &Vec6<T>) -> Vec6<T> {
+        if let Some(eq) = &self.machine.equilibrium {
+            // about a static equilibrium G and K_ω̇ are full matrices
+            return self.damping * v + self.stiffness * q + eq.gyroscopic_per_speed * (v * omega) + eq.k_omegadot * (q * omegadot);
+        }
         let mut r = self.damping * v + self.stiffness * q;
         let jw = self.polar * omega;
         r[ALPHA] -= jw * v[GAMMA] + self.polar * omegadot * q[GAMMA];
@@ -197,7 +201,10 @@ impl<'a, T: Real> Stepper<'a, T> {
             let jp = self.polar * (one - af);
             // constant indices ALPHA, GAMMA < 6 on a 6×6 matrix; user data never chooses an index
             #[allow(clippy::indexing_slicing)]
-            let sm = {
+            let sm = if let Some(eq) = &self.machine.equilibrium {
+                self.base
+                    + (eq.gyroscopic_per_speed * (gamma * h * sp.omega) + eq.k_omegadot * (beta * h * h * sp.omegadot)) * (one - af)
+            } else {
                 let mut sm = self.base;
                 sm[(ALPHA, GAMMA)] -= jp * (gamma * h * sp.omega + beta * h * h * sp.omegadot);
                 sm[(GAMMA, ALPHA)] += jp * gamma * h * sp.omega;

@@ -111,6 +111,48 @@ impl PyMachine {
         Ok(Array1::from_vec(a.to_vec()).into_pyarray(py).into_any())
     }
 
+    /// Displacements p(a) − a (k, 3) of tub point `point` at each pose (k, 6) of the exact model
+    /// (finite rotations), m; with `rates` (k, 6) the velocities ṗ = ṙ + R·(Ω × a) instead, m/s.
+    #[pyo3(signature = (poses, point, rates=None))]
+    fn point_motion<'py>(
+        &self,
+        py: Python<'py>,
+        poses: numpy::PyReadonlyArray2<'py, f64>,
+        point: [f64; 3],
+        rates: Option<numpy::PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        use tubdrum_core::large_motion::{omega_map, rotation};
+        let p = poses.as_array();
+        let bad = || crate::to_py_err(py, tubdrum::Error::argument("pose", "expected (k, 6) poses (and rates) and a finite point [x, y, z]"));
+        if p.ncols() != 6 || point.iter().any(|v| !v.is_finite()) {
+            return Err(bad());
+        }
+        let rates = rates.as_ref().map(|r| r.as_array());
+        if let Some(r) = &rates {
+            if r.dim() != p.dim() {
+                return Err(bad());
+            }
+        }
+        let a = tubdrum_core::Vec3::new(point[0], point[1], point[2]);
+        let mut out = numpy::ndarray::Array2::<f64>::zeros((p.nrows(), 3));
+        for (i, (row, mut o)) in p.rows().into_iter().zip(out.rows_mut()).enumerate() {
+            let q = tubdrum_core::Vec6::from_iterator(row.iter().copied());
+            let x = match &rates {
+                None => tubdrum_core::large_motion::point_position(&q, &a) - a,
+                Some(r) => {
+                    let v = tubdrum_core::Vec6::from_iterator(r.row(i).iter().copied());
+                    let ang = q.fixed_rows::<3>(3).into_owned();
+                    let w = omega_map(&ang) * v.fixed_rows::<3>(3).into_owned();
+                    v.fixed_rows::<3>(0).into_owned() + rotation(&ang).r * w.cross(&a)
+                }
+            };
+            for (oj, xj) in o.iter_mut().zip(x.iter()) {
+                *oj = *xj;
+            }
+        }
+        Ok(out.into_pyarray(py).into_any())
+    }
+
     /// The 3×6 map from the linear q to the displacement of tub point `point`: T(r), or ∂p/∂q at
     /// the static equilibrium.
     fn point_map<'py>(&self, py: Python<'py>, point: [f64; 3]) -> PyResult<Bound<'py, PyAny>> {

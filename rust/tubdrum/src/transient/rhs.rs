@@ -31,6 +31,10 @@ pub struct Rhs<'a> {
     m0: Vec6<f64>,
     m1: Vec6<f64>,
     md: Vec6<f64>,
+    mw0: Vec6<f64>,
+    mw1: Vec6<f64>,
+    gravity: bool,
+    general: Option<(Mat6<f64>, Mat6<f64>)>,
     jp: f64,
 }
 
@@ -40,10 +44,13 @@ impl<'a> Rhs<'a> {
         let chol = nalgebra::Cholesky::new(model.mass_matrix())
             .ok_or_else(|| Error::Numerical("mass_matrix: not positive definite".into()))?;
         let minv = chol.inverse();
-        let p0 = model.forcing(0.0, 1.0, 0.0);
-        let p1 = model.forcing(core::f64::consts::FRAC_PI_2, 1.0, 0.0);
-        // forcing(0, 0, 1) = (sin 0·P₀ − cos 0·P₁) + Q_d
-        let qd = model.forcing(0.0, 0.0, 1.0) + p1;
+        // the unbalances' weight moments (gravity) do not scale with ω²: kept apart as cos θ·W₀ + sin θ·W₁
+        let w0 = model.forcing_gravity_at(0.0);
+        let w1 = model.forcing_gravity_at(core::f64::consts::FRAC_PI_2);
+        let p0 = model.forcing(0.0, 1.0, 0.0) - w0;
+        let p1 = model.forcing(core::f64::consts::FRAC_PI_2, 1.0, 0.0) - w1;
+        // forcing(0, 0, 1) = (sin 0·P₀ − cos 0·P₁) + Q_d + W₀
+        let qd = model.forcing(0.0, 0.0, 1.0) + p1 - w0;
         Ok(Rhs {
             profile,
             minv,
@@ -54,6 +61,10 @@ impl<'a> Rhs<'a> {
             m0: minv * p0,
             m1: minv * p1,
             md: minv * qd,
+            mw0: minv * w0,
+            mw1: minv * w1,
+            gravity: model.equilibrium.is_some(),
+            general: model.equilibrium.map(|eq| (minv * eq.gyroscopic_per_speed, minv * eq.k_omegadot)),
             jp: model.drum_polar_inertia,
         })
     }
@@ -68,12 +79,21 @@ impl<'a> Rhs<'a> {
     pub fn minv_forcing(&self, s: &SpeedState<f64>) -> Vec6<f64> {
         let (sn, cs) = s.theta.sin_cos();
         let (w2, wd) = (s.omega * s.omega, s.omegadot);
-        self.m0 * (cs * w2 + sn * wd) + self.m1 * (sn * w2 - cs * wd) + self.md * wd
+        let f = self.m0 * (cs * w2 + sn * wd) + self.m1 * (sn * w2 - cs * wd) + self.md * wd;
+        if self.gravity {
+            f + self.mw0 * cs + self.mw1 * sn
+        } else {
+            f
+        }
     }
 
     /// q̈ at speed state `s`, displacement q and velocity v.
     #[inline]
     pub fn accel_at(&self, s: &SpeedState<f64>, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
+        if let Some((minv_g1, minv_k)) = &self.general {
+            // about a static equilibrium G and K_ω̇ are full matrices (Eᵀ·G_b·E, J_p·∂(Eᵀe_y)/∂q)
+            return self.minv_forcing(s) - self.minv_d * v - self.minv_a * q - minv_g1 * (v * s.omega) - minv_k * (q * s.omegadot);
+        }
         let jw = self.jp * s.omega;
         // M⁻¹G(ω)v = J_p·ω·(−v_γ·M⁻¹e_α + v_α·M⁻¹e_γ);  M⁻¹·ω̇K_ω̇·q = −ω̇·J_p·q_γ·M⁻¹e_α
         self.minv_forcing(s) - self.minv_d * v - self.minv_a * q
