@@ -451,22 +451,28 @@ def bench_nonlinear(repeat, quick):
     peak = float(np.linalg.norm(u_ref, axis=1).max())
     RESULTS["nonlinear_peak_m"] = peak
     runs = []
+
+    def timed(fn, n):  # median of the tool's own timed part (run_tubdrum times simulate + .at only)
+        out = [fn() for _ in range(n + 1)][1:]
+        return statistics.median(r["time"] for r in out), out[-1]
+
     for rtol in (1e-5, 1e-6, 1e-7, 1e-8, 1e-10):
-        t, r = median_time(lambda rtol=rtol: C.run_tubdrum(d, table, t_end, sample, "nonlinear", rtol), repeat)
+        t, r = timed(lambda rtol=rtol: C.run_tubdrum(d, table, t_end, sample, "nonlinear", rtol), repeat)
         runs.append((rtol, t, C.rel(r["u"], u_ref)))
     ok = [r for r in runs if r[2] <= 1e-4]
     base = min(ok, key=lambda r: r[1]) if ok else runs[-1]
     for rtol, t, e in runs:
         row("nonlinear", f"tubdrum nonlinear dopri5 rtol={rtol:g}", t, base[1], e, "front-edge history (vs rtol 1e-10)",
             repeat, "ratio base" if (rtol, t, e) == base else "")
-    t, lin = median_time(lambda: C.run_tubdrum(d, table, t_end, sample, "linear", 1e-8), repeat)
+    t, lin = timed(lambda: C.run_tubdrum(d, table, t_end, sample, "linear", 1e-8), repeat)
     row("nonlinear", "tubdrum linear about q_s (auto)", t, base[1], C.rel(lin["u"], u_ref),
         "front-edge history (vs nonlinear)", repeat, "the agreement column is the physics the linear model drops")
     try:
         import mujoco  # noqa: F401
 
         for dt in (5e-4, 2.5e-4):
-            t, r = median_time(lambda dt=dt: C.run_mujoco(d, table, t_end, dt, sample), 1, warmup=0)
+            r = C.run_mujoco(d, table, t_end, dt, sample)
+            t = r["time"]
             row("nonlinear", f"MuJoCo RK4 dt={dt:g} s (large-motion model)", t, base[1], C.rel(u_ref, r["u"]),
                 "front-edge history (vs tubdrum nonlinear)", 1, f"drive error {r['drive']:.1e} rad")
     except ImportError as e:
@@ -476,7 +482,8 @@ def bench_nonlinear(repeat, quick):
 
         ex = {}
         for dt in (2.5e-4, 1.25e-4):
-            t, ex[dt] = median_time(lambda dt=dt: C.run_exudyn(d, table, t_end, dt, sample), 1, warmup=0)
+            ex[dt] = C.run_exudyn(d, table, t_end, dt, sample)
+            t = ex[dt]["time"]
             row("nonlinear", f"Exudyn generalized-α dt={dt:g} s (large-motion model)", t, base[1],
                 C.rel(u_ref[:len(ex[dt]["u"])], ex[dt]["u"][:len(u_ref)]), "front-edge history (vs tubdrum nonlinear)", 1)
         n = min(len(ex[2.5e-4]["u"]), len(ex[1.25e-4]["u"]), len(u_ref))

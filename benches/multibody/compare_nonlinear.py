@@ -121,8 +121,10 @@ def run_tubdrum(d, table, t_end, sample, model, rtol, method=None, q0_pose=None)
     t_eval[-1] = min(t_eval[-1], t_end)
     qs = np.asarray(m.static_equilibrium().q, float)
     kw = {} if q0_pose is None else {"q0": np.asarray(q0_pose, float) - qs}
-    t0 = time.perf_counter()
+    point = d["probe"][0]["point"]
+    t0 = time.perf_counter()  # timed: the run and the probe's history from it (as MuJoCo records its site)
     tr = m.simulate(tubdrum_profile(tubdrum, table), t_end, t_eval=t_eval, model=model, method=method, rtol=rtol, **kw)
+    tr.at(point)
     el = time.perf_counter() - t0
     if q0_pose is not None:
         qs = np.asarray(q0_pose, float)
