@@ -243,6 +243,11 @@ def test_forcing_at_static_equilibrium(name):
         dQ = F(ref) - F(ref0)
         dQl = np.asarray(m.forcing_at(th, w, wd)) - np.asarray(m0.forcing_at(th, w, wd))
         assert np.abs(dQ - dQl).max() < 1e-5 * np.abs(dQl).max(), (dQ, dQl)
+    # and the steady-state amplitude is the same forcing at ω̇ = 0: Q(t) = Re(F·e^{iθ}) (gravity's 1×
+    # moment U·g included), to rounding
+    for th in (0.3, 2.0, 4.4):
+        np.testing.assert_allclose(np.real(m.forcing(40.0) * np.exp(1j * th)), m.forcing_at(th, 40.0, 0.0),
+                                   rtol=0, atol=1e-12 * np.abs(m.forcing_at(th, 40.0, 0.0)).max())
 
 
 @need_static

@@ -182,7 +182,10 @@ def _check(d):
     q_ref, _ = minimise(d)
     st = m.static_equilibrium()
     q = np.asarray(st.q, float)
-    np.testing.assert_allclose(q, q_ref, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(q, q_ref, rtol=0, atol=1e-8, err_msg=(
+        "q_s differs from the minimum of the potential with the unbalance masses on the axis at their yₖ "
+        "(MODEL.md's rest of the drum at d): a q_s with the whole drum at d is not where the nonlinear "
+        "model rests"))
     assert st.sag == pytest.approx(q[2], abs=0)
     P = Potential(d)
     forces = P.element_forces(q_ref)
