@@ -311,3 +311,18 @@ def test_static_equilibrium_is_at_rest_in_the_nonlinear_model(which):
     qs = np.asarray(m.static_equilibrium().q, float)
     a = np.asarray(m.nonlinear_acceleration(qs, np.zeros(6), 0.0, 0.0, 0.0), float)
     assert np.abs(a).max() < 1e-9 * 9.81, a
+
+
+@pytest.mark.parametrize("k,length", [(2000.0, 0.25), (800.0, 0.4)])
+def test_soft_springs_large_sag(k, length):
+    """Soft springs (k = 2000 and 800 N/m instead of 6000): the tub sinks by 0.11 and 0.20 m and pitches
+    by 0.10 and 0.29 rad (the drawn-configuration estimate −W/k_z, k_z = 2k·sin²75° + 2·1200·cos²75°
+    + 1500, gives −0.110 and −0.189 m: at 800 N/m the springs' turning adds 7 %, and the pitch is
+    17°), far outside the linear range. The load continuation must land on the minimum that BFGS
+    from q = 0 finds."""
+    d = _ref(spring_length=length)
+    for e in d["spring"]:
+        if "components" not in e:
+            e["stiffness"] = k
+    m, st, q = _check(d)
+    assert st.sag < -0.1 and abs(q[3]) > 0.09
