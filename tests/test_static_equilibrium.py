@@ -310,7 +310,9 @@ def test_static_equilibrium_is_at_rest_in_the_nonlinear_model(which):
     m = tubdrum.Machine.from_dict(d)
     qs = np.asarray(m.static_equilibrium().q, float)
     a = np.asarray(m.nonlinear_acceleration(qs, np.zeros(6), 0.0, 0.0, 0.0), float)
-    assert np.abs(a).max() < 1e-9 * 9.81, a
+    assert np.abs(a).max() < 1e-9 * 9.81, (
+        f"the balanced drum accelerates from rest at q_s: q̈ = {a} (q_s computed with a different mass "
+        "distribution from the nonlinear model's)")
 
 
 @pytest.mark.parametrize("k,length", [(2000.0, 0.25), (800.0, 0.4)])
@@ -326,3 +328,18 @@ def test_soft_springs_large_sag(k, length):
             e["stiffness"] = k
     m, st, q = _check(d)
     assert st.sag < -0.1 and abs(q[3]) > 0.09
+
+
+def test_shipped_hanging_machine():
+    """The shipped hanging.toml (the reference with gravity, springs without the lateral stand-in):
+    its q_s, tensions and shares against the minimisation, and its pendulum stiffness from tension."""
+    from pathlib import Path
+
+    path = Path(tubdrum.__file__).parent / "machines" / "hanging.toml"
+    if not path.exists():
+        pytest.skip("no hanging.toml shipped")
+    d = tubdrum.load(str(path)).to_dict()
+    m, st, q = _check(d)
+    axx = sum(f / ell * (1 - eh[0] ** 2) for _, f, ell, eh in Potential(d).element_forces(q) if eh is not None)
+    assert m.matrices().A_geometric[0, 0] == pytest.approx(axx, rel=1e-6)
+    print(f"hanging.toml: sag {st.sag * 1e3:.2f} mm, tensions {st.tensions} N, A_geometric[x,x] {axx:.1f} N/m")
