@@ -272,3 +272,30 @@ def test_output_maps_at_static_equilibrium():
     np.testing.assert_allclose(np.asarray(nl.q), pose - qs, rtol=0, atol=1e-15)
     p = np.array([ref.point(q, a) for q in pose])
     np.testing.assert_allclose(np.asarray(nl.at(a)), p - ref.point(qs, a), rtol=0, atol=1e-14)
+
+
+@need_static
+def test_natural_frequencies_about_static_equilibrium():
+    """The shipped hanging.toml (gravity on): the undamped natural frequencies from the sympy model's
+    Jacobian at q_s (A = −∂F/∂q, M; scipy's generalized symmetric eigensolver) equal
+    m.undamped_modes() to 1e-7 relative (the finite-difference Jacobian's 1e-9 error, halved by the
+    square root, leaves room); and they differ from the paper's model (no gravity), or the test could
+    not tell the linearisation point."""
+    from pathlib import Path
+
+    from scipy.linalg import eigh
+
+    path = Path(tubdrum.__file__).parent / "machines" / "hanging.toml"
+    if not path.exists():
+        pytest.skip("no hanging.toml shipped")
+    m = tubdrum.load(str(path))
+    d = _no_unbalance(m.to_dict())
+    ref = L.Reference(d)
+    qs = np.asarray(m.static_equilibrium().q, float)
+    M, _, K = ref.jacobians(qs, 0.0, 0.0)
+    f_ref = np.sqrt(np.abs(eigh(0.5 * (K + K.T), M, eigvals_only=True))) / (2 * np.pi)
+    f = np.sort(np.asarray(m.undamped_modes().frequencies_hz, float))
+    np.testing.assert_allclose(f, np.sort(f_ref), rtol=1e-7)
+    f_paper = np.sort(np.asarray(tubdrum.reference_machine().undamped_modes().frequencies_hz, float))
+    print(f"hanging.toml natural frequencies {np.round(f, 4)} Hz; paper's model {np.round(f_paper, 4)} Hz")
+    assert np.abs(f / f_paper - 1).max() > 0.01
