@@ -7,9 +7,9 @@ its largest error is the drive, a PD servo (kp = 4e6 N·m/rad) that lags the pre
 disturbance torque / kp: 5.5e-6 (reference) and 2.7e-6 (tilted) of the peak against the sympy reference
 at 600 rpm over 0.5 s (7.6e-6 over 1 s); the long tendons
 standing in for the bellows' world-axis potential add < 1e-6. So 3e-5 of the peak (4× the measured
-servo error) separates agreement from a model difference (the linear model differs by ~10 % at
-resonance, BENCHMARKS.md; gravity's 1× moment U·g at 600 rpm alone is g/ω² = 2.5e-3 of the
-unbalance force).
+servo error) separates agreement from a model difference (the linear model about q_s differs from
+MuJoCo by 3.2e-2 of the peak on this run, 5.8e-2 on the reference run-up; gravity's 1× moment U·g at
+600 rpm alone is g/ω² = 2.5e-3 of the unbalance force).
 """
 
 import math
