@@ -47,9 +47,8 @@ pub struct Rotation<T: Real> {
     pub dd: [[Mat3<T>; 3]; 3],
 }
 
-/// Rx, Ry or Rz (axis 0, 1, 2) at angle `a`, differentiated `order` = 0, 1, 2 times.
-fn elementary<T: Real>(axis: usize, a: T, order: usize) -> Mat3<T> {
-    let (s, co) = (a.sin(), a.cos());
+/// Rx, Ry or Rz (axis 0, 1, 2) from (sin a, cos a), differentiated `order` = 0, 1, 2 times.
+fn elementary<T: Real>(axis: usize, (s, co): (T, T), order: usize) -> Mat3<T> {
     let (z, o) = (T::zero(), T::one());
     // derivatives of (cos, sin): order 1 → (−sin, cos), order 2 → (−cos, −sin); the constant 1 → 0
     let (cc, ss, one) = match order {
@@ -64,10 +63,38 @@ fn elementary<T: Real>(axis: usize, a: T, order: usize) -> Mat3<T> {
     }
 }
 
+/// R = Rx(α)·Ry(β)·Rz(γ) alone (the equations of motion need no derivatives of R).
+pub fn rotation_matrix<T: Real>(angles: &Vec3<T>) -> Mat3<T> {
+    let (sa, ca) = angles.x.sin_cos();
+    let (sb, cb) = angles.y.sin_cos();
+    let (sg, cg) = angles.z.sin_cos();
+    Mat3::new(
+        cb * cg,
+        -cb * sg,
+        sb,
+        ca * sg + sa * sb * cg,
+        ca * cg - sa * sb * sg,
+        -sa * cb,
+        sa * sg - ca * sb * cg,
+        sa * cg + ca * sb * sg,
+        ca * cb,
+    )
+}
+
 /// R and its derivatives at Cardan angles (α, β, γ), rad.
 pub fn rotation<T: Real>(angles: &Vec3<T>) -> Rotation<T> {
-    let product = |o: [usize; 3]| {
-        elementary(0, angles.x, o[0]) * elementary(1, angles.y, o[1]) * elementary(2, angles.z, o[2])
+    let sc = [angles.x.sin_cos(), angles.y.sin_cos(), angles.z.sin_cos()];
+    let mut f = [[Mat3::zeros(); 3]; 3];
+    for (axis, row) in f.iter_mut().enumerate() {
+        for (order, m) in row.iter_mut().enumerate() {
+            if let Some(&p) = sc.get(axis) {
+                *m = elementary(axis, p, order);
+            }
+        }
+    }
+    let product = |o: [usize; 3]| -> Mat3<T> {
+        let pick = |axis: usize| f.get(axis).and_then(|r| o.get(axis).and_then(|&k| r.get(k))).copied().unwrap_or_else(Mat3::identity);
+        pick(0) * pick(1) * pick(2)
     };
     let mut d = [Mat3::zeros(); 3];
     let mut dd = [[Mat3::zeros(); 3]; 3];
@@ -150,6 +177,18 @@ fn point_hessian_dot<T: Real>(rot: &Rotation<T>, a: &Vec3<T>, f: &Vec3<T>) -> Ma
     h
 }
 
+/// The balanced drum's masses in tub axes (MODEL.md: the drum at rest, every unbalance counted as
+/// part of it): the rest of the drum m₂ − Σμₖ at d and each unbalance's μₖ on the axis in its own
+/// plane, c⁰ₖ = (x_D, yₖ, z_D). With `amount`-only unbalances this is m₂ at d.
+fn balanced_masses<T: Real>(m: &Machine<T>) -> impl Iterator<Item = (T, Vec3<T>)> + '_ {
+    let mut mu_sum = T::zero();
+    for (mu, _, _, _) in point_masses(m) {
+        mu_sum += mu;
+    }
+    let rest = core::iter::once(((m.drum_mass - mu_sum).max(T::zero()), m.drum_center));
+    rest.chain(point_masses(m).map(move |(mu, _, y, _)| (mu, Vec3::new(m.drum_center.x, y, m.drum_center.z))))
+}
+
 /// The force of an elastic element on the tub (world axes, N) and its stiffness −∂F/∂p split into
 /// the elastic part and the part proportional to the tension (N/m), plus its potential (N·m) and
 /// the axial tension (N), at tub-point position `p`, with preload scaled by `load`.
@@ -226,6 +265,58 @@ fn spring_state<T: Real>(e: &Element<T>, p: &Vec3<T>, load: T) -> SpringState<T>
     }
 }
 
+/// The force of an elastic element on the tub at tub-point position `p` (world axes, N): the
+/// force part of [`spring_state`] alone, for the equations of motion.
+#[inline]
+fn spring_force<T: Real>(e: &Element<T>, p: &Vec3<T>) -> Vec3<T> {
+    let u = p - e.attach;
+    match e.form {
+        Form::Components => -u.component_mul(&e.components),
+        Form::Paper => -(e.tensor * u),
+        Form::Axial => {
+            let n = e.direction;
+            let lateral = if e.lateral != T::zero() { -(u - n * n.dot(&u)) * e.lateral } else { Vec3::zeros() };
+            match e.world_end() {
+                Some(b) => {
+                    let d = b - p;
+                    let l = d.norm();
+                    let l0 = e.length.unwrap_or(l);
+                    let ehat = if l > T::zero() { d / l } else { n };
+                    ehat * (e.preload + e.axial * (l - l0)) + lateral
+                }
+                None => n * (e.preload - e.axial * n.dot(&u)) + lateral,
+            }
+        }
+    }
+}
+
+/// The force of a damper on the tub at tub-point position `p` moving at ṗ (world axes, N):
+/// −H_p·ṗ of [`damper_tensor`], without forming the tensor.
+#[inline]
+fn damper_force<T: Real>(e: &Element<T>, p: &Vec3<T>, pdot: &Vec3<T>) -> Vec3<T> {
+    match e.form {
+        Form::Components => -pdot.component_mul(&e.components),
+        Form::Paper => -(e.tensor * pdot),
+        Form::Axial => {
+            let n = e.direction;
+            let ehat = match e.world_end() {
+                Some(b) => {
+                    let d = b - p;
+                    let l = d.norm();
+                    if l > T::zero() {
+                        d / l
+                    } else {
+                        n
+                    }
+                }
+                None => n,
+            };
+            let lateral = if e.lateral != T::zero() { -(pdot - n * n.dot(pdot)) * e.lateral } else { Vec3::zeros() };
+            -(ehat * (ehat.dot(pdot) * e.axial)) + lateral
+        }
+    }
+}
+
 /// The damping tensor H_p (N·s/m) of a damper at tub-point position `p` (world axes): the force on
 /// the tub is −H_p·ṗ (axial: h·êêᵀ + h_lat·(I − n̂n̂ᵀ); components: diag(h)).
 fn damper_tensor<T: Real>(e: &Element<T>, p: &Vec3<T>) -> Mat3<T> {
@@ -280,16 +371,18 @@ fn static_terms<T: Real>(m: &Machine<T>, q: &Vec6<T>, load: T) -> StaticTerms<T>
     }
     let g = m.gravity * load;
     if g > T::zero() {
-        // tub at O: V = m₁·g·z; balanced drum at d: V = m₂·g·(r + R·d)_z
-        let pd = r + rot.r * m.drum_center;
-        out.potential += g * (m.tub_mass * r.z + m.drum_mass * pd.z);
-        let weight = Vec3::new(T::zero(), T::zero(), -g * m.drum_mass);
-        let jd = point_jacobian(&rot, &m.drum_center);
-        out.gradient -= jd.transpose() * weight;
+        // tub at O: V = m₁·g·z; the balanced drum's masses μ at c: V = μ·g·(r + R·c)_z
+        out.potential += g * m.tub_mass * r.z;
         if let Some(v) = out.gradient.get_mut(2) {
             *v += g * m.tub_mass;
         }
-        out.hessian_geometric -= point_hessian_dot(&rot, &m.drum_center, &weight);
+        for (mu, cpt) in balanced_masses(m) {
+            let pc = r + rot.r * cpt;
+            out.potential += g * mu * pc.z;
+            let weight = Vec3::new(T::zero(), T::zero(), -g * mu);
+            out.gradient -= point_jacobian(&rot, &cpt).transpose() * weight;
+            out.hessian_geometric -= point_hessian_dot(&rot, &cpt, &weight);
+        }
     }
     let sym = |h: Mat6<T>| (h + h.transpose()) * c::<T>(0.5);
     out.hessian_elastic = sym(out.hessian_elastic);
@@ -392,18 +485,46 @@ pub fn static_equilibrium<T: Real>(m: &Machine<T>) -> Result<Vec6<T>> {
     Ok(q)
 }
 
+/// The force scale of the static problem at load λ: the weight plus every preload plus the
+/// stiffest element's force over a metre (N), and the length scale: the farthest attachment (m).
+fn static_scales<T: Real>(m: &Machine<T>, load: T) -> (T, T) {
+    let mut f = m.gravity * m.total_mass() * load;
+    let mut l = T::one();
+    for e in m.springs() {
+        f += e.preload.abs() * load;
+        l = l.max(e.attach.amax());
+    }
+    if f == T::zero() {
+        f = T::one();
+    }
+    (f, l)
+}
+
 fn newton_at_load<T: Real>(m: &Machine<T>, q: &mut Vec6<T>, load: T, tol_step: T) -> Result<()> {
     let no_conv = ModelError::new(Item::System, "static equilibrium", ErrorKind::NoConvergence, f64::NAN);
-    for _ in 0..60 {
+    let (f_scale, l_scale) = static_scales(m, load);
+    // converged when every generalized force is below ~1e-11 of the load (rounding of Σ terms)
+    let tol_g = f_scale * l_scale * T::default_epsilon() * c(4.0e4);
+    // a trust region: no Newton step moves the tub by more than 0.2 m or 0.2 rad
+    let max_step: T = c(0.2);
+    for _ in 0..80 {
         let s = static_terms(m, q, load);
+        if s.gradient.amax() <= tol_g {
+            return Ok(());
+        }
         let h = s.hessian_elastic + s.hessian_geometric;
         let diag_max = (0..6).filter_map(|i| h.get((i, i))).fold(T::zero(), |a, &v| a.max(v.abs()));
         let scale = if diag_max > T::zero() { diag_max } else { T::one() };
+        // a Cholesky factor with pivots above 1e-10 of the scale; else shift towards the identity
         let mut shift = T::zero();
         let step = loop {
             let hs = h + Mat6::identity() * shift;
             if let Some(ch) = nalgebra::Cholesky::new(hs) {
-                break ch.solve(&(-s.gradient));
+                let l = ch.l();
+                let min_pivot = (0..6).filter_map(|i| l.get((i, i))).fold(T::max_value().unwrap_or(scale), |a, &v| a.min(v));
+                if min_pivot * min_pivot > scale * c(1e-10) {
+                    break ch.solve(&(-s.gradient));
+                }
             }
             shift = if shift == T::zero() { scale * c(1e-10) } else { shift * c(10.0) };
             if shift > scale * c(1e6) || !shift.is_finite() {
@@ -414,6 +535,7 @@ fn newton_at_load<T: Real>(m: &Machine<T>, q: &mut Vec6<T>, load: T, tol_step: T
             return Err(no_conv);
         }
         let size = step.amax();
+        let step = if size > max_step { step * (max_step / size) } else { step };
         if size <= tol_step * (T::one() + q.amax()) {
             *q += step;
             return Ok(());
@@ -434,11 +556,6 @@ fn newton_at_load<T: Real>(m: &Machine<T>, q: &mut Vec6<T>, load: T, tol_step: T
             t *= c(0.5);
         }
         if !accepted {
-            // rounding-level plateau: accept the full step if it is already tiny
-            if size <= T::default_epsilon().sqrt() * (T::one() + q.amax()) {
-                *q += step;
-                return Ok(());
-            }
             return Err(no_conv);
         }
         if q.iter().skip(4).take(1).any(|b| b.abs() > c(1.5)) {
@@ -482,14 +599,10 @@ pub fn apply_linearisation<T: Real>(m: &mut Machine<T>, q_s: Vec6<T>) {
     let (r, ang) = split(&q_s);
     let rot = rotation(&ang);
     let e_map = omega_map(&ang);
-    let mut b = Mat6::zeros();
-    b.fixed_view_mut::<3, 3>(0, 0).copy_from(&rot.r.transpose());
-    b.fixed_view_mut::<3, 3>(3, 3).copy_from(&e_map);
     let mut w = Mat6::zeros();
     w.fixed_view_mut::<3, 3>(0, 0).copy_from(&rot.r);
     w.fixed_view_mut::<3, 3>(3, 3).copy_from(&e_map.transpose());
-    let mass_body = m.drawn_mass_matrix();
-    let mass = b.transpose() * mass_body * b;
+    let mass = mass_matrix_at(m, &q_s);
     let st = static_terms(m, &q_s, T::one());
     let mut g1 = Mat6::zeros();
     let h1 = skew(&Vec3::new(T::zero(), m.drum_polar_inertia, T::zero()));
@@ -546,6 +659,40 @@ pub fn apply_linearisation<T: Real>(m: &mut Machine<T>, q_s: Vec6<T>) {
     });
 }
 
+/// The mass matrix in q at pose q with the drum balanced (the unbalances counted as part of it):
+/// Bᵀ·M_b·B, B = diag(Rᵀ, E), M_b the drawn mass matrix (kg, kg·m, kg·m²). The kinetic energy of
+/// the tub and the non-spinning drum is ½·q̇ᵀ·M(q)·q̇.
+pub fn mass_matrix_at<T: Real>(m: &Machine<T>, q: &Vec6<T>) -> Mat6<T> {
+    let (_, ang) = split(q);
+    let mut b = Mat6::zeros();
+    b.fixed_view_mut::<3, 3>(0, 0).copy_from(&rotation_matrix(&ang).transpose());
+    b.fixed_view_mut::<3, 3>(3, 3).copy_from(&omega_map(&ang));
+    b.transpose() * balanced_body_mass(m) * b
+}
+
+/// The body mass matrix about O in tub axes with the balanced drum of [`balanced_masses`]:
+/// [[m·I, −[s]×], [[s]×, J_O]] with s = Σμ·c and J_O = J₁ + diag(J_a, J_p, J_a) + Σμ·[c]×ᵀ[c]×.
+/// It is the drawn mass matrix when no unbalance is given by its `mass`.
+fn balanced_body_mass<T: Real>(m: &Machine<T>) -> Mat6<T> {
+    if m.unbalances().iter().all(|u| u.mass.is_none()) {
+        return m.drawn_mass_matrix();
+    }
+    let eye = Mat3::identity();
+    let mut s = Vec3::zeros();
+    let mut j_o = m.tub_inertia
+        + Mat3::from_diagonal(&Vec3::new(m.drum_transverse_inertia, m.drum_polar_inertia, m.drum_transverse_inertia));
+    for (mu, cpt) in balanced_masses(m) {
+        s += cpt * mu;
+        j_o += (eye * cpt.dot(&cpt) - cpt * cpt.transpose()) * mu;
+    }
+    let mut mb = Mat6::zeros();
+    mb.fixed_view_mut::<3, 3>(0, 0).copy_from(&(eye * m.total_mass()));
+    mb.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(&s)));
+    mb.fixed_view_mut::<3, 3>(3, 0).copy_from(&skew(&s));
+    mb.fixed_view_mut::<3, 3>(3, 3).copy_from(&((j_o + j_o.transpose()) * c::<T>(0.5)));
+    mb
+}
+
 /// ∂p(a)/∂q at the machine's static equilibrium, or T(a) without one: the map from the linear q
 /// to a tub point's displacement (m/m, m/rad).
 pub fn point_map<T: Real>(m: &Machine<T>, a: &Vec3<T>) -> Matrix3x6<T> {
@@ -558,7 +705,7 @@ pub fn point_map<T: Real>(m: &Machine<T>, a: &Vec3<T>) -> Matrix3x6<T> {
 /// The position of tub point a at pose q: p(a) = r + R·a (m, world axes).
 pub fn point_position<T: Real>(q: &Vec6<T>, a: &Vec3<T>) -> Vec3<T> {
     let (r, ang) = split(q);
-    r + rotation(&ang).r * a
+    r + rotation_matrix(&ang) * a
 }
 
 /// The drum state a nonlinear evaluation needs: θ (rad, relative to the tub), ω (rad/s), ω̇ (rad/s²).
@@ -576,8 +723,10 @@ pub struct Drive<T> {
 /// MODEL.md (an `amount`-only entry in the drum's plane makes the whole drum its mass).
 fn point_masses<T: Real>(m: &Machine<T>) -> impl Iterator<Item = (T, T, T, T)> + '_ {
     m.unbalances().iter().filter_map(move |u| {
+        // an `amount`-only entry is the whole drum's offset (μ = m₂); a `mass` entry keeps its mass
+        // on the axis even at U = 0
         let mu = u.mass.unwrap_or(m.drum_mass);
-        if mu > T::zero() && u.amount > T::zero() {
+        if mu > T::zero() && (u.amount > T::zero() || u.mass.is_some()) {
             Some((mu, u.amount / mu, u.axial, u.phase))
         } else {
             None
@@ -587,22 +736,20 @@ fn point_masses<T: Real>(m: &Machine<T>) -> impl Iterator<Item = (T, T, T, T)> +
 
 /// The forces of every element on the tub at pose q and rate q̇, as a body wrench about O in tub
 /// axes [F_b; M_b] (N, N·m). Spring forces include preloads; dashpots h·ℓ̇·ê.
-fn element_wrench<T: Real>(m: &Machine<T>, rot: &Rotation<T>, r: &Vec3<T>, v_world: &Vec3<T>, w_body: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+fn element_wrench<T: Real>(m: &Machine<T>, rot: &Mat3<T>, r: &Vec3<T>, v_world: &Vec3<T>, w_body: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
     let mut f_b = Vec3::zeros();
     let mut m_b = Vec3::zeros();
-    let rt = rot.r.transpose();
+    let rt = rot.transpose();
     for e in m.springs() {
-        let p = r + rot.r * e.attach;
-        let fw = spring_state(e, &p, T::one()).force;
-        let fb = rt * fw;
+        let p = r + rot * e.attach;
+        let fb = rt * spring_force(e, &p);
         f_b += fb;
         m_b += e.attach.cross(&fb);
     }
     for e in m.dampers() {
-        let p = r + rot.r * e.attach;
-        let pdot = v_world + rot.r * w_body.cross(&e.attach);
-        let fw = -(damper_tensor(e, &p) * pdot);
-        let fb = rt * fw;
+        let p = r + rot * e.attach;
+        let pdot = v_world + rot * w_body.cross(&e.attach);
+        let fb = rt * damper_force(e, &p, &pdot);
         f_b += fb;
         m_b += e.attach.cross(&fb);
     }
@@ -617,9 +764,9 @@ fn element_wrench<T: Real>(m: &Machine<T>, rot: &Rotation<T>, r: &Vec3<T>, v_wor
 pub fn acceleration<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, drive: &Drive<T>) -> Result<Vec6<T>> {
     let (r, ang) = split(q);
     let (rdot, angdot) = split(qdot);
-    let rot = rotation(&ang);
+    let rot = rotation_matrix(&ang);
     let e_map = omega_map(&ang);
-    let rt = rot.r.transpose();
+    let rt = rot.transpose();
     let v = rt * rdot;
     let w = e_map * angdot;
     let eye = Mat3::identity();
@@ -669,19 +816,17 @@ pub fn acceleration<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, drive:
 
     let rhs_f = f_b - w.cross(&p_lin) - w.cross(&sdot) - sddot;
     let rhs_m = m_b - w.cross(&h_ang) - v.cross(&p_lin) - sdot.cross(&v) - jdot_w - hdot_rel;
-    let mut mb = Mat6::zeros();
-    mb.fixed_view_mut::<3, 3>(0, 0).copy_from(&(eye * mass));
-    mb.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(&s)));
-    mb.fixed_view_mut::<3, 3>(3, 0).copy_from(&skew(&s));
-    mb.fixed_view_mut::<3, 3>(3, 3).copy_from(&((j_o + j_o.transpose()) * c::<T>(0.5)));
-    let mut rhs = Vec6::zeros();
-    rhs.fixed_rows_mut::<3>(0).copy_from(&rhs_f);
-    rhs.fixed_rows_mut::<3>(3).copy_from(&rhs_m);
-    let acc = nalgebra::Cholesky::new(mb)
+    // [[m·I, −[s]×], [[s]×, J_O]]·[V̇; Ω̇] = [rhs_f; rhs_m] by its Schur complement: V̇ = (rhs_f + s×…)
+    // eliminated, J_c·Ω̇ = rhs_m − s × rhs_f / m with J_c = J_O + [s]×[s]×/m the inertia about the
+    // centre of mass (symmetric positive definite)
+    let ss = skew(&s);
+    let j_c = j_o + ss * ss / mass;
+    let j_c = (j_c + j_c.transpose()) * c::<T>(0.5);
+    let wdot = nalgebra::Cholesky::new(j_c)
         .ok_or(ModelError::new(Item::System, "mass_matrix", ErrorKind::Singular, f64::NAN))?
-        .solve(&rhs);
-    let (vdot, wdot) = split(&acc);
-    let rddot = rot.r * (vdot + w.cross(&v));
+        .solve(&(rhs_m - s.cross(&rhs_f) / mass));
+    let vdot = (rhs_f + ss * wdot) / mass;
+    let rddot = rot * (vdot + w.cross(&v));
     let angddot = angle_rates(&ang, &(wdot - omega_map_rate(&ang, &angdot)))?;
     let mut out = Vec6::zeros();
     out.fixed_rows_mut::<3>(0).copy_from(&rddot);
@@ -694,8 +839,8 @@ pub fn acceleration<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, drive:
 pub fn kinetic_energy<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, drive: &Drive<T>) -> T {
     let (_, ang) = split(q);
     let (rdot, angdot) = split(qdot);
-    let rot = rotation(&ang);
-    let v = rot.r.transpose() * rdot;
+    let rot = rotation_matrix(&ang);
+    let v = rot.transpose() * rdot;
     let w = omega_map(&ang) * angdot;
     let half = c::<T>(0.5);
     let mut t = v.dot(&v) * m.tub_mass * half + w.dot(&(m.tub_inertia * w)) * half;
@@ -720,10 +865,10 @@ pub fn kinetic_energy<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, driv
 /// for drum angle θ: the elements' potential plus g·Σ m·z.
 pub fn potential_energy<T: Real>(m: &Machine<T>, q: &Vec6<T>, theta: T) -> T {
     let (r, ang) = split(q);
-    let rot = rotation(&ang);
+    let rot = rotation_matrix(&ang);
     let mut v = T::zero();
     for e in m.springs() {
-        let p = r + rot.r * e.attach;
+        let p = r + rot * e.attach;
         v += spring_state(e, &p, T::one()).potential;
     }
     if m.gravity > T::zero() {
@@ -732,10 +877,10 @@ pub fn potential_energy<T: Real>(m: &Machine<T>, q: &Vec6<T>, theta: T) -> T {
         for (mu, ecc, y, phi) in point_masses(m) {
             let th = theta + phi;
             let ck = Vec3::new(m.drum_center.x + ecc * th.cos(), y, m.drum_center.z - ecc * th.sin());
-            v += m.gravity * mu * (r + rot.r * ck).z;
+            v += m.gravity * mu * (r + rot * ck).z;
             mu_sum += mu;
         }
-        v += m.gravity * (m.drum_mass - mu_sum).max(T::zero()) * (r + rot.r * m.drum_center).z;
+        v += m.gravity * (m.drum_mass - mu_sum).max(T::zero()) * (r + rot * m.drum_center).z;
     }
     v
 }
@@ -744,25 +889,29 @@ pub fn potential_energy<T: Real>(m: &Machine<T>, q: &Vec6<T>, theta: T) -> T {
 pub fn damper_power<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>) -> T {
     let (r, ang) = split(q);
     let (rdot, angdot) = split(qdot);
-    let rot = rotation(&ang);
+    let rot = rotation_matrix(&ang);
     let w = omega_map(&ang) * angdot;
     let mut p_sum = T::zero();
     for e in m.dampers() {
-        let p = r + rot.r * e.attach;
-        let pdot = rdot + rot.r * w.cross(&e.attach);
+        let p = r + rot * e.attach;
+        let pdot = rdot + rot * w.cross(&e.attach);
         p_sum += pdot.dot(&(damper_tensor(e, &p) * pdot));
     }
     p_sum
 }
 
-/// Each spring's tension (N) and force on the tub (world axes, N) at pose q.
+/// Each spring's tension (N; 0 for `components`) and force on the tub (world axes, N) at pose q.
 pub fn spring_forces<T: Real>(m: &Machine<T>, q: &Vec6<T>, out: &mut [(T, Vec3<T>)]) {
     let (r, ang) = split(q);
-    let rot = rotation(&ang);
+    let rot = rotation_matrix(&ang);
     for (e, o) in m.springs().iter().zip(out.iter_mut()) {
-        let p = r + rot.r * e.attach;
-        let s = spring_state(e, &p, T::one());
-        *o = (s.tension, s.force);
+        let p = r + rot * e.attach;
+        let tension = match (e.form, e.world_end()) {
+            (Form::Axial, Some(b)) => e.preload + e.axial * ((b - p).norm() - e.length.unwrap_or(T::zero())),
+            (Form::Axial, None) => e.preload - e.axial * e.direction.dot(&(p - e.attach)),
+            _ => T::zero(),
+        };
+        *o = (tension, spring_force(e, &p));
     }
 }
 
@@ -770,11 +919,11 @@ pub fn spring_forces<T: Real>(m: &Machine<T>, q: &Vec6<T>, out: &mut [(T, Vec3<T
 pub fn damper_forces<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, out: &mut [Vec3<T>]) {
     let (r, ang) = split(q);
     let (rdot, angdot) = split(qdot);
-    let rot = rotation(&ang);
+    let rot = rotation_matrix(&ang);
     let w = omega_map(&ang) * angdot;
     for (e, o) in m.dampers().iter().zip(out.iter_mut()) {
-        let p = r + rot.r * e.attach;
-        let pdot = rdot + rot.r * w.cross(&e.attach);
-        *o = -(damper_tensor(e, &p) * pdot);
+        let p = r + rot * e.attach;
+        let pdot = rdot + rot * w.cross(&e.attach);
+        *o = damper_force(e, &p, &pdot);
     }
 }

@@ -160,7 +160,7 @@ impl PyMachine {
             return Err(crate::to_py_err(py, tubdrum::Error::argument("point", "must be 3 finite numbers, m")));
         }
         let j = self.inner.model.point_map(&tubdrum_core::Vec3::new(point[0], point[1], point[2]));
-        let flat: Vec<f64> = (0..3).flat_map(|r| (0..6).map(move |c| j[(r, c)])).collect();
+        let flat: Vec<f64> = j.row_iter().flat_map(|row| row.iter().copied().collect::<Vec<_>>()).collect();
         let a = numpy::ndarray::Array2::from_shape_vec((3, 6), flat)
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
         Ok(a.into_pyarray(py).into_any())

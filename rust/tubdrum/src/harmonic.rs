@@ -188,7 +188,8 @@ impl UnbalanceResponse {
     /// Every support force and the totals in one pass (parallel over speeds), as flat arrays.
     pub fn supports(&self) -> SupportAmplitudes {
         let linearised = self.model.equilibrium.is_some();
-        let elems: Vec<(bool, Vec3<f64>, tubdrum_core::Mat3<f64>, nalgebra::Matrix3x6<f64>)> = self
+        type Support = (bool, Vec3<f64>, tubdrum_core::Mat3<f64>, nalgebra::Matrix3x6<f64>);
+        let elems: Vec<Support> = self
             .model
             .supports()
             .map(|(kind, e)| (matches!(kind, tubdrum_core::element::ElementKind::Damper), e.attach, e.tensor, e.transfer))

@@ -480,6 +480,9 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     })
 }
 
+/// Largest response scale the nonlinear run's default atol uses, m.
+pub const NONLINEAR_SCALE_CAP: f64 = 0.05;
+
 /// The exact model's run ([`Model::Nonlinear`]) from rest at the static equilibrium (plus q₀, q̇₀).
 fn simulate_nonlinear(
     machine: &Machine,
@@ -518,7 +521,10 @@ fn simulate_nonlinear(
             dopri::Control::Fixed(h)
         }
         None => {
-            let atol_q = opts.atol.unwrap_or(opts.rtol * response_scale(machine, profile, wc, opts));
+            // the linear steady state sets the scale, capped where the linear response of a
+            // lightly damped machine is unbounded (0.05 m: the nonlinear motion is not)
+            let scale = response_scale(machine, profile, wc, opts).min(NONLINEAR_SCALE_CAP);
+            let atol_q = opts.atol.unwrap_or(opts.rtol * scale);
             dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
         }
     };
