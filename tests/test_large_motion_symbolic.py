@@ -234,7 +234,8 @@ def test_forcing_at_static_equilibrium(name):
         else:
             u["radius"] = 0.0
     ref0 = L.Reference(d0)
-    m0 = tubdrum.Machine.from_dict(_no_unbalance(d))
+    # U = 0 with every unbalance's mass kept on the axis in its plane (the balanced drum)
+    m0 = tubdrum.Machine.from_dict(d0)
     rng = np.random.default_rng(5)
     z = np.zeros(6)
     for _ in range(5):
