@@ -73,11 +73,11 @@ def test_csv_and_plot(tmp_path):
 
 
 BAD = {
-    "negative-mass": ("[tub]\nmass = -1.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n", "tub.mass"),
-    "unknown-key": ("[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\nmas = 2\n[drum]\nmass = 1.0\n", "tub.mas"),
-    "nan": ("[tub]\nmass = nan\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n", "tub.mass"),
+    "negative-mass": ("[tub]\nmass = -1.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\ninertia = {transverse = 0.1, polar = 0.2}\n", "tub.mass"),
+    "unknown-key": ("[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\nmas = 2\n[drum]\nmass = 1.0\ninertia = {transverse = 0.1, polar = 0.2}\n", "tub.mas"),
+    "nan": ("[tub]\nmass = nan\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\ninertia = {transverse = 0.1, polar = 0.2}\n", "tub.mass"),
     "not-toml": ("[tub\n", "TOML"),
-    "zero-anchor": ("[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n"
+    "zero-anchor": ("[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\ninertia = {transverse = 0.1, polar = 0.2}\n"
                     "[[spring]]\nattach = [0,0,0]\nanchor = [0,0,0]\nstiffness = 1.0\n", "spring[0].anchor"),
 }
 

@@ -114,11 +114,11 @@ def test_error_table_is_large_enough():
 
 
 TOML_CASES = [
-    ("nan-written-as-nan", "[tub]\nmass = nan\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n", "tub.mass", "finite"),
+    ("nan-written-as-nan", "[tub]\nmass = nan\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\ninertia = {transverse = 0.1, polar = 0.2}\n", "tub.mass", "finite"),
     ("not-toml", "[tub\nmass = 1", "", "TOML"),
     ("missing-drum", "[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n", "drum", "missing"),
-    ("inertia-as-string", "[tub]\nmass = 1.0\ninertia = \"big\"\n[drum]\nmass = 1.0\n", "tub.inertia", "3x3"),
-    ("spring-as-table", "[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n[spring]\nattach = [0,0,0]\n", "spring", "double brackets"),
+    ("inertia-as-string", "[tub]\nmass = 1.0\ninertia = \"big\"\n[drum]\nmass = 1.0\ninertia = {transverse = 0.1, polar = 0.2}\n", "tub.inertia", "3x3"),
+    ("spring-as-table", "[tub]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\ninertia = {transverse = 0.1, polar = 0.2}\n[spring]\nattach = [0,0,0]\n", "spring", "double brackets"),
 ]
 
 

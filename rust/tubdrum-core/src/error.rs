@@ -148,7 +148,7 @@ impl fmt::Display for ModelError {
             match self.kind {
                 ErrorKind::NonFinite | ErrorKind::NonPositive | ErrorKind::Negative | ErrorKind::BadSplay
                 | ErrorKind::OutOfRange | ErrorKind::LengthTooLarge | ErrorKind::ConstantTooLarge | ErrorKind::SpeedTooLarge => {
-                    write!(f, " (got {})", self.value)?
+                    write!(f, " (got {:?})", self.value)?
                 }
                 _ => {}
             }

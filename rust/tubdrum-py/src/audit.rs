@@ -205,11 +205,61 @@ fn response_curves<'py>(
     Ok((Array1::from(a).into_pyarray(py).into_any(), Array1::from(f).into_pyarray(py).into_any()))
 }
 
+/// Refined peaks over `speeds` (rad/s, >= 0, strictly increasing) for the machine or, when given,
+/// for `unbalances` (amount, mass, radius, axial, phase_deg) instead of its own. `measures`: list of
+/// (kind, index, point): "direction" (index 0/1/2 = x/y/z of tub point `point`, m), "orbit" (the
+/// orbit semi-major axis at `point`), "support" (|F| of support `index`, springs first) or
+/// "cabinet_force" (orbit semi-major axis of the resultant force). Returns (speeds (n,), values (n,)).
+#[pyfunction]
+#[pyo3(signature = (machine, speeds, measures, unbalances=None))]
+fn refined_peaks<'py>(
+    py: Python<'py>,
+    machine: &Bound<'py, PyMachine>,
+    speeds: PyReadonlyArray1<'py, f64>,
+    measures: Vec<(String, usize, [f64; 3])>,
+    unbalances: Option<Vec<(Option<f64>, Option<f64>, Option<f64>, Option<f64>, f64)>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let m = machine.get().inner.clone();
+    let sp = speeds.as_array().to_vec();
+    let mut ms = Vec::with_capacity(measures.len());
+    for (kind, index, p) in &measures {
+        let r = Vec3::new(p[0], p[1], p[2]);
+        ms.push(match kind.as_str() {
+            "direction" => audit::PeakMeasure::Direction(r, *index),
+            "orbit" => audit::PeakMeasure::Orbit(r),
+            "support" => audit::PeakMeasure::Support(*index),
+            "cabinet_force" => audit::PeakMeasure::CabinetForce,
+            other => {
+                return Err(crate::to_py_err(
+                    py,
+                    tubdrum::Error::argument("measures", format!("unknown kind {other:?}; allowed: direction, orbit, support, cabinet_force")),
+                ))
+            }
+        });
+    }
+    let specs: Option<Vec<tubdrum_core::model::UnbalanceSpec>> = unbalances.map(|u| {
+        u.into_iter()
+            .map(|(amount, mass, radius, axial, phase_deg)| tubdrum_core::model::UnbalanceSpec { amount, mass, radius, axial, phase_deg })
+            .collect()
+    });
+    let out = run(py, move || {
+        let model = match specs {
+            Some(u) => tubdrum::harmonic::model_with_unbalances(&m, &u)?,
+            None => m.model,
+        };
+        audit::refined_peaks(&model, &ms, &sp)
+    })?;
+    let w: Vec<f64> = out.iter().map(|p| p.0).collect();
+    let v: Vec<f64> = out.iter().map(|p| p.1).collect();
+    Ok((Array1::from(w).into_pyarray(py).into_any(), Array1::from(v).into_pyarray(py).into_any()))
+}
+
 /// Registers this module's functions on `tubdrum._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(audit_run, m)?)?;
     m.add_function(wrap_pyfunction!(audit_geometry, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate_layouts, m)?)?;
     m.add_function(wrap_pyfunction!(response_curves, m)?)?;
+    m.add_function(wrap_pyfunction!(refined_peaks, m)?)?;
     Ok(())
 }

@@ -10,6 +10,16 @@ use tubdrum_core::{CVec6, Mat6, Vec6};
 
 /// Deepest nesting accepted from Python (the schema needs 4).
 const MAX_DEPTH: usize = 16;
+/// Longest list (or numpy array, counted in elements) accepted from Python: the schema's longest
+/// list is `[operation] profile` (at most 64 pairs); far longer ones are refused before they are
+/// converted, so a 50 MB array costs no memory.
+pub const MAX_LIST_LEN: usize = 4096;
+/// Longest string accepted from Python (names), characters.
+pub const MAX_STRING_LEN: usize = 65536;
+
+fn too_long(path: &str, n: usize) -> tubdrum::Error {
+    tubdrum::Error::scenario(path, format!("a list of {n} entries is far longer than any scenario field (at most {MAX_LIST_LEN})"))
+}
 
 /// Converts a Python object (dict / list / tuple / str / int / float / bool, numpy scalars and
 /// arrays through `tolist()`) to a TOML value. `path` names the position for error messages.
@@ -34,9 +44,16 @@ pub fn to_value(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> Result<Valu
         return obj.extract::<f64>().map(Value::Float).map_err(|e| err(e.to_string()));
     }
     if obj.is_instance_of::<PyString>() {
+        let n = obj.len().map_err(|e| err(e.to_string()))?;
+        if n > MAX_STRING_LEN {
+            return Err(err(format!("a string of {n} characters is far longer than any scenario field (at most {MAX_STRING_LEN})")));
+        }
         return obj.extract::<String>().map(Value::String).map_err(|e| err(e.to_string()));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
+        if d.len() > MAX_LIST_LEN {
+            return Err(too_long(path, d.len()));
+        }
         let mut t = Table::new();
         for (k, v) in d.iter() {
             let key: String = k.extract().map_err(|_| err("dict keys must be strings".into()))?;
@@ -46,14 +63,23 @@ pub fn to_value(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> Result<Valu
         return Ok(Value::Table(t));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
-        let mut items = Vec::new();
+        let n = obj.len().map_err(|e| err(e.to_string()))?;
+        if n > MAX_LIST_LEN {
+            return Err(too_long(path, n));
+        }
+        let mut items = Vec::with_capacity(n);
         for (i, v) in obj.try_iter().map_err(|e| err(e.to_string()))?.enumerate() {
             let v = v.map_err(|e| err(e.to_string()))?;
             items.push(to_value(&v, &format!("{path}[{i}]"), depth + 1)?);
         }
         return Ok(Value::Array(items));
     }
-    // numpy scalars and arrays
+    // numpy scalars and arrays (their size checked before `tolist` copies them)
+    if let Ok(size) = obj.getattr("size").and_then(|s| s.extract::<usize>()) {
+        if size > MAX_LIST_LEN {
+            return Err(too_long(path, size));
+        }
+    }
     if let Ok(tl) = obj.getattr("tolist") {
         if let Ok(plain) = tl.call0() {
             if !plain.is(obj) {

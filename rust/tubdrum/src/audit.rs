@@ -23,8 +23,8 @@
 pub mod evaluate;
 
 pub use evaluate::{
-    audit_machine, audit_with_metrics, check_speeds, corrections, evaluate_layouts, evaluate_layouts_with, metrics, orbit_peak, response_curves, Correction, LayoutMetrics,
-    Metrics,
+    audit_machine, audit_with_metrics, check_speeds, corrections, evaluate_layouts, evaluate_layouts_with, metrics, orbit_peak, refined_peaks, response_curves, Correction, LayoutMetrics,
+    Metrics, PeakMeasure,
 };
 
 use crate::error::{Error, Result};
@@ -305,7 +305,7 @@ pub fn angle_to_eigenspace_deg(s: &Mat3<f64>, dir: &Vec3<f64>) -> Result<f64> {
 /// Computes the [`Geometry`] of a machine; `meet_tol` (m) decides when three axes meet.
 pub fn geometry(machine: &Machine, meet_tol: f64) -> Result<Geometry> {
     if !(meet_tol.is_finite() && meet_tol >= 0.0) {
-        return Err(Error::argument("meet_tol", format!("must be a finite distance >= 0, m (got {meet_tol})")));
+        return Err(Error::argument("meet_tol", format!("must be a finite distance >= 0, m (got {meet_tol:?})")));
     }
     let m = &machine.model;
     let d = m.drum_center;

@@ -31,7 +31,7 @@ fn check_finite(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(Error::argument(name, format!("must be a finite number (got {v})")))
+        Err(Error::argument(name, format!("must be a finite number (got {v:?})")))
     }
 }
 

@@ -293,10 +293,10 @@ pub struct ModalSystem {
 
 fn check_speed(name: &str, speed: f64) -> Result<f64> {
     if !speed.is_finite() {
-        return Err(Error::argument(name, format!("must be a finite number of rad/s (got {speed})")));
+        return Err(Error::argument(name, format!("must be a finite number of rad/s (got {speed:?})")));
     }
     if speed < 0.0 {
-        return Err(Error::argument(name, format!("must be >= 0 rad/s: the drum spins about +Y (got {speed})")));
+        return Err(Error::argument(name, format!("must be >= 0 rad/s: the drum spins about +Y (got {speed:?})")));
     }
     Ok(speed)
 }
@@ -820,7 +820,7 @@ pub fn campbell(machine: &Machine, speeds: &[f64], options: &CampbellOptions) ->
     check_speeds("speeds", speeds)?;
     for (i, h) in options.harmonics.iter().enumerate() {
         if !(h.is_finite() && *h > 0.0) {
-            return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h})")));
+            return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h:?})")));
         }
     }
     let sys = ModalSystem::new(machine)?;
@@ -833,7 +833,7 @@ pub fn campbell_with(machine: &Machine, speeds: &[f64], options: &CampbellOption
     check_speeds("speeds", speeds)?;
     for (i, h) in options.harmonics.iter().enumerate() {
         if !(h.is_finite() && *h > 0.0) {
-            return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h})")));
+            return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h:?})")));
         }
     }
     let sys = ModalSystem::new(machine)?;
@@ -1062,7 +1062,7 @@ where
 /// L⁻¹·H·L⁻ᴴ·z = (1/Ω²)·z with A = L·Lᵀ; needs A positive definite. Ascending, rad/s.
 pub fn undamped_critical_speeds(machine: &Machine, harmonic: f64) -> Result<Vec<f64>> {
     if !(harmonic.is_finite() && harmonic > 0.0) {
-        return Err(Error::argument("harmonic", format!("must be a finite number > 0 (got {harmonic})")));
+        return Err(Error::argument("harmonic", format!("must be a finite number > 0 (got {harmonic:?})")));
     }
     let m = &machine.model;
     let a = m.stiffness_matrix();
@@ -1156,7 +1156,7 @@ fn stiffness_term(i: usize, j: usize) -> Option<(&'static str, &'static str)> {
 /// Connectivity of `machine` with significance `threshold` for c_ij (default [`COUPLING_THRESHOLD`]).
 pub fn connectivity(machine: &Machine, threshold: f64) -> Result<Connectivity> {
     if !(threshold.is_finite() && (0.0..=1.0).contains(&threshold)) {
-        return Err(Error::argument("threshold", format!("must be in [0, 1] (got {threshold})")));
+        return Err(Error::argument("threshold", format!("must be in [0, 1] (got {threshold:?})")));
     }
     let model = &machine.model;
     let mass = model.mass_matrix();

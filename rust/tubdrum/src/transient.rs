@@ -164,7 +164,7 @@ fn finite(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(Error::argument(name, format!("must be a finite number (got {v})")))
+        Err(Error::argument(name, format!("must be a finite number (got {v:?})")))
     }
 }
 
@@ -183,13 +183,13 @@ pub fn profile_from_points(points: &[(f64, f64)], interpolation: Interpolation) 
         if w < 0.0 {
             return Err(Error::argument(
                 format!("profile[{i}]"),
-                format!("speed must be >= 0 (got {w} rad/s); the drum turns one way, about +Y"),
+                format!("speed must be >= 0 (got {w:?} rad/s); the drum turns one way, about +Y"),
             ));
         }
         if i > 0 && !(t > points[i - 1].0) {
             return Err(Error::argument(
                 format!("profile[{i}]"),
-                format!("times must increase strictly (got {t} after {})", points[i - 1].0),
+                format!("times must increase strictly (got {t:?} after {:?})", points[i - 1].0),
             ));
         }
     }
@@ -261,19 +261,19 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     // --- arguments
     finite("t_end", t_end)?;
     if !(t_end > 0.0) {
-        return Err(Error::argument("t_end", format!("must be > 0 s (got {t_end})")));
+        return Err(Error::argument("t_end", format!("must be > 0 s (got {t_end:?})")));
     }
     if !(opts.rtol.is_finite() && opts.rtol >= 1e-14 && opts.rtol < 1.0) {
-        return Err(Error::argument("rtol", format!("must be in [1e-14, 1) (got {})", opts.rtol)));
+        return Err(Error::argument("rtol", format!("must be in [1e-14, 1) (got {:?})", opts.rtol)));
     }
     if let Some(a) = opts.atol {
         if !(a.is_finite() && a > 0.0) {
-            return Err(Error::argument("atol", format!("must be a finite number > 0 (got {a})")));
+            return Err(Error::argument("atol", format!("must be a finite number > 0 (got {a:?})")));
         }
     }
     if let Some(h) = opts.step {
         if !(h.is_finite() && h > 0.0) {
-            return Err(Error::argument("step", format!("must be a finite number > 0 s (got {h})")));
+            return Err(Error::argument("step", format!("must be a finite number > 0 s (got {h:?})")));
         }
     }
     for (name, v) in [("q0", &opts.q0), ("qdot0", &opts.qdot0)] {
@@ -338,7 +338,7 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     };
     if let Method::GeneralizedAlpha(r) = method {
         if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
-            return Err(Error::argument("rho_inf", format!("must be in [0, 1] (got {r})")));
+            return Err(Error::argument("rho_inf", format!("must be in [0, 1] (got {r:?})")));
         }
     }
 

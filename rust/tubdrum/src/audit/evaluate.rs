@@ -64,10 +64,10 @@ pub fn check_speeds(speeds: &[f64]) -> Result<()> {
     }
     for (i, &w) in speeds.iter().enumerate() {
         if !(w.is_finite() && w > 0.0) {
-            return Err(Error::argument("speeds", format!("speeds[{i}] must be finite and > 0 rad/s (got {w})")));
+            return Err(Error::argument("speeds", format!("speeds[{i}] must be finite and > 0 rad/s (got {w:?})")));
         }
         if i > 0 && w <= speeds[i - 1] {
-            return Err(Error::argument("speeds", format!("must increase strictly (speeds[{i}] = {w} after {})", speeds[i - 1])));
+            return Err(Error::argument("speeds", format!("must increase strictly (speeds[{i}] = {w} after {:?})", speeds[i - 1])));
         }
     }
     Ok(())
@@ -227,6 +227,83 @@ pub fn response_curves(sys: &HarmonicSystem<f64>, point: &Vec3<f64>, speeds: &[f
         force.push(orbit_peak(&cabinet_force(sys, w, &x)));
     }
     Ok((amp, force))
+}
+
+/// What a reported peak measures, from the steady-state X(ω) (all 0-to-peak).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PeakMeasure {
+    /// |(T(r)·X)_j| of tub point r in one direction j (0 x, 1 y, 2 z), m: the largest
+    /// single-direction amplitude.
+    Direction(Vec3<f64>, usize),
+    /// The orbit's semi-major axis of tub point r, m (the audit's amplitude).
+    Orbit(Vec3<f64>),
+    /// |Fᵢ| = √(Σ_c |F_c|²) of support i (springs first, then dampers), N.
+    Support(usize),
+    /// The orbit's semi-major axis of the resultant cabinet force, N (the audit's force).
+    CabinetForce,
+}
+
+/// The value of one measure at speed ω for the response X.
+fn measure_value(model: &tubdrum_core::Machine<f64>, sys: &HarmonicSystem<f64>, m: &PeakMeasure, omega: f64, x: &CVec6<f64>) -> Result<f64> {
+    Ok(match m {
+        PeakMeasure::Direction(r, j) => {
+            point_amplitude(x, r).get(*j).map(|c| c.norm()).ok_or_else(|| Error::argument("direction", format!("must be 0, 1 or 2 (got {j})")))?
+        }
+        PeakMeasure::Orbit(r) => orbit_peak(&point_amplitude(x, r)),
+        PeakMeasure::CabinetForce => orbit_peak(&cabinet_force(sys, omega, x)),
+        PeakMeasure::Support(i) => {
+            let (kind, e) = model
+                .supports()
+                .nth(*i)
+                .ok_or_else(|| Error::argument("support", format!("no support with index {i}")))?;
+            let u = point_amplitude(x, &e.attach);
+            let factor = if matches!(kind, tubdrum_core::element::ElementKind::Damper) {
+                Complex64::new(0.0, omega)
+            } else {
+                Complex64::new(1.0, 0.0)
+            };
+            let t = e.tensor;
+            let mut s2 = 0.0;
+            for a in 0..3 {
+                s2 += ((u[0] * t[(a, 0)] + u[1] * t[(a, 1)] + u[2] * t[(a, 2)]) * factor).norm_sqr();
+            }
+            s2.sqrt()
+        }
+    })
+}
+
+/// The peak of each measure over `speeds` (rad/s, ≥ 0, strictly increasing): the grid maximum,
+/// then every local maximum of the grid refined by the audit's golden-section search between its
+/// grid neighbours ([`MAX_REFINED_PEAKS`] largest), so a lightly damped resonance between two grid
+/// speeds is not under-reported by a coarse grid. Returns (speed, value) per measure.
+pub fn refined_peaks(model: &tubdrum_core::Machine<f64>, measures: &[PeakMeasure], speeds: &[f64]) -> Result<Vec<(f64, f64)>> {
+    if speeds.is_empty() {
+        return Err(Error::argument("speeds", "must hold at least one speed (rad/s)"));
+    }
+    for (i, &w) in speeds.iter().enumerate() {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(Error::argument("speeds", format!("speeds[{i}] must be finite and >= 0 rad/s (got {w:?})")));
+        }
+        if i > 0 && w <= speeds[i - 1] {
+            return Err(Error::argument("speeds", format!("must increase strictly (speeds[{i}] = {w:?} after {:?})", speeds[i - 1])));
+        }
+    }
+    let sys = HarmonicSystem::new(model);
+    let mut curves = vec![Vec::with_capacity(speeds.len()); measures.len()];
+    for &w in speeds {
+        let x = solve(&sys, w)?;
+        for (c, m) in curves.iter_mut().zip(measures) {
+            c.push(measure_value(model, &sys, m, w, &x)?);
+        }
+    }
+    curves
+        .par_iter()
+        .zip(measures.par_iter())
+        .map(|(c, m)| {
+            let f = |w: f64| solve(&sys, w).and_then(|x| measure_value(model, &sys, m, w, &x));
+            refine_local_maxima(speeds, c, &f)
+        })
+        .collect()
 }
 
 /// A machine that satisfies one rule, all else unchanged.

@@ -149,6 +149,48 @@ fn element(t: &Table, kind: ElementKind, index: usize) -> Result<NamedElement> {
     Ok(NamedElement { name, spec })
 }
 
+/// Highest speed a file may give, rpm: the core's validated range MAX_SPEED (rad/s) × 30/π.
+const MAX_SPEED_RPM: f64 = tubdrum_core::error::MAX_SPEED * 30.0 / core::f64::consts::PI;
+
+fn speed_too_large(path: &str, rpm: f64) -> Error {
+    Error::scenario(
+        path,
+        format!("{rpm:?} rpm is above the validated range (at most {MAX_SPEED_RPM:.0} rpm = {:e} rad/s)", tubdrum_core::error::MAX_SPEED),
+    )
+}
+
+/// `[drum] inertia = {transverse, polar}`. Both are required when the drum has mass (a massive
+/// drum without J_p would silently lose the gyroscopic coupling); an empty drum (mass 0) may omit
+/// them, and they are then 0.
+fn drum_inertia(dr: &Tbl<'_>, drum_mass: f64) -> Result<(f64, f64)> {
+    let it = dr.table_opt("inertia")?;
+    let ir = match it {
+        Some(t) => Some(Tbl::open(t, "drum.inertia", DRUM_INERTIA_KEYS)?),
+        None => None,
+    };
+    let mut out = [0.0; 2];
+    for (o, key) in out.iter_mut().zip(["transverse", "polar"]) {
+        let v = match &ir {
+            Some(r) => r.number_opt(key)?,
+            None => None,
+        };
+        *o = match v {
+            Some(x) => x,
+            None if drum_mass > 0.0 => {
+                return Err(Error::scenario(
+                    format!("drum.inertia.{key}"),
+                    format!(
+                        "missing; required when drum.mass > 0: the drum's {} moment of inertia about its centre of mass, kg m^2 (>= 0; write 0.0 to neglect it)",
+                        if key == "polar" { "polar (spin-axis)" } else { "transverse" }
+                    ),
+                ))
+            }
+            None => 0.0,
+        };
+    }
+    Ok((out[0], out[1]))
+}
+
 impl Scenario {
     /// Parses TOML text.
     pub fn from_toml_str(text: &str) -> Result<Self> {
@@ -182,15 +224,10 @@ impl Scenario {
             .table_opt("drum")?
             .ok_or_else(|| Error::scenario("drum", "missing table [drum]; required: mass (kg), inertia = {transverse, polar}"))?;
         let dr = Tbl::open(drum_t, "drum", DRUM_KEYS)?;
-        let (transverse, polar) = match dr.table_opt("inertia")? {
-            None => (0.0, 0.0),
-            Some(it) => {
-                let ir = Tbl::open(it, "drum.inertia", DRUM_INERTIA_KEYS)?;
-                (ir.number_opt("transverse")?.unwrap_or(0.0), ir.number_opt("polar")?.unwrap_or(0.0))
-            }
-        };
+        let drum_mass = dr.number("mass", "the loaded drum's mass m2 >= 0, kg")?;
+        let (transverse, polar) = drum_inertia(&dr, drum_mass)?;
         let drum = DrumSpec {
-            mass: dr.number("mass", "the loaded drum's mass m2 >= 0, kg")?,
+            mass: drum_mass,
             transverse_inertia: transverse,
             polar_inertia: polar,
             axis: dr.numbers_opt::<2>("axis")?.unwrap_or([0.0, 0.0]),
@@ -200,7 +237,7 @@ impl Scenario {
         let drum_length = dr.number_opt("length")?;
         if let Some(l) = drum_length {
             if !(l.is_finite() && l > 0.0) {
-                return Err(Error::scenario("drum.length", format!("must be a finite number > 0 (got {l})")));
+                return Err(Error::scenario("drum.length", format!("must be a finite number > 0 (got {l:?})")));
             }
         }
 
@@ -249,6 +286,9 @@ impl Scenario {
                         format!("must be [min, max] with 0 <= min < max, finite (got {speed_rpm:?})"),
                     ));
                 }
+                if speed_rpm[1] > MAX_SPEED_RPM {
+                    return Err(speed_too_large("operation.speed_rpm[1]", speed_rpm[1]));
+                }
                 let mut profile = Vec::new();
                 if let Some(v) = r.get("profile") {
                     let rows = match v {
@@ -260,15 +300,24 @@ impl Scenario {
                             ))
                         }
                     };
+                    if rows.len() > tubdrum_core::profile::MAX_KNOTS {
+                        return Err(Error::scenario(
+                            "operation.profile",
+                            format!("at most {} [t_s, rpm] pairs are allowed (got {})", tubdrum_core::profile::MAX_KNOTS, rows.len()),
+                        ));
+                    }
                     for (i, row) in rows.iter().enumerate() {
                         let p = format!("operation.profile[{i}]");
                         let [t, n] = reader::numbers::<2>(row, &p)?;
                         if !(t.is_finite() && n.is_finite() && t >= 0.0 && n >= 0.0) {
-                            return Err(Error::scenario(p, format!("t and rpm must be finite and >= 0 (got [{t}, {n}])")));
+                            return Err(Error::scenario(p, format!("t and rpm must be finite and >= 0 (got [{t:?}, {n:?}])")));
+                        }
+                        if n > MAX_SPEED_RPM {
+                            return Err(speed_too_large(&format!("{p}[1]"), n));
                         }
                         if let Some(&(t0, _)) = profile.last() {
                             if t <= t0 {
-                                return Err(Error::scenario(p, format!("times must increase strictly (got {t} after {t0})")));
+                                return Err(Error::scenario(p, format!("times must increase strictly (got {t:?} after {t0:?})")));
                             }
                         }
                         profile.push((t, n));

@@ -48,10 +48,10 @@ impl<'a> Tbl<'a> {
             if !known.contains(&key.as_str()) {
                 let at = join(&path, key);
                 let hint = match suggest(key, known) {
-                    Some(s) => format!("; did you mean `{s}`?"),
+                    Some(s) => format!(" (did you mean `{s}`?)"),
                     None => String::new(),
                 };
-                return Err(Error::scenario(at, format!("unknown key{hint} Allowed here: {}", known.join(", "))));
+                return Err(Error::scenario(at, format!("unknown key{hint}. Allowed here: {}.", known.join(", "))));
             }
         }
         Ok(Tbl { table, path })
