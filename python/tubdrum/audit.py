@@ -52,7 +52,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from . import _core
+from . import _core, fmt
 from .errors import ArgumentError
 
 #: Default limits of :func:`audit` (distances in m, angles in degrees).
@@ -86,11 +86,22 @@ _CENTRIFUGAL = [(3, 4), (3, 5), (4, 5)]
 
 
 def _mm(v: float) -> str:
-    return f"{v * 1e3:.1f} mm"
+    return fmt.mm(v, 1)
 
 
 def _vec_mm(v) -> str:
-    return "(" + ", ".join(f"{x * 1e3:.1f}" for x in v) + ") mm"
+    if not np.all(np.isfinite(np.asarray(v, dtype=float))):
+        return "n/a"
+    return "(" + ", ".join(fmt.num(x * 1e3, 1) for x in v) + ") mm"
+
+
+def _change_percent(corrected: float, actual: float) -> float:
+    """(corrected − actual)/actual in %, NaN when the actual value is 0 (no unbalance: nothing moves)."""
+    return 100.0 * (corrected / actual - 1.0) if actual > 0 and math.isfinite(actual) else math.nan
+
+
+def _json_num(x: float):
+    return float(x) if math.isfinite(x) else None
 
 
 @dataclass(frozen=True)
@@ -120,21 +131,21 @@ class Cost:
     @property
     def amplitude_change_percent(self) -> float:
         """(corrected − actual)/actual of the peak amplitude, % (negative: satisfying the rule helps)."""
-        return 100.0 * (self.peak_amplitude_corrected_m / self.peak_amplitude_m - 1.0)
+        return _change_percent(self.peak_amplitude_corrected_m, self.peak_amplitude_m)
 
     @property
     def force_change_percent(self) -> float:
         """(corrected − actual)/actual of the peak cabinet force, %."""
-        return 100.0 * (self.peak_force_corrected_n / self.peak_force_n - 1.0)
+        return _change_percent(self.peak_force_corrected_n, self.peak_force_n)
 
     def to_json(self) -> dict:
         return {
             "peak_amplitude_mm": self.peak_amplitude_m * 1e3,
             "peak_amplitude_corrected_mm": self.peak_amplitude_corrected_m * 1e3,
-            "peak_amplitude_change_percent": self.amplitude_change_percent,
+            "peak_amplitude_change_percent": _json_num(self.amplitude_change_percent),
             "peak_force_n": self.peak_force_n,
             "peak_force_corrected_n": self.peak_force_corrected_n,
-            "peak_force_change_percent": self.force_change_percent,
+            "peak_force_change_percent": _json_num(self.force_change_percent),
             "top_speed_amplitude_mm": self.top_speed_amplitude_m * 1e3,
             "top_speed_amplitude_corrected_mm": self.top_speed_amplitude_corrected_m * 1e3,
         }
@@ -266,8 +277,8 @@ def _check_limits(limits: dict) -> dict:
             import difflib
 
             near = difflib.get_close_matches(k, list(DEFAULT_LIMITS), n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ArgumentError(f"{k}: unknown limit{hint} Known limits: {', '.join(DEFAULT_LIMITS)}")
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise ArgumentError(f"{k}: unknown limit{hint}. Known limits: {', '.join(DEFAULT_LIMITS)}.")
         try:
             x = float(v)
         except (TypeError, ValueError):
@@ -276,6 +287,10 @@ def _check_limits(limits: dict) -> dict:
             raise ArgumentError(f"{k}: a limit must be a finite number >= 0 (got {v!r})")
         out[k] = x
     return out
+
+
+def _pct(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{fmt.num(x, 1) if x < 0 else '+' + fmt.num(x, 1)} %"
 
 
 def _significant(mat, pairs, rel=1e-9):
@@ -460,6 +475,12 @@ class AuditResult:
                 )
             )
 
+        from .diagnostics import amplitude_warnings, machine_warnings
+
+        self.warnings: list[str] = machine_warnings(machine, float(np.max(speeds)))
+        self.warnings += amplitude_warnings(machine, {repr(probe_name): self.peak_amplitude_m}, None,
+                                            "peak orbit semi-major axis")
+
     # ------------------------------------------------------------------ access
     @property
     def passed(self) -> bool:
@@ -505,23 +526,29 @@ class AuditResult:
                 pitch = f", pitch {_mm(el.axis_pitches[j])}" if abs(el.axis_pitches[j]) > 1e-6 else ""
                 L.append(f"    {_AXES[j]}: {_vec_mm(p)}; ({u[0]:+.3f}, {u[1]:+.3f}, {u[2]:+.3f}){pitch}")
             pd = el.pairwise_distances
-            L.append(f"    distances between axes: X-Y {_mm(pd[0])}, X-Z {_mm(pd[1])}, Y-Z {_mm(pd[2])}")
+            if np.any(np.isfinite(pd)):
+                L.append(f"    distances between axes: X-Y {_mm(pd[0])}, X-Z {_mm(pd[1])}, Y-Z {_mm(pd[2])}")
             if el.center is not None:
                 kind = "main centre (all three axes meet)" if el.is_main_center else "nearest point to the three skew axes"
                 L.append(f"    centre of {label}: {_vec_mm(el.center)}, {_mm(np.linalg.norm(el.center))} from O ({kind})")
             L.append(
                 f"    principal {label}: "
-                + ", ".join(f"{v * scale:.3g}" for v in el.principal_values)
+                + ", ".join(f"{v * scale:.3g}" if v != 0 else "0" for v in el.principal_values)
                 + f" {unit}; angles to the inertia axes "
-                + ", ".join(f"{a:.2f}" for a in el.principal_angles_deg)
+                + ", ".join(fmt.num(a, 2) for a in el.principal_angles_deg)
                 + " deg"
             )
         lo, hi = self.machine.speed_range_rpm
-        L.append(
-            f"  at {self.probe!r} over {lo:.0f}-{hi:.0f} rpm: peak amplitude {_mm(self.peak_amplitude_m)} "
-            f"at {self.peak_amplitude_speed * 30 / math.pi:.0f} rpm; peak cabinet force {self.peak_force_n:.1f} N "
-            f"at {self.peak_force_speed * 30 / math.pi:.0f} rpm (0-peak, worst direction)"
-        )
+        if self.peak_amplitude_m > 0 or self.peak_force_n > 0:
+            L.append(
+                f"  at {self.probe!r} over {fmt.num(lo, 0)}-{fmt.num(hi, 0)} rpm: peak orbit semi-major axis "
+                f"{_mm(self.peak_amplitude_m)} (the 0-peak amplitude in the orbit's worst direction) "
+                f"at {fmt.num(self.peak_amplitude_speed * 30 / math.pi, 0)} rpm; peak cabinet force {fmt.num(self.peak_force_n, 1)} N "
+                f"at {fmt.num(self.peak_force_speed * 30 / math.pi, 0)} rpm (0-peak, worst direction)"
+            )
+        else:
+            L.append(f"  at {self.probe!r} over {fmt.num(lo, 0)}-{fmt.num(hi, 0)} rpm: no unbalance, so nothing moves "
+                     "(amplitude and cabinet force 0); the rules below still describe the layout")
         n_fail = sum(not r.passed for r in self.rules)
         L.append(f"Rules ({len(self.rules) - n_fail} of {len(self.rules)} met):")
         for r in self.rules:
@@ -529,13 +556,16 @@ class AuditResult:
             L.append(f"         {r.explanation}")
             for t in r.terms:
                 L.append(f"         -> {t.text()}")
-            if r.cost is not None and not (r.value <= 1e-9):
+            if r.cost is not None and not (r.value <= 1e-9) and r.cost.peak_amplitude_m > 0:
                 c = r.cost
                 L.append(
-                    f"         if met alone ({r.correction}): peak amplitude {_mm(c.peak_amplitude_m)} -> "
-                    f"{_mm(c.peak_amplitude_corrected_m)} ({c.amplitude_change_percent:+.1f} %), peak force "
-                    f"{c.peak_force_n:.1f} -> {c.peak_force_corrected_n:.1f} N ({c.force_change_percent:+.1f} %)"
+                    f"         if met alone ({r.correction}): peak orbit semi-major axis {_mm(c.peak_amplitude_m)} -> "
+                    f"{_mm(c.peak_amplitude_corrected_m)} ({_pct(c.amplitude_change_percent)}), peak force "
+                    f"{fmt.num(c.peak_force_n, 1)} -> {fmt.num(c.peak_force_corrected_n, 1)} N ({_pct(c.force_change_percent)})"
                 )
+        if self.warnings:
+            L.append("Warnings:")
+            L += [f"  ! {w}" for w in self.warnings]
         cf = _significant(self.matrices.A, _CENTRIFUGAL)
         if cf:
             L.append(
@@ -573,7 +603,9 @@ class AuditResult:
             "peak_amplitude_speed_rpm": self.peak_amplitude_speed * 30 / math.pi,
             "peak_force_n": self.peak_force_n,
             "peak_force_speed_rpm": self.peak_force_speed * 30 / math.pi,
+            "peak_amplitude_measure": "orbit semi-major axis (0-peak amplitude in the orbit's worst direction)",
             "rules": [r.to_json() for r in self.rules],
+            "warnings": list(self.warnings),
         }
 
     # ------------------------------------------------------------------ picture

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import errors
+from . import errors, fmt
+from .units import check_speeds
 
 RAW = argparse.RawDescriptionHelpFormatter
 
@@ -57,8 +58,9 @@ def _speeds(args, m, units: Units, n_default=1201):
             n = int(parts[2]) if len(parts) == 3 else n_default
         except ValueError:
             raise errors.ArgumentError(f"--speeds: expected START:STOP[:N] in {units.label}, got {spec!r}") from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi and 2 <= n <= 10_000_000):
-            raise errors.ArgumentError(f"--speeds: need 0 <= START < STOP (finite) and 2 <= N <= 1e7, got {spec!r}")
+        check_speeds([lo, hi], "--speeds", units.label, units.factor)
+        if not (lo < hi and 2 <= n <= 10_000_000):
+            raise errors.ArgumentError(f"--speeds: need 0 <= START < STOP and 2 <= N <= 1e7, got {spec!r}")
         return np.linspace(units.to_rad_s(lo), units.to_rad_s(hi), n)
     lo, hi = m.speed_range
     lo = max(lo, hi * 1e-3)  # a zero speed has no unbalance force; start just above it
@@ -113,6 +115,12 @@ def _mm(v):
     return 1e3 * np.asarray(v)
 
 
+def _print_warnings(warnings):
+    """Each warning on its own line after the results (``--json`` puts them under "warnings")."""
+    for w in warnings:
+        print(f"warning: {w}")
+
+
 # ----------------------------------------------------------------------------- commands
 def _check_summary(m) -> dict:
     mat = m.matrices()
@@ -130,11 +138,23 @@ def _check_summary(m) -> dict:
         "matrices_si": {"M": mat.M.tolist(), "G_per_rad_s": m.matrices(speed=1.0).G.tolist(),
                         "D": mat.D.tolist(), "A": mat.A.tolist()},
     }
+    from .diagnostics import machine_warnings
+
+    warnings = []
+    if "speed_rpm" not in (m.to_dict().get("operation") or {}):
+        lo, hi = m.speed_range_rpm
+        warnings.append(f"no [operation] speed_rpm: the default range {lo:.0f}-{hi:.0f} rpm is used by every analysis")
+    warnings += machine_warnings(m)
     try:
-        au = m.audit()
-        out["stiffness_center_m"] = np.asarray(au.stiffness_center).tolist()
+        from ._core import audit_geometry
+
+        c = audit_geometry(m._native)["stiffness"]["center"]
+        out["stiffness_center_m"] = None if c is None or not np.all(np.isfinite(c)) else list(map(float, c))
     except errors.TubdrumError:
-        pass
+        out["stiffness_center_m"] = None
+    if out["stiffness_center_m"] is None:
+        warnings.append("no centre of stiffness: the springs do not resist translation along X, Y and Z")
+    out["warnings"] = warnings
     return out
 
 
@@ -147,19 +167,22 @@ def cmd_check(args) -> int:
     print(f"{m.name}: valid")
     print(f"  total mass        {m.total_mass:.2f} kg")
     c = m.center_of_mass * 1e3
-    print(f"  centre of mass    ({c[0]:.1f}, {c[1]:.1f}, {c[2]:.1f}) mm from the tub's centre of mass")
-    if "stiffness_center_m" in s:
+    print(f"  centre of mass    ({fmt.num(c[0], 1)}, {fmt.num(c[1], 1)}, {fmt.num(c[2], 1)}) mm from the tub's centre of mass")
+    if s.get("stiffness_center_m") is not None:
         k = np.array(s["stiffness_center_m"]) * 1e3
-        print(f"  stiffness centre  ({k[0]:.1f}, {k[1]:.1f}, {k[2]:.1f}) mm")
+        print(f"  stiffness centre  ({fmt.num(k[0], 1)}, {fmt.num(k[1], 1)}, {fmt.num(k[2], 1)}) mm")
+    else:
+        print("  stiffness centre  none (the springs do not resist every translation)")
     print(f"  supports          {', '.join(m.support_names)}")
     for k, p in m.probes.items():
-        print(f"  probe             {k}: ({p[0] * 1e3:.0f}, {p[1] * 1e3:.0f}, {p[2] * 1e3:.0f}) mm")
+        print(f"  probe             {k}: ({fmt.num(p[0] * 1e3, 0)}, {fmt.num(p[1] * 1e3, 0)}, {fmt.num(p[2] * 1e3, 0)}) mm")
     lo, hi = m.speed_range_rpm
-    print(f"  speed range       {lo:.0f}–{hi:.0f} rpm")
-    f = ", ".join(f"{v:.3f}" for v in s["natural_frequencies_hz"])
+    print(f"  speed range       {fmt.num(lo, 0)}–{fmt.num(hi, 0)} rpm")
+    f = ", ".join(fmt.num(v, 3) for v in s["natural_frequencies_hz"])
     print(f"  natural freqs     {f} Hz (undamped, at rest)")
     if m.uses_paper_projection:
         print("  note: some elements use the paper's projections (projection = \"paper\")")
+    _print_warnings(s["warnings"])
     return 0
 
 
@@ -167,7 +190,7 @@ def cmd_modes(args) -> int:
     m = _machine(args.file)
     units = Units(args)
     um = m.undamped_modes()
-    speed = None if args.speed is None else float(units.to_rad_s(args.speed))
+    speed = None if args.speed is None else check_speeds(args.speed, "--speed", units.label, units.factor)
     cm = m.modes(speed) if speed is not None else None
     if args.json:
         out = {"name": m.name, "undamped": {"frequencies_hz": um.frequencies_hz, "rigid_body": um.rigid_body,
@@ -196,7 +219,11 @@ def cmd_campbell(args) -> int:
     m = _machine(args.file)
     units = Units(args)
     speeds = _speeds(args, m, units, n_default=401)
-    harmonics = tuple(int(h) for h in args.harmonics.split(",")) if args.harmonics else (1,)
+    try:
+        harmonics = tuple(float(h) for h in args.harmonics.split(",")) if args.harmonics else (1.0,)
+    except ValueError:
+        raise errors.ArgumentError(f"--harmonics: expected excitation orders such as 1,2, got {args.harmonics!r}") from None
+    harmonics = tuple(int(h) if h.is_integer() else h for h in harmonics)
     cb = m.campbell(speeds, harmonics=harmonics)
     crit = _critical_rows(cb, units)
     if args.json:
@@ -207,7 +234,7 @@ def cmd_campbell(args) -> int:
               f"{len(speeds)} speeds, harmonics {harmonics}\n")
         print(f"Critical speeds ({len(crit)}):")
         for r in crit:
-            print(f"  {r[units.key('speed')]:9.2f} {units.label}  mode {r['mode']:<2} {r.get('whirl', ''):<8} ζ = {r.get('damping_ratio', float('nan')):.3f}"
+            print(f"  {fmt.num(r[units.key('speed')], 2):>9} {units.label}  mode {r['mode']:<2} {r.get('whirl', ''):<8} ζ = {fmt.num(r.get('damping_ratio', float('nan')), 3)}"
                   + (f"  ({r['harmonic']}x)" if r.get("harmonic", 1) != 1 else ""))
     if args.csv:
         _write_csv(args.csv, "campbell", [units.key("speed")] + [f"branch{k}_hz" for k in range(cb.frequencies_hz.shape[1])],
@@ -239,36 +266,38 @@ def cmd_frf(args) -> int:
     point = _point_arg(m, args.point)
     points = [point] if point is not None else (list(m.probes) or [[0.0, 0.0, 0.0]])
     scale, amp_label = (2.0, "peak-to-peak") if args.ptp else (1.0, "0-peak")
-    out = {"name": m.name, "amplitude": amp_label, "points": []}
+    out = {"name": m.name, "amplitude": amp_label, "peaks": "largest single-direction amplitude, refined between grid speeds",
+           "points": []}
     if not args.json:
-        print(f"{m.name}\nSteady-state unbalance response, {units.from_rad_s(speeds[0]):.0f}–{units.from_rad_s(speeds[-1]):.0f} {units.label} "
-              f"({len(speeds)} speeds), {amp_label} amplitudes\n")
+        print(f"{m.name}\nSteady-state unbalance response, {fmt.num(units.from_rad_s(speeds[0]), 0)}–{fmt.num(units.from_rad_s(speeds[-1]), 0)} {units.label} "
+              f"({len(speeds)} speeds), {amp_label} amplitudes per direction; peaks refined between grid speeds\n")
     for p in points:
         amp = np.abs(r.at(p)) * scale
+        pk, pw = r.peak_amplitudes(p)
         name = p if isinstance(p, str) else "({:g}, {:g}, {:g}) m".format(*p)
         row = {"point": name}
         if not args.json:
             print(f"  {name}:")
         for j, ax in enumerate("xyz"):
-            k = int(np.argmax(amp[:, j]))
-            row[f"peak_{ax}_mm"] = float(amp[k, j] * 1e3)
-            row[f"peak_{ax}_" + units.key("speed")] = float(units.from_rad_s(speeds[k]))
+            row[f"peak_{ax}_mm"] = float(pk[j] * scale * 1e3)
+            row[f"peak_{ax}_" + units.key("speed")] = float(units.from_rad_s(pw[j]))
             row[f"top_speed_{ax}_mm"] = float(amp[-1, j] * 1e3)
             if not args.json:
-                print(f"    {ax}: peak {amp[k, j] * 1e3:8.3f} mm at {units.from_rad_s(speeds[k]):7.1f} {units.label};"
-                      f"  {amp[-1, j] * 1e3:7.3f} mm at {units.from_rad_s(speeds[-1]):.0f} {units.label}")
+                print(f"    {ax}: peak {fmt.num(pk[j] * scale * 1e3, 3):>8} mm at {fmt.num(units.from_rad_s(pw[j]), 1):>7} {units.label};"
+                      f"  {fmt.num(amp[-1, j] * 1e3, 3):>7} mm at {fmt.num(units.from_rad_s(speeds[-1]), 0)} {units.label}")
         out["points"].append(row)
         if args.csv:
             safe = "".join(ch if ch.isalnum() else "_" for ch in name)
             _write_csv(args.csv, f"response_{safe}", [units.key("speed")] + [f"{a}_{amp_label}_mm" for a in "xyz"],
                        [units.from_rad_s(speeds)] + [amp[:, j] * 1e3 for j in range(3)])
-    forces = np.abs(r.support_forces)  # (k, n, 3)
-    fmag = np.sqrt((forces**2).sum(axis=2))
-    out["support_force_peaks_n"] = {n: float(fmag[:, i].max()) for i, n in enumerate(m.support_names)}
+    fpk, _ = r.support_force_peaks()
+    out["support_force_peaks_n"] = {n: float(fpk[i]) for i, n in enumerate(m.support_names)}
+    out["warnings"] = r.warnings
     if not args.json:
-        print("\n  support forces (peak of |F|, N):")
+        print("\n  support forces (peak of |F|, N, refined):")
         for i, n in enumerate(m.support_names):
-            print(f"    {n:<16} {fmag[:, i].max():9.1f} N")
+            print(f"    {n:<16} {fmt.num(fpk[i], 1):>9} N")
+        _print_warnings(out["warnings"])
     else:
         _emit_json(out)
     if args.plot:
@@ -287,11 +316,17 @@ def cmd_simulate(args) -> int:
             dur, top = (float(v) for v in args.ramp.split(":"))
         except ValueError:
             raise errors.ArgumentError(f"--ramp: expected SECONDS:SPEED, got {args.ramp!r}") from None
-        profile = Profile.ramp(dur, float(units.to_rad_s(top)))
-        t_end = args.t_end or dur
+        profile = Profile.ramp(dur, check_speeds(top, "--ramp", units.label, units.factor))
+        t_end = dur if args.t_end is None else args.t_end
     else:
-        profile = Profile.from_machine(m)
-        t_end = args.t_end or profile.duration
+        try:
+            profile = Profile.from_machine(m)
+        except errors.ArgumentError:
+            raise errors.ArgumentError("--ramp: the file has no [operation] profile; give --ramp SECONDS:SPEED "
+                                       "(or add profile = [[t_s, rpm], ...] under [operation])") from None
+        t_end = profile.duration if args.t_end is None else args.t_end
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise errors.ArgumentError(f"--t-end: must be a finite time > 0 s, got {t_end:g}")
     point = _point_arg(m, args.point) or (next(iter(m.probes)) if m.probes else [0.0, 0.0, 0.0])
     tr = m.simulate(profile, t_end, method=args.method)
     env = tr.envelope(point)
@@ -299,14 +334,15 @@ def cmd_simulate(args) -> int:
            "point": point if isinstance(point, str) else list(point),
            "peak_amplitude_mm": float(env.peak * 1e3), "peak_direction": env.peak_direction,
            "peak_at_" + units.key("speed"): float(units.from_rad_s(env.peak_speed)),
-           "max_excursion_mm": float(np.max(env.excursion) * 1e3)}
+           "max_excursion_mm": float(np.max(env.excursion) * 1e3), "warnings": list(tr.warnings)}
     if args.json:
         _emit_json(out)
     else:
         print(f"{m.name}\nTime integration from rest to t = {t_end:g} s ({tr.method}, {len(tr.t)} samples)")
-        print(f"  largest amplitude at {out['point']} (half peak-to-peak per revolution): "
-              f"{out['peak_amplitude_mm']:.3f} mm ({env.peak_direction}) at {out['peak_at_' + units.key('speed')]:.1f} {units.label}")
-        print(f"  largest excursion from rest: {out['max_excursion_mm']:.3f} mm")
+        print(f"  largest single-direction amplitude at {out['point']} (half peak-to-peak per revolution): "
+              f"{fmt.num(out['peak_amplitude_mm'], 3)} mm ({env.peak_direction}) at {fmt.num(out['peak_at_' + units.key('speed')], 1)} {units.label}")
+        print(f"  largest excursion from rest: {fmt.num(out['max_excursion_mm'], 3)} mm")
+        _print_warnings(out["warnings"])
     if args.csv:
         q = tr.at(point)
         _write_csv(args.csv, "simulation", ["t_s", units.key("speed"), "x_mm", "y_mm", "z_mm"],
@@ -590,6 +626,9 @@ def main(argv=None) -> int:
         return 1
     except BrokenPipeError:
         return 0
+    except OSError as e:  # an output directory that cannot be written, a full disk, ...
+        print(f"tubdrum {args.command}: error: {e.strerror or e}{f': {e.filename}' if e.filename else ''}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _core
 from .errors import ArgumentError
-from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S
+from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S, check_speeds
 
 DIRECTIONS = ("x", "y", "z")
 _UNBALANCE_KEYS = ("amount", "mass", "radius", "axial", "phase_deg", "name")
@@ -43,21 +43,8 @@ def as_speeds(speeds, name: str = "speeds") -> np.ndarray:
         raise ArgumentError(f"{name}: expected a 1-D array of speeds, got shape {w.shape}")
     if w.size == 0:
         raise ArgumentError(f"{name}: must hold at least one speed (rad/s)")
-    bad = ~np.isfinite(w) | (w < 0)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise ArgumentError(f"{name}: speeds must be finite and >= 0 rad/s; entry {i} is {w[i]}")
-    _check_max_speed(w, name)
+    check_speeds(w, name)
     return np.ascontiguousarray(w)
-
-
-def _check_max_speed(w, name):
-    from .units import MAX_SPEED
-
-    if np.size(w) and float(np.max(np.abs(w))) > MAX_SPEED:
-        i = int(np.argmax(np.abs(w)))
-        raise ArgumentError(f"{name}: entry {i} is {float(np.ravel(w)[i]):g} rad/s, above the validated range "
-                            f"(|speed| <= {MAX_SPEED:g} rad/s = {MAX_SPEED * 30 / np.pi:.0f} rpm)")
 
 
 def _unbalance_tuples(unbalances) -> list[tuple]:
@@ -155,6 +142,7 @@ class UnbalanceResponse:
         self.support_names = machine.support_names
         self.paper_projection = machine.uses_paper_projection
         self.unbalances = unbalances
+        self._warnings = None
 
     def __repr__(self) -> str:
         return (f"<UnbalanceResponse {self.machine_name!r}: {len(self.speeds)} speeds "
@@ -246,6 +234,46 @@ class UnbalanceResponse:
                     if y[i] - max(left, right) >= min_prominence * top:
                         out.append(Peak(label, name, float(w[i]), float(y[i])))
         return out
+
+    # ------------------------------------------------------------------------- refined peaks
+    def _refined(self, measures) -> tuple[np.ndarray, np.ndarray]:
+        tup = None if self.unbalances is None else _unbalance_tuples(self.unbalances)
+        return refined_peaks(self.machine, self.speeds, measures, tup)
+
+    def peak_amplitudes(self, point) -> tuple[np.ndarray, np.ndarray]:
+        """Largest single-direction 0-peak amplitude of a tub point (probe name or [x, y, z], m) in
+        x, y and z over the speeds, each refined between grid speeds (the audit's golden-section
+        search around every local maximum of the grid): (amplitudes (3,) m, speeds (3,) rad/s)."""
+        r = self.machine.point(point).tolist()
+        return self._refined([("direction", j, r) for j in range(3)])
+
+    def orbit_peak(self, point) -> tuple[float, float]:
+        """Largest orbit semi-major axis of a tub point over the speeds (the worst direction of the
+        orbit ellipse, the audit's amplitude), refined: (m, rad/s)."""
+        v, w = self._refined([("orbit", 0, self.machine.point(point).tolist())])
+        return float(v[0]), float(w[0])
+
+    def support_force_peaks(self) -> tuple[np.ndarray, np.ndarray]:
+        """Largest |F| = √(Σ|F_c|²) of each support over the speeds, refined: (N (n,), rad/s (n,)),
+        in :attr:`support_names` order."""
+        return self._refined([("support", i, [0.0, 0.0, 0.0]) for i in range(len(self.support_names))])
+
+    @property
+    def warnings(self) -> list[str]:
+        """Sentences on what in this response a person should not take at face value (rigid-body
+        motion, lightly damped modes in the range, amplitudes beyond the linear range):
+        :mod:`tubdrum.diagnostics`. Computed when first read."""
+        if self._warnings is None:
+            from .diagnostics import amplitude_warnings, machine_warnings
+
+            top = float(np.max(self.speeds))
+            out = machine_warnings(self.machine, top)
+            pts = dict(self.machine.probes) or {"the tub's centre of mass": np.zeros(3)}
+            trans = {repr(n) if n in self.machine.probes else n: float(np.max(self.peak_amplitudes(p)[0])) for n, p in pts.items()}
+            rot = float(np.max(np.abs(self.q[:, 3:]))) if self.q.size else 0.0
+            out += amplitude_warnings(self.machine, trans, rot, "steady-state amplitude")
+            self._warnings = out
+        return list(self._warnings)
 
     def max(self, output="q") -> tuple[np.ndarray, np.ndarray]:
         """Largest 0-peak amplitude per direction and the speed (rad/s) where it occurs."""
@@ -395,6 +423,19 @@ def compare(responses: Iterable[UnbalanceResponse], labels: Iterable[str], outpu
     return fig
 
 
+def refined_peaks(machine, speeds, measures, unbalances=None) -> tuple[np.ndarray, np.ndarray]:
+    """The one peak refinement of every reported peak (Rust, ``tubdrum::audit::refined_peaks``, the
+    audit's): per measure the grid maximum over ``speeds`` (rad/s), then every local maximum of
+    the grid polished by golden section between its neighbours. ``measures``: (kind, index,
+    point) with kind "direction" (index 0/1/2 = x/y/z at point, m), "orbit" (semi-major axis at
+    point), "support" (|F| of support index) or "cabinet_force". ``unbalances``: tuples as
+    :func:`unbalance_response` converts them. Returns (values (n,), speeds (n,) rad/s)."""
+    w = np.unique(as_speeds(speeds))
+    ms = [(str(k), int(i), [float(x) for x in p]) for k, i, p in measures]
+    at, v = _core.refined_peaks(machine._native, np.ascontiguousarray(w), ms, unbalances)
+    return np.asarray(v), np.asarray(at)
+
+
 def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResponse:
     """Steady-state response of ``machine`` at ``speeds`` (rad/s, finite, ≥ 0).
 
@@ -412,5 +453,5 @@ def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResp
 
 __all__ = [
     "UnbalanceResponse", "Peak", "unbalance_response", "compare", "static_unbalance", "couple_unbalance",
-    "dynamic_unbalance", "as_speeds",
+    "dynamic_unbalance", "as_speeds", "refined_peaks",
 ]

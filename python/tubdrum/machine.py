@@ -14,6 +14,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import _core
+from .audit import DEFAULT_LIMITS as _LIMITS
 from .errors import ArgumentError, ScenarioError
 
 
@@ -39,11 +40,12 @@ class Machine:
     (6, 6)
     """
 
-    __slots__ = ("_native", "_info")
+    __slots__ = ("_native", "_info", "_cache")
 
     def __init__(self, native: "_core.Machine"):
         self._native = native
         self._info = native.info()
+        self._cache = {}  # derived facts of this immutable machine (tubdrum.diagnostics)
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -58,6 +60,8 @@ class Machine:
         """Builds a machine from TOML text."""
         if not isinstance(text, str):
             raise ScenarioError(f"expected TOML text (str), got {type(text).__name__}")
+        if len(text) > MAX_SCENARIO_BYTES:
+            raise _too_large("TOML text", f"the text ({len(text)} characters)")
         return cls(_core.Machine.from_toml(text))
 
     def __reduce__(self):
@@ -176,54 +180,72 @@ class Machine:
         return UndampedModes._from_native(self, self._native.undamped_modes())
 
     # Each analysis lives in its own module (modal, harmonic, sweep, transient, audit); the
-    # methods below only delegate, so the module's function carries the signature and docs.
-    def modes(self, speed, *args, **kwargs):
+    # methods below only delegate, with the module function's parameters spelled out so that
+    # help() and editors show them (the defaults are the module function's).
+    def modes(self, speed, solver: str = "schur"):
         """Damped gyroscopic modes at ``speed`` (rad/s): see :func:`tubdrum.modal.gyroscopic_modes`."""
         from .modal import gyroscopic_modes
 
-        return gyroscopic_modes(self, speed, *args, **kwargs)
+        return gyroscopic_modes(self, speed, solver=solver)
 
-    def campbell(self, speeds, *args, **kwargs):
+    def campbell(self, speeds, harmonics=(1.0,), solver: str = "schur", cross_check: bool = False,
+                 progress: bool | None = None):
         """Campbell diagram over ``speeds`` (rad/s): see :func:`tubdrum.modal.campbell`."""
         from .modal import campbell
 
-        return campbell(self, speeds, *args, **kwargs)
+        return campbell(self, speeds, harmonics=harmonics, solver=solver, cross_check=cross_check, progress=progress)
 
-    def connectivity(self, *args, **kwargs):
+    def connectivity(self, threshold: float = 0.05):
         """The paper's connectivity measures: see :func:`tubdrum.modal.connectivity`."""
         from .modal import connectivity
 
-        return connectivity(self, *args, **kwargs)
+        return connectivity(self, threshold=threshold)
 
-    def unbalance_response(self, speeds, *args, **kwargs):
+    def unbalance_response(self, speeds, unbalances=None):
         """Steady-state unbalance response over ``speeds`` (rad/s): see :func:`tubdrum.harmonic.unbalance_response`."""
         from .harmonic import unbalance_response
 
-        return unbalance_response(self, speeds, *args, **kwargs)
+        return unbalance_response(self, speeds, unbalances)
 
-    def sweep(self, changes, speeds, *args, **kwargs):
+    def sweep(self, changes, speeds, output="front edge top", reduce="max", client=None, *, chunk: int = 0,
+              threads: int | None = None, max_bytes: float = 1e9, block: int | None = None,
+              progress: bool | None = None):
         """Grid of variants × speeds, reduced on the fly: see :func:`tubdrum.sweep.sweep`."""
         from .sweep import sweep
 
-        return sweep(self, changes, speeds, *args, **kwargs)
+        return sweep(self, changes, speeds, output, reduce, client, chunk=chunk, threads=threads,
+                     max_bytes=max_bytes, block=block, progress=progress)
 
-    def monte_carlo(self, samples, distributions, speeds, *args, **kwargs):
+    def monte_carlo(self, samples, distributions, speeds, output="front edge top", reduce="max", seed=0,
+                    client=None, *, chunk: int = 0, threads: int | None = None, max_bytes: float = 1e9,
+                    block: int | None = None, progress: bool | None = None):
         """Sampled variants × speeds, reduced on the fly: see :func:`tubdrum.sweep.monte_carlo`."""
         from .sweep import monte_carlo
 
-        return monte_carlo(self, samples, distributions, speeds, *args, **kwargs)
+        return monte_carlo(self, samples, distributions, speeds, output, reduce, seed, client, chunk=chunk,
+                           threads=threads, max_bytes=max_bytes, block=block, progress=progress)
 
-    def simulate(self, profile, t_end, *args, **kwargs):
+    def simulate(self, profile, t_end, t_eval=None, method: str = "auto", rtol: float = 1e-8, atol=None,
+                 step=None, rho_inf: float = 0.9, q0=None, qdot0=None, accelerations: bool = False):
         """Time integration from rest under a speed profile: see :func:`tubdrum.transient.simulate`."""
         from .transient import simulate
 
-        return simulate(self, profile, t_end, *args, **kwargs)
+        return simulate(self, profile, t_end, t_eval=t_eval, method=method, rtol=rtol, atol=atol, step=step,
+                        rho_inf=rho_inf, q0=q0, qdot0=qdot0, accelerations=accelerations)
 
-    def audit(self, *args, **kwargs):
-        """The paper's layout requirements checked on this machine: see :func:`tubdrum.audit.audit`."""
+    def audit(self, *, probe=None, speeds=None, meet_tol_m: float = 1e-6,
+              axis_offset_m: float = _LIMITS["axis_offset_m"], principal_axis_deg: float = _LIMITS["principal_axis_deg"],
+              drum_offset_m: float = _LIMITS["drum_offset_m"], stiffness_center_m: float = _LIMITS["stiffness_center_m"],
+              stiffness_axes_deg: float = _LIMITS["stiffness_axes_deg"], damping_center_m: float = _LIMITS["damping_center_m"],
+              damping_axes_deg: float = _LIMITS["damping_axes_deg"], limits: dict | None = None):
+        """The paper's layout requirements checked on this machine: see :func:`tubdrum.audit.audit`
+        (the limit defaults are :data:`tubdrum.audit.DEFAULT_LIMITS`)."""
         from .audit import audit
 
-        return audit(self, *args, **kwargs)
+        return audit(self, probe=probe, speeds=speeds, meet_tol_m=meet_tol_m, axis_offset_m=axis_offset_m,
+                     principal_axis_deg=principal_axis_deg, drum_offset_m=drum_offset_m,
+                     stiffness_center_m=stiffness_center_m, stiffness_axes_deg=stiffness_axes_deg,
+                     damping_center_m=damping_center_m, damping_axes_deg=damping_axes_deg, limits=limits)
 
 
 def _scalar(name: str, v) -> float:
@@ -239,14 +261,60 @@ def _scalar(name: str, v) -> float:
     return x
 
 
-def load(path: str | os.PathLike) -> Machine:
-    """Loads a scenario file (TOML). Raises :class:`ScenarioError` naming the bad field."""
+#: Largest scenario accepted, bytes (file or TOML text). The reference machine is ≈3 kB and the
+#: longest field, ``[operation] profile``, holds at most 64 pairs; a file far larger is not a
+#: scenario, and refusing it keeps the parser's memory bounded.
+MAX_SCENARIO_BYTES = 1 << 20
+
+
+def _too_large(what: str, n: str) -> ScenarioError:
+    return ScenarioError(f"{what}: {n} is larger than any scenario (at most {MAX_SCENARIO_BYTES} bytes = 1 MiB)")
+
+
+def read_scenario_bytes(path: str | os.PathLike) -> bytes:
+    """The bytes of a scenario file, read in bounded memory: at most MAX_SCENARIO_BYTES + 1 bytes are
+    read, and only from a regular file (not a directory, device such as /dev/zero or /dev/urandom,
+    FIFO or socket, which could block or never end). Raises :class:`ScenarioError`."""
+    import stat
+
     p = os.fspath(path)
     try:
-        with open(p, "rb") as f:
-            raw = f.read()
+        # O_NONBLOCK: opening a FIFO with no writer returns at once instead of blocking here
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
     except OSError as e:
         raise ScenarioError(f"cannot read scenario file {p!r}: {e.strerror or e}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = ("a directory" if stat.S_ISDIR(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                    else "a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode)
+                    else "not a regular file")
+            raise ScenarioError(f"cannot read scenario file {p!r}: it is {kind}; a scenario must be a regular TOML file")
+        if st.st_size > MAX_SCENARIO_BYTES:
+            raise _too_large(p, f"the file ({st.st_size} bytes)")
+        chunks, n = [], 0
+        while n <= MAX_SCENARIO_BYTES:
+            b = os.read(fd, MAX_SCENARIO_BYTES + 1 - n)
+            if not b:
+                break
+            chunks.append(b)
+            n += len(b)
+        if n > MAX_SCENARIO_BYTES:  # the file grew while being read
+            raise _too_large(p, "the file")
+        return b"".join(chunks)
+    except OSError as e:
+        raise ScenarioError(f"cannot read scenario file {p!r}: {e.strerror or e}") from None
+    finally:
+        os.close(fd)
+
+
+def load(path: str | os.PathLike) -> Machine:
+    """Loads a scenario file (TOML). Raises :class:`ScenarioError` naming the bad field; a file
+    larger than 1 MiB, or one that is not a regular file, is refused without being read."""
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        raise ScenarioError(f"expected a path to a scenario file, got {type(path).__name__}")
+    p = os.fspath(path)
+    raw = read_scenario_bytes(p)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:

@@ -24,6 +24,8 @@ from typing import Sequence
 import numpy as np
 
 from . import _core
+from . import fmt
+from .fmt import short_repr
 from .errors import ArgumentError
 from .progress import Reporter
 from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S
@@ -46,12 +48,9 @@ def _speed(v, name="speed") -> float:
         raise ArgumentError(f"{name}: expected a number of rad/s, got {v!r}") from None
     if not np.isfinite(x):
         raise ArgumentError(f"{name}: must be a finite number of rad/s, got {x}")
-    if x < 0.0:
-        raise ArgumentError(f"{name}: must be >= 0 rad/s (the drum spins about +Y), got {x}")
-    from .harmonic import _check_max_speed
+    from .units import check_speeds
 
-    _check_max_speed(np.array([x]), name)
-    return x
+    return check_speeds(x, name)
 
 
 def _speeds(v, name="speeds") -> np.ndarray:
@@ -63,9 +62,9 @@ def _speeds(v, name="speeds") -> np.ndarray:
         raise ArgumentError(f"{name}: expected a 1-D array of speeds in rad/s, got an array of shape {a.shape}")
     if a.size == 0:
         raise ArgumentError(f"{name}: must hold at least one speed (rad/s)")
-    from .harmonic import _check_max_speed
+    from .units import check_speeds
 
-    _check_max_speed(a[np.isfinite(a)], name)
+    check_speeds(a, name)
     return np.ascontiguousarray(a)
 
 
@@ -190,6 +189,8 @@ class UndampedModes:
     rigid_body : (n,) bool, λ ≤ 1e-10·λ_max
     """
 
+    __repr__ = short_repr
+
     machine_name: str
     eigenvalues: np.ndarray
     frequencies_hz: np.ndarray
@@ -257,6 +258,8 @@ class GyroscopicModes:
     zero_eigenvalues : int, rigid-body eigenvalues λ ≈ 0 (two per free coordinate)
     """
 
+    __repr__ = short_repr
+
     machine_name: str
     speed: float
     eigenvalues: np.ndarray
@@ -307,7 +310,7 @@ class GyroscopicModes:
                  "mode  f_d [Hz]  |λ|/2π [Hz]     ζ      whirl     dominant  kinetic energy"]
         for k in range(len(self.eigenvalues)):
             flag = "  UNSTABLE" if self.unstable[k] else ""
-            lines.append(f"{k + 1:>4} {self.frequencies_hz[k]:9.4f} {self.undamped_hz[k]:11.4f} {self.damping_ratios[k]:7.4f}"
+            lines.append(f"{k + 1:>4} {self.frequencies_hz[k]:9.4f} {self.undamped_hz[k]:11.4f} {fmt.num(self.damping_ratios[k], 4):>7}"
                          f"  {self.whirl[k]:<9} {self.dominant[k]:<8}  {_energy_text(self.energy[:, k], 3)}{flag}")
         if self.overdamped.size:
             lines.append("overdamped / real eigenvalues [1/s]: " + ", ".join(f"{v:.4g}" for v in self.overdamped)
@@ -321,7 +324,7 @@ class GyroscopicModes:
         orbits of its corners over one period. Returns a Figure."""
         idx = list(range(self.shapes.shape[1])) if modes is None else list(modes)
         whirl = [f"{w} whirl" if w != "none" else "straight orbit" for w in self.whirl]
-        labels = [f"mode {k + 1}: {self.frequencies_hz[k]:.3f} Hz, ζ = {self.damping_ratios[k]:.3f}, "
+        labels = [f"mode {k + 1}: {self.frequencies_hz[k]:.3f} Hz, ζ = {fmt.num(self.damping_ratios[k], 3)}, "
                   f"{whirl[k]}, {self.dominant[k]}{' UNSTABLE' if self.unstable[k] else ''}" for k in idx]
         return _plot_shapes(self.shapes[:, idx], labels, self._box, self.machine_name,
                             f"Damped gyroscopic mode shapes at {self.speed_rpm:.0f} rpm", amplitude, idx)
@@ -348,6 +351,8 @@ def gyroscopic_modes(machine, speed, solver: str = "schur") -> GyroscopicModes:
 @dataclass(frozen=True)
 class CriticalSpeed:
     """A critical speed: a root of f_d,branch(ω) = k·ω/2π on a tracked branch."""
+
+    __repr__ = short_repr
 
     speed: float
     """ω, rad/s."""
@@ -395,6 +400,8 @@ class Campbell:
     harmonics : excitation orders k of the lines f = k·ω/2π
     undamped_critical_speeds : dict k -> (m,) rad/s from the Hermitian problem (``cross_check=True``)
     """
+
+    __repr__ = short_repr
 
     machine_name: str
     speeds: np.ndarray
@@ -456,7 +463,7 @@ class Campbell:
                  " k   speed [rpm]  speed [rad/s]   f_d [Hz]  branch  whirl        ζ     dominant"]
         for c in self.critical:
             lines.append(f"{c.harmonic:>2g}× {c.speed_rpm:12.3f} {c.speed:14.6f} {c.frequency_hz:10.5f}  {c.mode + 1:>6}  "
-                         f"{c.whirl:<9} {c.damping_ratio:7.4f}  {c.dominant}")
+                         f"{c.whirl:<9} {fmt.num(c.damping_ratio, 4):>7}  {c.dominant}")
         if not self.critical:
             lines.append("  (no critical speed in the range)")
         for h, ws in self.undamped_critical_speeds.items():
@@ -618,6 +625,8 @@ class Connectivity:
     coupling : (6, 6) c_ij = |Â_ij| / √(Â_ii Â_jj)
     significant : list of :class:`Coupling` with c_ij ≥ threshold, strongest first
     """
+
+    __repr__ = short_repr
 
     machine_name: str
     frequencies_hz: np.ndarray

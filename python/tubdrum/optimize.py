@@ -49,6 +49,7 @@ from typing import Any, Mapping, Optional
 import numpy as np
 
 from . import _core
+from .fmt import short_repr
 from .errors import ArgumentError, ScenarioError
 
 OBJECTIVES = ("peak_amplitude", "top_speed_amplitude", "peak_force")
@@ -136,6 +137,8 @@ def _constraints(c) -> dict[str, float]:
 @dataclass
 class OptimizationResult:
     """Outcome of :func:`optimize`. ``before``/``after`` are recomputed from the machines."""
+
+    __repr__ = short_repr
 
     machine: Any  #: the optimised :class:`tubdrum.Machine`
     start: Any  #: the starting machine

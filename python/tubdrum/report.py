@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import errors
+from . import errors, fmt
 from .units import COORDINATE_LABELS
 
 CSS = """
@@ -76,41 +76,52 @@ def response_speeds(m, n=1201):
 
 
 def demo_summary(m) -> dict:
-    """The figures `tubdrum demo` prints: natural frequencies, critical speeds, peak front-edge
-    amplitude and the audit verdicts, with a text rendering."""
+    """The figures `tubdrum demo` prints: natural frequencies, critical speeds, the peak front-edge
+    amplitude (largest single-direction 0-peak amplitude, refined between grid speeds; the audit's
+    figure is the orbit's semi-major axis, also shown) and the audit verdicts, with a text rendering."""
     um = m.undamped_modes()
     speeds = response_speeds(m)
     cb = m.campbell(np.linspace(0.0, top_speed(m), 401))
     crit = np.asarray(cb.critical_speeds)
     probe = next(iter(m.probes), None)
+    point = probe if probe is not None else [0.0, 0.0, 0.0]
     r = m.unbalance_response(speeds)
-    amp = np.abs(r.at(probe if probe is not None else [0.0, 0.0, 0.0]))  # (k, 3) 0-peak per direction
-    k, j = np.unravel_index(int(np.argmax(amp)), amp.shape)
-    mag = amp[:, j]
+    pk, pw = r.peak_amplitudes(point)  # (3,) refined largest single-direction 0-peak amplitudes
+    j = int(np.argmax(pk))
     axis = "xyz"[j]
+    top = np.abs(r.at(point))[-1, j]
     au = m.audit()
-    lines = [f"tubdrum demo — {m.name}", ""]
-    lines.append(f"  mass {m.total_mass:.1f} kg, {len(m.support_names)} supports, speed range "
-                 f"{m.speed_range_rpm[0]:.0f}–{m.speed_range_rpm[1]:.0f} rpm")
-    lines.append("  natural frequencies (undamped, at rest): "
-                 + ", ".join(f"{f:.2f}" for f in um.frequencies_hz) + " Hz")
-    lines.append("  critical speeds (1x unbalance): " + (", ".join(f"{w * 30 / np.pi:.0f}" for w in crit) or "none") + " rpm")
     where = probe or "tub centre"
-    lines.append(f"  peak amplitude at {where}: {mag[k] * 1e3:.2f} mm (0-peak, {axis}) at {speeds[k] * 30 / np.pi:.0f} rpm; "
-                 f"{mag[-1] * 1e3:.2f} mm at {speeds[-1] * 30 / np.pi:.0f} rpm")
+    lines = [f"tubdrum demo — {m.name}", ""]
+    lines.append(f"  mass {fmt.num(m.total_mass, 1)} kg, {len(m.support_names)} supports, speed range "
+                 f"{fmt.num(m.speed_range_rpm[0], 0)}–{fmt.num(m.speed_range_rpm[1], 0)} rpm")
+    lines.append("  natural frequencies (undamped, at rest): "
+                 + ", ".join(fmt.num(f, 2) for f in um.frequencies_hz) + " Hz")
+    lines.append("  critical speeds (1x unbalance): " + (", ".join(fmt.num(w * 30 / np.pi, 0) for w in crit) or "none") + " rpm")
+    lines.append(f"  peak amplitude at {where} (largest single-direction 0-peak amplitude, {axis}): {fmt.mm(pk[j])} "
+                 f"at {fmt.num(pw[j] * 30 / np.pi, 0)} rpm; {fmt.mm(top)} at {fmt.num(speeds[-1] * 30 / np.pi, 0)} rpm")
+    lines.append(f"  peak orbit semi-major axis at {au.probe} (the audit's measure, worst direction of the orbit ellipse): "
+                 f"{fmt.mm(au.peak_amplitude_m)} at {fmt.num(au.peak_amplitude_speed * 30 / np.pi, 0)} rpm")
     lines.append("  layout audit (the paper's requirements):")
     for rule in au.rules:
         lines.append(f"    [{'pass' if rule.passed else 'MISS'}] {rule.name}: {_fmt_rule_value(rule.value, rule)} "
                      f"(limit {_fmt_rule_value(rule.limit, rule)})")
+    warnings = list(dict.fromkeys(r.warnings + au.warnings))
+    lines += [f"  warning: {w}" for w in warnings]
     return {
         "name": m.name,
         "natural_frequencies_hz": um.frequencies_hz.tolist(),
         "critical_speeds_rpm": (crit * 30 / np.pi).tolist(),
-        "peak_amplitude_mm": float(mag[k] * 1e3),
+        "peak_amplitude_mm": float(pk[j] * 1e3),
+        "peak_amplitude_measure": "largest single-direction 0-peak amplitude, refined between grid speeds",
         "peak_amplitude_point": where,
         "peak_amplitude_direction": axis,
-        "peak_at_rpm": float(speeds[k] * 30 / np.pi),
+        "peak_at_rpm": float(pw[j] * 30 / np.pi),
+        "peak_orbit_semi_major_axis_mm": float(au.peak_amplitude_m * 1e3),
+        "peak_orbit_point": au.probe,
+        "peak_orbit_at_rpm": float(au.peak_amplitude_speed * 30 / np.pi),
         "audit": [{"rule": r_.name, "passed": bool(r_.passed)} for r_ in au.rules],
+        "warnings": warnings,
         "text": "\n".join(lines),
     }
 
@@ -120,6 +131,7 @@ class _Report:
         self.m = m
         self.parts: list[str] = []
         self.failures: list[str] = []
+        self.warnings: list[str] = []
         self.bar = None
         if progress:
             try:
@@ -132,7 +144,7 @@ class _Report:
     def section(self, title, build):
         self.parts.append(f"<h2>{_esc(title)}</h2>")
         try:
-            self.parts.append(build())
+            self.parts.append(build(self.warnings))
         except (errors.TubdrumError, ArithmeticError, ValueError) as e:
             self.failures.append(f"{title}: {e}")
             self.parts.append(f'<div class="fail">This section could not be computed: {_esc(e)}</div>')
@@ -140,15 +152,17 @@ class _Report:
             self.bar.update(1)
 
 
-def _machine_section(m) -> str:
+def _machine_section(m, warnings=None) -> str:
     d = m.to_dict()
     out = ['<div class="kpi">']
-    out.append(f"<div>total mass<b>{m.total_mass:.1f} kg</b></div>")
+    out.append(f"<div>total mass<b>{fmt.num(m.total_mass, 1)} kg</b></div>")
     out.append(f"<div>supports<b>{len(m.support_names)}</b></div>")
     lo, hi = m.speed_range_rpm
-    out.append(f"<div>speed range<b>{lo:.0f}–{hi:.0f} rpm</b></div>")
+    out.append(f"<div>speed range<b>{fmt.num(lo, 0)}–{fmt.num(hi, 0)} rpm</b></div>")
     unb = d.get("unbalance", [])
-    out.append(f"<div>unbalance<b>{sum(u.get('amount', 0.0) for u in unb) * 1e3:.0f} g·m</b></div></div>")
+    # U = amount, or mass·radius: the core's resolved amounts, not the file's `amount` keys alone
+    total_u = sum(float(u[0]) for u in m._info["unbalances"])
+    out.append(f"<div>unbalance<b>{fmt.num(total_u * 1e3, 0)} g·m ({len(unb)} planes)</b></div></div>")
     tub, drum = d["tub"], d["drum"]
     rows = [["tub mass", f"{tub['mass']} kg"], ["tub inertia", f"{tub['inertia']} kg·m²"],
             ["drum mass", f"{drum['mass']} kg"], ["drum inertia", f"{drum.get('inertia', {})} kg·m²"],
@@ -184,14 +198,14 @@ def _machine_section(m) -> str:
     return "".join(out)
 
 
-def _matrices_section(m) -> str:
+def _matrices_section(m, warnings=None) -> str:
     mat = m.matrices()
     g1 = m.matrices(speed=1.0).G
     return (_matrix_table(mat.M, "M (kg, kg·m, kg·m²)") + _matrix_table(mat.A, "A (N/m, N, N·m)")
             + _matrix_table(mat.D, "D (N·s/m, N·s, N·m·s)") + _matrix_table(g1, "G per unit speed, G(ω)/ω (kg·m²)"))
 
 
-def _modes_section(m) -> str:
+def _modes_section(m, warnings=None) -> str:
     um = m.undamped_modes()
     rows = [[k + 1, f"{f:.4f}", f"{60 * f:.1f}", dom, "rigid body" if rb else ""]
             for k, (f, dom, rb) in enumerate(zip(um.frequencies_hz, um.dominant_coordinates(), um.rigid_body))]
@@ -203,12 +217,12 @@ def _modes_section(m) -> str:
     return out
 
 
-def _campbell_section(m) -> str:
+def _campbell_section(m, warnings=None) -> str:
     cb = m.campbell(np.linspace(0.0, top_speed(m), 401))
     out = _img(cb.plot(), "Campbell diagram")
     rows = []
     for c in getattr(cb, "critical", []) or []:
-        rows.append([f"{c.speed * 30 / np.pi:.1f}", f"{c.speed / (2 * np.pi):.3f}", c.mode + 1, c.whirl, f"{c.damping_ratio:.3f}"])
+        rows.append([f"{c.speed * 30 / np.pi:.1f}", f"{c.speed / (2 * np.pi):.3f}", c.mode + 1, c.whirl, fmt.num(c.damping_ratio, 3)])
     if rows:
         out += _table(["critical speed [rpm]", "[Hz]", "mode", "whirl", "ζ"], rows, 0)
     else:
@@ -216,45 +230,53 @@ def _campbell_section(m) -> str:
     return out
 
 
-def _response_section(m) -> str:
+def _response_section(m, warnings) -> str:
     r = m.unbalance_response(response_speeds(m))
+    warnings += r.warnings
     out = []
     probes = list(m.probes) or [[0.0, 0.0, 0.0]]
     for p in probes:
         out.append(_img(r.plot(p), f"response at {p}"))
         amp = np.abs(r.at(p))
+        pk, pw = r.peak_amplitudes(p)
         rows = []
         for j, ax in enumerate("xyz"):
-            k = int(np.argmax(amp[:, j]))
-            rows.append([ax, f"{amp[k, j] * 1e3:.3f}", f"{r.speeds[k] * 30 / np.pi:.0f}", f"{amp[-1, j] * 1e3:.3f}"])
-        out.append(_table([f"{p}", "peak [mm]", "at [rpm]", "at top speed [mm]"], rows, 1))
+            rows.append([ax, fmt.num(pk[j] * 1e3, 3), fmt.num(pw[j] * 30 / np.pi, 0), fmt.num(amp[-1, j] * 1e3, 3)])
+        out.append(_table([f"{p}", "peak [mm] (0-peak, refined)", "at [rpm]", "at top speed [mm]"], rows, 1))
     out.append(_img(r.plot("total_force", title="Total force transmitted to the cabinet"), "total support force"))
     f = np.abs(r.support_forces)
     fmag = np.sqrt((f**2).sum(axis=2))
-    rows = [[n, f"{fmag[:, i].max():.1f}", f"{fmag[-1, i]:.1f}"] for i, n in enumerate(m.support_names)]
-    out.append(_table(["support", "peak |F| [N]", "at top speed [N]"], rows, 1))
+    fpk, fw = r.support_force_peaks()
+    rows = [[n, fmt.num(fpk[i], 1), fmt.num(fw[i] * 30 / np.pi, 0), fmt.num(fmag[-1, i], 1)] for i, n in enumerate(m.support_names)]
+    out.append(_table(["support", "peak |F| [N] (refined)", "at [rpm]", "at top speed [N]"], rows, 1))
     return "".join(out)
 
 
-def _runup_section(m) -> str:
+def _runup_section(m, warnings) -> str:
     from .transient import Profile
 
+    if not m._info.get("profile"):
+        return ('<div class="note">The file has no <code>[operation] profile</code>, so no run-up is simulated. '
+                "Add one, e.g. <code>profile = [[0, 0], [20, 1200]]</code> (t in s, rpm), or run "
+                "<code>tubdrum simulate FILE --ramp 20:1200</code>.</div>")
     profile = Profile.from_machine(m)
     tr = m.simulate(profile, profile.duration)
+    warnings += tr.warnings
     p = next(iter(m.probes), [0.0, 0.0, 0.0])
     out = [f"<p>Run-up from rest along the file's profile ({_esc(tr.method)}, {profile.duration:g} s to "
-           f"{profile.max_speed * 30 / np.pi:.0f} rpm), at {_esc(p)}: the envelope (half peak-to-peak per "
+           f"{fmt.num(profile.max_speed * 30 / np.pi, 0)} rpm), at {_esc(p)}: the envelope (half peak-to-peak per "
            f"revolution) against the instantaneous speed, over the steady-state response.</p>"]
     out.append(_img(tr.plot_envelope(p), "run-up envelope"))
     out.append(_img(tr.plot_orbit(p), "orbit"))
     env = tr.envelope(p)
-    out.append(f"<p>Largest amplitude during the run-up {env.peak * 1e3:.2f} mm ({_esc(env.peak_direction)}) at "
-               f"{env.peak_speed * 30 / np.pi:.0f} rpm; largest excursion from rest {np.max(env.excursion) * 1e3:.2f} mm.</p>")
+    out.append(f"<p>Largest single-direction amplitude during the run-up {fmt.mm(env.peak)} ({_esc(env.peak_direction)}) at "
+               f"{fmt.num(env.peak_speed * 30 / np.pi, 0)} rpm; largest excursion from rest {fmt.mm(np.max(env.excursion))}.</p>")
     return "".join(out)
 
 
-def _audit_section(m) -> str:
+def _audit_section(m, warnings) -> str:
     au = m.audit()
+    warnings += au.warnings
     rows = []
     for r in au.rules:
         cls = "pass" if r.passed else "miss"
@@ -272,10 +294,12 @@ def _fmt_rule_value(v, rule):
         x = float(v)
     except (TypeError, ValueError):
         return str(v)
+    if not np.isfinite(x):
+        return "n/a"
     if unit == "deg":
-        return f"{x:.2f}°"
+        return f"{fmt.num(x, 2)}°"
     if unit in ("m", None):
-        return f"{x * 1e3:.1f} mm"
+        return fmt.mm(x, 1)
     return f"{x:.4g} {unit}"
 
 
@@ -292,13 +316,13 @@ def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     rep = _Report(m, progress)
-    rep.section("Machine", lambda: _machine_section(m))
-    rep.section("System matrices", lambda: _matrices_section(m))
-    rep.section("Modes", lambda: _modes_section(m))
-    rep.section("Campbell diagram and critical speeds", lambda: _campbell_section(m))
-    rep.section("Unbalance response", lambda: _response_section(m))
-    rep.section("Run-up through resonance", lambda: _runup_section(m))
-    rep.section("Layout audit (the paper's requirements)", lambda: _audit_section(m))
+    rep.section("Machine", lambda w: _machine_section(m, w))
+    rep.section("System matrices", lambda w: _matrices_section(m, w))
+    rep.section("Modes", lambda w: _modes_section(m, w))
+    rep.section("Campbell diagram and critical speeds", lambda w: _campbell_section(m, w))
+    rep.section("Unbalance response", lambda w: _response_section(m, w))
+    rep.section("Run-up through resonance", lambda w: _runup_section(m, w))
+    rep.section("Layout audit (the paper's requirements)", lambda w: _audit_section(m, w))
     if rep.bar is not None:
         rep.bar.close()
     import tubdrum
@@ -308,6 +332,10 @@ def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg:
             f"<style>{CSS}</style></head><body><h1>{_esc(m.name)}</h1>"
             f"<p class=\"sub\">tubdrum {tubdrum.__version__} report, {stamp}, computed in "
             f"{time.perf_counter() - t0:.1f} s. Units SI unless stated; speeds in rpm.</p>")
+    warn = list(dict.fromkeys(rep.warnings))  # each once, in the order the sections raised them
+    if warn:
+        head += ('<div class="fail"><b>Warnings</b> (numbers below that should not be taken at face value):<ul>'
+                 + "".join(f"<li>{_esc(w)}</li>" for w in warn) + "</ul></div>")
     page.write_text(head + "".join(rep.parts) + "</body></html>", encoding="utf-8")
     if rep.failures:
         raise errors.TubdrumError(f"report written to {page}, but sections failed: " + "; ".join(rep.failures))

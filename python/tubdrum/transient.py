@@ -28,8 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from .fmt import short_repr
 from .errors import ArgumentError
-from .units import RPM_PER_RAD_S, rpm  # noqa: F401  (rpm: used in the doctests)
+from .units import RPM_PER_RAD_S, check_speeds, rpm  # noqa: F401  (rpm: used in the doctests)
 
 __all__ = ["Profile", "simulate", "TransientResult", "Envelope"]
 
@@ -65,12 +66,13 @@ class Profile:
         self._points = [(float(t), float(w)) for t, w in pts]
         self._kind = kind
         _core.transient_profile_check(kind, self._points)
+        check_speeds(pts[:, 1], "profile")
 
     # --------------------------------------------------------------- constructors
     @classmethod
     def constant(cls, speed: float) -> "Profile":
         """Constant speed ω (rad/s): θ = ω·t."""
-        return cls([(0.0, _number("speed", speed))])
+        return cls([(0.0, check_speeds(_number("speed", speed), "speed"))])
 
     @classmethod
     def ramp(cls, duration: float, speed_end: float, speed_start: float = 0.0, smooth: bool = False) -> "Profile":
@@ -79,7 +81,9 @@ class Profile:
         d = _number("duration", duration)
         if not d > 0:
             raise ArgumentError(f"duration: must be > 0 s, got {d}")
-        return cls([(0.0, _number("speed_start", speed_start)), (d, _number("speed_end", speed_end))],
+        w0 = check_speeds(_number("speed_start", speed_start), "speed_start")
+        w1 = check_speeds(_number("speed_end", speed_end), "speed_end")
+        return cls([(0.0, w0), (d, w1)],
                    "smooth" if smooth else "linear")
 
     @classmethod
@@ -194,6 +198,8 @@ class Envelope:
         can miss the true one by up to 1 − cos(π/N) relative)
     """
 
+    __repr__ = short_repr
+
     machine_name: str
     point_label: str
     point: np.ndarray
@@ -293,6 +299,8 @@ class TransientResult:
         tilt stiffness. MODEL.md: where it approaches 1 the linear model itself loses accuracy.
     warnings : list of str — e.g. when ``linearity_ratio`` exceeds 0.1
     """
+
+    __repr__ = short_repr
 
     machine_name: str
     method: str
@@ -511,7 +519,7 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         n_rhs=int(d["n_rhs"]),
         profile=profile,
         _machine=machine,
-        **_linearity(machine, d["accel"]),
+        **_linearity(machine, d["accel"], d, profile),
     )
 
 
@@ -519,8 +527,10 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
 LINEARITY_WARNING = 0.1
 
 
-def _linearity(machine, accel) -> dict:
-    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (MODEL.md, "Run-up terms")."""
+def _linearity(machine, accel, d=None, profile=None) -> dict:
+    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (MODEL.md, "Run-up terms"), and the
+    other warnings of a run-up (:mod:`tubdrum.diagnostics`): rigid-body motion, lightly damped
+    modes crossed, an under-resolved fixed step, amplitudes beyond the linear range."""
     mat = machine.matrices()
     jp = float(-machine.matrices(accel=1.0).A[3, 5] + mat.A[3, 5])  # K_ω̇[α,γ] = −J_p
     tilt = float(min(mat.A[3, 3], mat.A[5, 5]))
@@ -532,5 +542,21 @@ def _linearity(machine, accel) -> dict:
             f"J_p·|ω̇| = {jp * wdot:.3g} N·m is {ratio:.0%} of the tilt stiffness min(a44, a66) = {tilt:.3g} N·m/rad: "
             "the run-up term K_ω̇ is of the order of geometric terms the linear model drops (MODEL.md), "
             "so this result loses accuracy")
+    if d is not None:
+        from .diagnostics import amplitude_warnings, machine_warnings, step_warnings
+
+        top = float(np.max(d["speed"])) if np.size(d["speed"]) else 0.0
+        warnings += machine_warnings(machine, top)
+        fixed = d["method"] in ("newmark", "generalized-alpha", "generalized_alpha") or (d["method"] == "dopri5" and d["step"] is not None)
+        if fixed:
+            warnings += step_warnings(machine, d["method"], d["step"], top)
+        q = np.asarray(d["q"])
+        if q.size:
+            pts = dict(machine.probes) or {"the tub's centre of mass": np.zeros(3)}
+            trans = {}
+            for n, r in pts.items():
+                u = q[:, :3] + np.cross(q[:, 3:], r)
+                trans[repr(n) if n in machine.probes else n] = float(np.max(np.abs(u)))
+            warnings += amplitude_warnings(machine, trans, float(np.max(np.abs(q[:, 3:]))), "excursion")
     return {"linearity_ratio": float(ratio), "warnings": warnings}
 

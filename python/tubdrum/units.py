@@ -41,3 +41,36 @@ COORDINATE_UNITS = ("m", "m", "m", "rad", "rad", "rad")
 #: ω²·M dwarfs the supports by more than 1e12 on any plausible machine and the 6×6 and 12×12
 #: problems lose every significant digit of the suspension; refused rather than computed.
 MAX_SPEED = 1.0e4
+
+
+def check_speeds(speeds, name: str = "speeds", unit: str = "rad/s", factor: float = 1.0):
+    """The one validation of drum speeds, used by every path (analyses, profiles, the CLI).
+
+    ``speeds`` (scalar or array) are in ``unit``, with ``factor`` converting them to rad/s; they
+    must be finite, ≥ 0 and at most :data:`MAX_SPEED` rad/s. Raises :class:`ArgumentError` naming
+    ``name`` (the argument or option the user wrote, e.g. ``--speeds``) and the entry at fault;
+    returns the speeds in rad/s as a float array (or float for a scalar).
+    """
+    from .errors import ArgumentError
+
+    try:
+        a = np.asarray(speeds, dtype=float)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{name}: expected speeds in {unit}, got {speeds!r}") from None
+    flat = a.ravel()
+    where = (lambda i: "") if a.ndim == 0 else (lambda i: f" (entry {i})")
+    bad = ~np.isfinite(flat)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ArgumentError(f"{name}: speeds must be finite{where(i)}, got {flat[i]!r}")
+    neg = flat < 0
+    if neg.any():
+        i = int(np.argmax(neg))
+        raise ArgumentError(f"{name}: speeds must be >= 0 {unit} (the drum turns one way, about +Y){where(i)}, got {flat[i]:g}")
+    w = a * factor
+    wf = w.ravel()
+    if wf.size and float(np.max(wf)) > MAX_SPEED:
+        i = int(np.argmax(wf))
+        raise ArgumentError(f"{name}: {flat[i]:g} {unit}{where(i)} is above the validated range "
+                            f"(at most {MAX_SPEED / factor:.6g} {unit} = {MAX_SPEED:g} rad/s = {MAX_SPEED * RPM_PER_RAD_S:.0f} rpm)")
+    return float(w) if a.ndim == 0 else w
