@@ -591,8 +591,8 @@ def write_markdown(path, crit_log, wall):
           f"- date: {R['date']}", f"- `nproc`: {R['nproc']}; Python {platform.python_version()}; {platform.platform()}",
           *[f"- {l}" for l in cpu.splitlines()],
           f"- load (`uptime`) before: `{R['uptime_before']}`", f"- load after: `{R['uptime_after']}`",
-          "- other engineers were compiling on the same 2 cores while this ran: absolute times carry that "
-          "contention (ratios within a section are measured back to back and are steadier).",
+          "- absolute times carry whatever load the figures above record (ratios within a section are measured "
+          "back to back and are steadier).",
           f"- versions: {R['versions']}", f"- wall time of `benches/compare.py`: {wall:.0f} s", ""]
     if crit_log:
         cr = criterion_rows(crit_log)
@@ -674,7 +674,7 @@ def write_markdown(path, crit_log, wall):
         L.append("")
         L += _linearity_text(keyed)
         L += [f"Load when this section started: `{R.get('uptime_scaling', 'not recorded in this run; see the load before and after above')}`. A 2-thread speed-up near 1× means "
-              "the second core was busy (other engineers compiling); the 10⁴-speed unbalance response above, "
+              "the second core was busy (see the load recorded here); the 10⁴-speed unbalance response above, "
               "measured in-process at another moment, shows the thread speed-up when a core is free "
               "(1 thread vs all cores in its table).", ""]
     if R["errors"]:

@@ -462,11 +462,12 @@ def cmd_paper(args) -> int:
 
     m = None if args.file in (None, "reference") else _machine(args.file)
     outdir = Path(args.output)
-    res = run_studies(outdir, machine=m)
+    res = run_studies(outdir, machine=m, source=None if m is None else os.path.abspath(args.file))
     if args.json:
         _emit_json({"output_dir": str(outdir), **res})
     else:
-        print(f"The paper's studies on {res['machine']} (paper projection; the geometry is assumed, see geometry.txt)")
+        geo = "the geometry is assumed" if res["reference"] else "the geometry is the scenario's"
+        print(f"The paper's studies on {res['machine']} (paper projection; {geo}, see geometry.txt)")
         print(f"written to {outdir}/ ({len(res['files'])} files):")
         for p in res["files"]:
             print(f"  {p}")

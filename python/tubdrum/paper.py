@@ -79,25 +79,50 @@ def lc_changes(machine, l_c: float) -> dict:
     return _springs_shifted(machine, (l_c - y0) / slope)
 
 
-def _geometry_text(m, base) -> str:
+def is_reference(machine) -> bool:
+    """True when ``machine`` is the shipped reference machine (the same scenario, value for value)."""
+    from .machine import reference_machine
+
+    return machine.to_dict() == reference_machine().to_dict()
+
+
+def _geometry_text(m, base, source: str) -> str:
+    """geometry.txt: the machine the studies ran on and where it came from. Only the reference
+    machine's data are described as the paper's Table 1 plus assumed geometry; any other machine's
+    are the user's file, stated as such."""
     d = m.to_dict()
-    lines = [
-        "Geometry assumed for the paper studies (the paper publishes masses, constants and angles only).",
-        f"Machine: {m.name}",
-        "Source: tubdrum machines/reference.toml (paper Table 1 + assumed geometry), with every angled",
+    ref = is_reference(base)
+    if ref:
+        head = ["Geometry assumed for the paper studies (the paper publishes masses, constants and angles only).",
+                f"Machine: {m.name}",
+                "Source: tubdrum machines/reference.toml (paper Table 1 + assumed geometry), with every angled"]
+        tag = " (assumed)"
+    else:
+        head = ["Geometry of the machine the paper studies ran on (the user's scenario, not the paper's machine).",
+                f"Machine: {m.name}",
+                f"Source: {source}, with every angled"]
+        tag = " (from the scenario)"
+    unb = m._info["unbalances"]  # (U kg m, axial m, phase rad) as resolved by the core
+    if unb:
+        u_text = "; ".join(f"U = {u * 1e3:.4g} g m at y = {y * 1e3:.4g} mm, phase {np.degrees(ph):.4g} deg" for u, y, ph in unb)
+    else:
+        u_text = "none"
+    if ref:
+        u_text += " (U = m2 e = 12.5 kg x 14.8 mm; plane follows drum.center = y_D)"
+    lines = head + [
         "spring and damper in projection = \"paper\" (K = diag(k cos chi cos phi, k cos chi |sin phi|,",
         "k sin chi cos phi)), lateral stiffness removed. Components elements (door bellows) unchanged.",
         "",
-        f"tub: mass {d['tub']['mass']} kg, inertia {d['tub']['inertia']} kg m^2 (assumed)",
-        f"drum: mass {d['drum']['mass']} kg, inertia {d['drum'].get('inertia')} kg m^2 (assumed), axis {d['drum'].get('axis', [0, 0])} m",
-        f"unbalance: {d.get('unbalance')} (U = m2 e = 12.5 kg x 14.8 mm; plane follows drum.center = y_D)",
+        f"tub: mass {d['tub']['mass']} kg, inertia {d['tub']['inertia']} kg m^2{tag}",
+        f"drum: mass {d['drum']['mass']} kg, inertia {d['drum'].get('inertia')} kg m^2{tag}, axis {d['drum'].get('axis', [0, 0])} m",
+        f"unbalance: {u_text}",
     ]
     for kind in ("spring", "damper"):
         for i, e in enumerate(d.get(kind, [])):
             what = {k: v for k, v in e.items() if k != "name"}
             lines.append(f"{kind}[{i}] {e.get('name', '')}: {what}")
     for p in d.get("probe", []):
-        lines.append(f"probe {p['name']!r}: {p['point']} m (assumed front edge of the tub)")
+        lines.append(f"probe {p.get('name', '')!r}: {p['point']} m" + (" (assumed front edge of the tub)" if ref else ""))
     lines.append(f"stiffness centre (vertical axis) y_c = {stiffness_center_y(m) * 1e3:.2f} mm from the tub's centre of mass")
     return "\n".join(lines) + "\n"
 
@@ -122,7 +147,7 @@ def _csv(path: Path, header: str, columns: dict[str, np.ndarray]):
     return path
 
 
-def run_studies(outdir, machine=None, n_speeds: int = 600) -> dict:
+def run_studies(outdir, machine=None, n_speeds: int = 600, source: str | None = None) -> dict:
     """Runs the paper's studies and writes PNG plots and CSV tables into ``outdir``.
 
     ``machine``: the machine to study (default: the reference machine); it is switched to the
@@ -139,8 +164,9 @@ def run_studies(outdir, machine=None, n_speeds: int = 600) -> dict:
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     base = machine if machine is not None else reference_machine()
+    ref = is_reference(base)
     m = paper_machine(base)
-    note = "paper projection, assumed geometry (geometry.txt)"
+    note = "paper projection, assumed geometry (geometry.txt)" if ref else "paper projection, the scenario's geometry (geometry.txt)"
     short = m.name.split(" (")[0]
     name = f"{short}: {note}"
     lo, hi = m.speed_range_rpm
@@ -149,8 +175,10 @@ def run_studies(outdir, machine=None, n_speeds: int = 600) -> dict:
     w_top = rpm(hi)
     probe = "front edge top" if "front edge top" in m.probes else (next(iter(m.probes)) if m.probes else None)
     files: list[str] = []
-    findings: dict = {"geometry": "assumed (the paper does not publish it); see geometry.txt", "projection": "paper"}
-    (out / "geometry.txt").write_text(_geometry_text(m, base), encoding="utf-8")
+    findings: dict = {"geometry": ("assumed (the paper does not publish it); see geometry.txt" if ref
+                                   else f"the scenario's ({source or 'a machine given as an argument'}); see geometry.txt"),
+                      "projection": "paper"}
+    (out / "geometry.txt").write_text(_geometry_text(m, base, source or "a machine given as an argument"), encoding="utf-8")
     files.append(str(out / "geometry.txt"))
     header = f"{name}; speeds in rpm; amplitudes 0-peak in mm (translations) and mrad (rotations)"
 
@@ -320,7 +348,8 @@ def run_studies(outdir, machine=None, n_speeds: int = 600) -> dict:
 
     (out / "findings.json").write_text(json.dumps(findings, indent=2), encoding="utf-8")
     files.append(str(out / "findings.json"))
-    return {"files": files, "findings": findings, "machine": m.name, "speeds_rpm": (float(n_rpm[0]), float(n_rpm[-1]))}
+    return {"files": files, "findings": findings, "machine": m.name, "speeds_rpm": (float(n_rpm[0]), float(n_rpm[-1])),
+            "reference": ref}
 
 
-__all__ = ["run_studies", "paper_machine", "lc_changes", "stiffness_center_y", "angled_elements"]
+__all__ = ["run_studies", "paper_machine", "lc_changes", "stiffness_center_y", "angled_elements", "is_reference"]
