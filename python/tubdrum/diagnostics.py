@@ -110,7 +110,7 @@ def low_damping_warnings(machine, top_speed: float | None = None) -> list[str]:
         if not (zeta < LOW_DAMPING) or mode in seen:
             continue
         seen.add(mode)
-        state = "unstable (negative damping)" if zeta < 0 else f"below {LOW_DAMPING:g}"
+        state = "unstable (negative damping)" if zeta < -1e-9 else f"below {LOW_DAMPING:g}"
         out.append(f"low damping: mode {mode + 1} ({f:.3g} Hz) is crossed at {w * RPM_PER_RAD_S:.0f} rpm with "
                    f"ζ = {_zeta(zeta)}, {state}: its resonance amplitude (∝ 1/ζ) is set by damping the model barely has; "
                    "add or move dampers so that they act on this mode.")
@@ -148,7 +148,7 @@ def amplitude_warnings(machine, translations: dict, rotation: float | None = Non
 def _len(x: float) -> str:
     from .fmt import num
 
-    return f"{num(x * 1e3, 1)} mm" if abs(x) < 10 else f"{num(x, 3)} m"
+    return f"{num(x * 1e3, 1)} mm" if abs(x) < 1 else f"{num(x, 3)} m"
 
 
 def step_warnings(machine, method: str, step: float | None, top_speed: float) -> list[str]:

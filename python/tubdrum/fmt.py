@@ -67,13 +67,18 @@ def short_repr(obj) -> str:
             continue
         v = getattr(obj, name, None)
         if isinstance(v, np.ndarray):
-            s = f"array{v.shape} {v.dtype}" if v.size > 6 else np.array2string(v, precision=4, separator=", ")
+            small = v.ndim == 1 and v.size <= 6 and v.dtype.kind in "biuf"
+            s = np.array2string(v, precision=4, separator=", ", max_line_width=10**6) if small else f"array{v.shape} {v.dtype}"
         elif isinstance(v, (list, tuple, dict)) and len(v) > 6:
             s = f"{type(v).__name__} of {len(v)}"
         elif isinstance(v, float):
             s = num(v, 4) if abs(v) >= 1e-3 or v == 0 else f"{v:.4g}"
         elif isinstance(v, (str, int, bool, type(None))) or (isinstance(v, (list, tuple)) and len(repr(v)) <= 80):
             s = repr(v) if not isinstance(v, str) or len(v) <= 60 else repr(v[:57] + "...")
+        elif isinstance(v, (list, tuple, dict)):
+            s = f"{type(v).__name__} of {len(v)}"
+        elif isinstance(v, complex):
+            s = f"{v:.4g}"
         else:
             s = f"<{type(v).__name__}>"
         parts.append(f"{name}={s}")

@@ -537,7 +537,7 @@ def _linearity(machine, accel, d=None, profile=None) -> dict:
     wdot = float(np.max(np.abs(accel))) if np.size(accel) else 0.0
     ratio = jp * wdot / tilt if tilt > 0 else (np.inf if jp * wdot > 0 else 0.0)
     warnings = []
-    if ratio > LINEARITY_WARNING:
+    if ratio > LINEARITY_WARNING and tilt > 0:  # tilt = 0: the rigid-body warning says it
         warnings.append(
             f"J_p·|ω̇| = {jp * wdot:.3g} N·m is {ratio:.0%} of the tilt stiffness min(a44, a66) = {tilt:.3g} N·m/rad: "
             "the run-up term K_ω̇ is of the order of geometric terms the linear model drops (MODEL.md), "

@@ -71,6 +71,7 @@ def check_speeds(speeds, name: str = "speeds", unit: str = "rad/s", factor: floa
     wf = w.ravel()
     if wf.size and float(np.max(wf)) > MAX_SPEED:
         i = int(np.argmax(wf))
+        in_unit = "" if unit == "rad/s" else f"{MAX_SPEED / factor:.6g} {unit} = "
         raise ArgumentError(f"{name}: {flat[i]:g} {unit}{where(i)} is above the validated range "
-                            f"(at most {MAX_SPEED / factor:.6g} {unit} = {MAX_SPEED:g} rad/s = {MAX_SPEED * RPM_PER_RAD_S:.0f} rpm)")
+                            f"(at most {in_unit}{MAX_SPEED:g} rad/s = {MAX_SPEED * RPM_PER_RAD_S:.0f} rpm)")
     return float(w) if a.ndim == 0 else w
