@@ -250,8 +250,14 @@ def _speed_grid(machine, speeds):
     if speeds is None:
         lo, hi = machine.speed_range
         return np.linspace(max(lo, hi / 400.0), hi, 400)
-    s = np.asarray(speeds, dtype=float).ravel()
-    if s.size == 0 or not np.all(np.isfinite(s)) or np.any(s <= 0) or np.any(np.diff(s) <= 0):
+    from .units import check_speeds
+
+    try:
+        s = np.asarray(speeds, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ArgumentError(f"speeds: expected an array of speeds in rad/s, got {speeds!r}") from None
+    check_speeds(s, "speeds")
+    if s.size == 0 or np.any(s <= 0) or np.any(np.diff(s) <= 0):
         raise ArgumentError("speeds: expected a strictly increasing array of finite speeds > 0, rad/s")
     return s
 
@@ -287,6 +293,17 @@ def _check_limits(limits: dict) -> dict:
             raise ArgumentError(f"{k}: a limit must be a finite number >= 0 (got {v!r})")
         out[k] = x
     return out
+
+
+def _json_clean(o):
+    """NaN and ±inf -> None, recursively (JSON has no such numbers)."""
+    if isinstance(o, dict):
+        return {k: _json_clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_json_clean(v) for v in o]
+    if isinstance(o, (float, np.floating)):
+        return float(o) if math.isfinite(o) else None
+    return o
 
 
 def _pct(x: float) -> str:
@@ -580,7 +597,11 @@ class AuditResult:
         return f"<AuditResult {self.machine.name!r}: {len(self.rules) - len(fails)}/{len(self.rules)} rules met{', misses ' + ' '.join(fails) if fails else ''}>"
 
     def to_json(self) -> dict:
-        """A JSON-ready dict (units in the key names)."""
+        """A JSON-ready dict (units in the key names); values that are not finite (an undefined
+        centre, a rule that does not apply) are None."""
+        return _json_clean(self._json())
+
+    def _json(self) -> dict:
         f = lambda a: [float(x) for x in np.ravel(a)]  # noqa: E731
         return {
             "machine": self.machine.name,

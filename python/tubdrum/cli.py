@@ -91,7 +91,18 @@ def _emit_json(obj):
             return bool(o)
         raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
-    print(json.dumps(obj, indent=2, default=default, allow_nan=False))
+    def clean(o):  # JSON has no NaN or inf: an undefined value is null
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        if isinstance(o, np.ndarray):
+            return clean(o.tolist())
+        if isinstance(o, (float, np.floating)):
+            return float(o) if math.isfinite(o) else None
+        return o
+
+    print(json.dumps(clean(obj), indent=2, default=default, allow_nan=False))
 
 
 def _write_csv(directory, name, header, columns):

@@ -16,6 +16,7 @@ import numpy as np
 from . import _core
 from .audit import DEFAULT_LIMITS as _LIMITS
 from .errors import ArgumentError, ScenarioError
+from .units import check_speeds
 
 
 @dataclass(frozen=True)
@@ -160,17 +161,18 @@ class Machine:
     # ----------------------------------------------------------------- matrices
     def matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
         """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²)."""
-        d = self._native.matrices(_scalar("speed", speed), _scalar("accel", accel))
+        d = self._native.matrices(check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
         return Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"])
 
     def forcing(self, speed: float) -> np.ndarray:
         """Complex forcing amplitude F (6,) at constant ``speed`` (rad/s): Q(t) = Re(F e^{iωt})."""
-        return self._native.forcing(_scalar("speed", speed))
+        return self._native.forcing(check_speeds(_scalar("speed", speed), "speed"))
 
     def forcing_at(self, theta: float, speed: float, accel: float = 0.0) -> np.ndarray:
         """Generalized force Q(t) (6,) at drum angle ``theta`` (rad), ``speed`` (rad/s), ``accel`` (rad/s²),
         including the drive reaction −J_p·ω̇ on β."""
-        return self._native.forcing_at(_scalar("theta", theta), _scalar("speed", speed), _scalar("accel", accel))
+        return self._native.forcing_at(_scalar("theta", theta), check_speeds(_scalar("speed", speed), "speed"),
+                                       _scalar("accel", accel))
 
     # ----------------------------------------------------------------- analyses
     def undamped_modes(self):

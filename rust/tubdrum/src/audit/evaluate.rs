@@ -53,7 +53,7 @@ fn cabinet_force(sys: &HarmonicSystem<f64>, omega: f64, x: &CVec6<f64>) -> [Comp
 
 fn solve(sys: &HarmonicSystem<f64>, omega: f64) -> Result<CVec6<f64>> {
     sys.response(omega).map_err(|e| {
-        Error::Numerical(format!("steady-state solve failed at {:.3} rad/s ({:.1} rpm): {e}", omega, omega * 30.0 / std::f64::consts::PI))
+        Error::Numerical(format!("steady-state solve failed at {omega:?} rad/s ({:?} rpm): {e}", omega * 30.0 / std::f64::consts::PI))
     })
 }
 
@@ -347,8 +347,11 @@ fn rotated(elements: &[Element<f64>], r: &Mat3<f64>) -> Vec<Element<f64>> {
     elements.iter().map(|e| Element { attach: e.attach, tensor: r * e.tensor * r.transpose() }).collect()
 }
 
+/// A length in mm to 0.1 mm, without a negative zero ("-0.0 mm" reads as a sign error).
 fn mm(v: f64) -> String {
-    format!("{:.1} mm", v * 1e3)
+    let x = v * 1e3;
+    let x = if x.abs() < 0.05 { 0.0 } else { x };
+    format!("{x:.1} mm")
 }
 
 /// The corrected machines, one per rule (each satisfying that rule alone; a rule that already

@@ -143,10 +143,27 @@ fn element(t: &Table, kind: ElementKind, index: usize) -> Result<NamedElement> {
         components: r.numbers_opt::<3>("components")?,
         projection,
     };
+    for (key, v) in [("angle_deg", spec.angle_deg), ("rotation_deg", spec.rotation_deg)] {
+        check_angle(&r.at(key), v)?;
+    }
     let name = r.string_opt("name")?.map(str::to_string).unwrap_or_else(|| format!("{list}[{index}]"));
     // Validate now so that the error carries this entry's path.
     tubdrum_core::element::element_tensor(&spec, kind, index as u16)?;
     Ok(NamedElement { name, spec })
+}
+
+/// Largest angle magnitude a file may give, degrees: beyond one turn an angle is a typing error,
+/// and at 1e25° the angle has no significant digits left once reduced to a turn.
+const MAX_ANGLE_DEG: f64 = 360.0;
+
+/// A finite angle beyond ±[`MAX_ANGLE_DEG`] is refused (non-finite ones are the core's to refuse).
+fn check_angle(path: &str, v: Option<f64>) -> Result<()> {
+    match v {
+        Some(x) if x.is_finite() && x.abs() > MAX_ANGLE_DEG => {
+            Err(Error::scenario(path, format!("must be within ±{MAX_ANGLE_DEG} degrees (got {x:?})")))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Highest speed a file may give, rpm: the core's validated range MAX_SPEED (rad/s) × 30/π.
@@ -245,6 +262,7 @@ impl Scenario {
         for (i, t) in top.tables("unbalance")?.into_iter().enumerate() {
             let r = Tbl::open(t, format!("unbalance[{i}]"), UNBALANCE_KEYS)?;
             r.string_opt("name")?;
+            check_angle(&r.at("phase_deg"), r.number_opt("phase_deg")?)?;
             unbalances.push(UnbalanceSpec {
                 amount: r.number_opt("amount")?,
                 mass: r.number_opt("mass")?,
