@@ -158,15 +158,19 @@ def test_amplitude_phase_peak_to_peak_and_peaks(ref):
     z = r.at("front edge top")
     np.testing.assert_allclose(a * np.cos(np.radians(r.phase_deg("front edge top"))), z.real, atol=1e-15)
     top, at = r.max("front edge top")
-    np.testing.assert_array_equal(top, a.max(axis=0))
+    # refined between grid speeds: never below the grid's maximum, and the refinement only moves
+    # within the grid neighbours of a local maximum
+    assert np.all(top >= a.max(axis=0))
     for p in r.peaks("front edge top"):
         j = "xyz".index(p.direction)
-        assert p.amplitude <= top[j] and p.speed in r.speeds
+        assert p.amplitude <= top[j] * (1 + 1e-12) and r.speeds[0] <= p.speed <= r.speeds[-1]
+        k = int(np.argmin(np.abs(r.speeds - p.speed)))
+        assert p.amplitude >= a[k, j] * (1 - 1e-12)
     # the largest peak of each direction is its maximum unless the maximum is at an end
     for j, d in enumerate("xyz"):
         pk = [p for p in r.peaks("front edge top") if p.direction == d]
         if 0 < np.argmax(a[:, j]) < len(W) - 1:
-            assert max(p.amplitude for p in pk) == top[j]
+            assert max(p.amplitude for p in pk) == pytest.approx(top[j], rel=1e-9)
 
 
 def test_resonance_hit_exactly_is_numerical_error():

@@ -199,6 +199,22 @@ class UnbalanceResponse:
         label = output if isinstance(output, str) else f"point {np.round(self.machine.point(output), 4).tolist()}"
         return self.at(output), list(DIRECTIONS), label
 
+    def _measures(self, output) -> list:
+        """The refined-peak measures (see :func:`refined_peaks`) of each curve of ``_curves(output)``."""
+        if output is None or (isinstance(output, str) and output == "q"):
+            return [("coordinate", j, [0.0, 0.0, 0.0]) for j in range(6)]
+        if isinstance(output, str) and output in COORDINATES:
+            return [("coordinate", COORDINATES.index(output), [0.0, 0.0, 0.0])]
+        if isinstance(output, str) and output in ("support_force", "total_force"):
+            return [("total_force", c, [0.0, 0.0, 0.0]) for c in range(3)]
+        if isinstance(output, str) and output == "total_moment":
+            return [("total_moment", c, [0.0, 0.0, 0.0]) for c in range(3)]
+        if isinstance(output, str) and output in self.support_names:
+            i = self.support_names.index(output)
+            return [("support_component", 3 * i + c, [0.0, 0.0, 0.0]) for c in range(3)]
+        r = self.machine.point(output).tolist()
+        return [("direction", c, r) for c in range(3)]
+
     def amplitude(self, output="q", peak_to_peak: bool = False) -> np.ndarray:
         """Real amplitude |X| per speed and direction (0-peak; ×2 with ``peak_to_peak=True``).
 
@@ -214,10 +230,12 @@ class UnbalanceResponse:
         return np.degrees(np.angle(c))
 
     def peaks(self, output="q", min_prominence: float = 0.05) -> list[Peak]:
-        """Local maxima of each direction's 0-peak amplitude on the speed grid (speed and size),
-        ignoring bumps smaller than ``min_prominence`` × that curve's largest value. A maximum at
-        either end of the speed range is not a resonance peak and is not reported."""
+        """Local maxima of each direction's 0-peak amplitude (speed and size), found on the speed
+        grid, ignoring bumps smaller than ``min_prominence`` × that curve's largest value, and each
+        refined between its grid neighbours (:func:`refined_peaks`). A maximum at either end of the
+        speed range is not a resonance peak and is not reported."""
         c, names, label = self._curves(output)
+        measures = self._measures(output)
         a = np.abs(c)
         order = np.argsort(self.speeds, kind="stable")
         w, a = self.speeds[order], a[order]
@@ -232,13 +250,14 @@ class UnbalanceResponse:
                     left = y[: i + 1].min()
                     right = y[i:].min()
                     if y[i] - max(left, right) >= min_prominence * top:
-                        out.append(Peak(label, name, float(w[i]), float(y[i])))
+                        v, at = self._refined([measures[j]], w[i - 1:i + 2])
+                        out.append(Peak(label, name, float(at[0]), float(v[0])))
         return out
 
     # ------------------------------------------------------------------------- refined peaks
-    def _refined(self, measures) -> tuple[np.ndarray, np.ndarray]:
+    def _refined(self, measures, speeds=None) -> tuple[np.ndarray, np.ndarray]:
         tup = None if self.unbalances is None else _unbalance_tuples(self.unbalances)
-        return refined_peaks(self.machine, self.speeds, measures, tup)
+        return refined_peaks(self.machine, self.speeds if speeds is None else speeds, measures, tup)
 
     def peak_amplitudes(self, point) -> tuple[np.ndarray, np.ndarray]:
         """Largest single-direction 0-peak amplitude of a tub point (probe name or [x, y, z], m) in
@@ -276,11 +295,9 @@ class UnbalanceResponse:
         return list(self._warnings)
 
     def max(self, output="q") -> tuple[np.ndarray, np.ndarray]:
-        """Largest 0-peak amplitude per direction and the speed (rad/s) where it occurs."""
-        c, _, _ = self._curves(output)
-        a = np.abs(c)
-        i = np.argmax(a, axis=0)
-        return a[i, np.arange(a.shape[1])], self.speeds[i]
+        """Largest 0-peak amplitude per direction and the speed (rad/s) where it occurs, refined
+        between grid speeds (:func:`refined_peaks`)."""
+        return self._refined(self._measures(output))
 
     # ------------------------------------------------------------------------- plots
     def plot(self, output="q", *, directions: Sequence[str] | None = None, log: bool = False,

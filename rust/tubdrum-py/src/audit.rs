@@ -208,8 +208,10 @@ fn response_curves<'py>(
 /// Refined peaks over `speeds` (rad/s, >= 0, strictly increasing) for the machine or, when given,
 /// for `unbalances` (amount, mass, radius, axial, phase_deg) instead of its own. `measures`: list of
 /// (kind, index, point): "direction" (index 0/1/2 = x/y/z of tub point `point`, m), "orbit" (the
-/// orbit semi-major axis at `point`), "support" (|F| of support `index`, springs first) or
-/// "cabinet_force" (orbit semi-major axis of the resultant force). Returns (speeds (n,), values (n,)).
+/// orbit semi-major axis at `point`), "support" (|F| of support `index`, springs first),
+/// "cabinet_force" (orbit semi-major axis of the resultant force), "coordinate" (|X_index| of q),
+/// "support_component" (|F| of support index // 3 along x/y/z = index % 3), "total_force" and
+/// "total_moment" (component `index`). Returns (speeds (n,), values (n,)).
 #[pyfunction]
 #[pyo3(signature = (machine, speeds, measures, unbalances=None))]
 fn refined_peaks<'py>(
@@ -229,10 +231,19 @@ fn refined_peaks<'py>(
             "orbit" => audit::PeakMeasure::Orbit(r),
             "support" => audit::PeakMeasure::Support(*index),
             "cabinet_force" => audit::PeakMeasure::CabinetForce,
+            "coordinate" => audit::PeakMeasure::Coordinate(*index),
+            "support_component" => audit::PeakMeasure::SupportComponent(*index / 3, *index % 3),
+            "total_force" => audit::PeakMeasure::TotalForce(*index),
+            "total_moment" => audit::PeakMeasure::TotalMoment(*index),
             other => {
                 return Err(crate::to_py_err(
                     py,
-                    tubdrum::Error::argument("measures", format!("unknown kind {other:?}; allowed: direction, orbit, support, cabinet_force")),
+                    tubdrum::Error::argument(
+                        "measures",
+                        format!(
+                            "unknown kind {other:?}; allowed: direction, orbit, support, cabinet_force, coordinate, support_component, total_force, total_moment"
+                        ),
+                    ),
                 ))
             }
         });

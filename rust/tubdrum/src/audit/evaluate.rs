@@ -241,6 +241,51 @@ pub enum PeakMeasure {
     Support(usize),
     /// The orbit's semi-major axis of the resultant cabinet force, N (the audit's force).
     CabinetForce,
+    /// |X_j| of one coordinate j of q = [x, y, z, α, β, γ] (m or rad).
+    Coordinate(usize),
+    /// |F_{i,c}|: component c (0 x, 1 y, 2 z) of the force of support i, N.
+    SupportComponent(usize, usize),
+    /// |(ΣFᵢ)_c|: component c of the total force on the cabinet, N.
+    TotalForce(usize),
+    /// |(Σ rᵢ × Fᵢ)_c|: component c of the total moment about O, N·m.
+    TotalMoment(usize),
+}
+
+/// Complex force amplitude of one support at ω: Kᵢ·T(rᵢ)·X (spring) or iω·Hᵢ·T(rᵢ)·X (damper), N.
+fn support_force(kind: tubdrum_core::element::ElementKind, e: &Element<f64>, omega: f64, x: &CVec6<f64>) -> [Complex64; 3] {
+    let u = point_amplitude(x, &e.attach);
+    let factor = if matches!(kind, tubdrum_core::element::ElementKind::Damper) {
+        Complex64::new(0.0, omega)
+    } else {
+        Complex64::new(1.0, 0.0)
+    };
+    let t = e.tensor;
+    let mut f = [Complex64::new(0.0, 0.0); 3];
+    for (a, fa) in f.iter_mut().enumerate() {
+        *fa = (u[0] * t[(a, 0)] + u[1] * t[(a, 1)] + u[2] * t[(a, 2)]) * factor;
+    }
+    f
+}
+
+/// Σ Fᵢ and Σ rᵢ × Fᵢ over every support at ω.
+fn totals(model: &tubdrum_core::Machine<f64>, omega: f64, x: &CVec6<f64>) -> ([Complex64; 3], [Complex64; 3]) {
+    let zero = Complex64::new(0.0, 0.0);
+    let (mut f, mut m) = ([zero; 3], [zero; 3]);
+    for (kind, e) in model.supports() {
+        let fi = support_force(kind, e, omega, x);
+        let r = e.attach;
+        for a in 0..3 {
+            f[a] += fi[a];
+        }
+        m[0] += fi[2] * r.y - fi[1] * r.z;
+        m[1] += fi[0] * r.z - fi[2] * r.x;
+        m[2] += fi[1] * r.x - fi[0] * r.y;
+    }
+    (f, m)
+}
+
+fn component(v: &[Complex64; 3], c: usize) -> Result<f64> {
+    v.get(c).map(|z| z.norm()).ok_or_else(|| Error::argument("component", format!("must be 0, 1 or 2 (got {c})")))
 }
 
 /// The value of one measure at speed ω for the response X.
@@ -251,24 +296,22 @@ fn measure_value(model: &tubdrum_core::Machine<f64>, sys: &HarmonicSystem<f64>, 
         }
         PeakMeasure::Orbit(r) => orbit_peak(&point_amplitude(x, r)),
         PeakMeasure::CabinetForce => orbit_peak(&cabinet_force(sys, omega, x)),
-        PeakMeasure::Support(i) => {
+        PeakMeasure::Support(i) | PeakMeasure::SupportComponent(i, _) => {
             let (kind, e) = model
                 .supports()
                 .nth(*i)
                 .ok_or_else(|| Error::argument("support", format!("no support with index {i}")))?;
-            let u = point_amplitude(x, &e.attach);
-            let factor = if matches!(kind, tubdrum_core::element::ElementKind::Damper) {
-                Complex64::new(0.0, omega)
-            } else {
-                Complex64::new(1.0, 0.0)
-            };
-            let t = e.tensor;
-            let mut s2 = 0.0;
-            for a in 0..3 {
-                s2 += ((u[0] * t[(a, 0)] + u[1] * t[(a, 1)] + u[2] * t[(a, 2)]) * factor).norm_sqr();
+            let f = support_force(kind, e, omega, x);
+            match m {
+                PeakMeasure::SupportComponent(_, c) => component(&f, *c)?,
+                _ => f.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt(),
             }
-            s2.sqrt()
         }
+        PeakMeasure::Coordinate(j) => {
+            x.get(*j).map(|z| z.norm()).ok_or_else(|| Error::argument("coordinate", format!("must be 0..5 (got {j})")))?
+        }
+        PeakMeasure::TotalForce(c) => component(&totals(model, omega, x).0, *c)?,
+        PeakMeasure::TotalMoment(c) => component(&totals(model, omega, x).1, *c)?,
     })
 }
 
