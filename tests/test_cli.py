@@ -112,3 +112,109 @@ def test_demo_in_clean_directory(tmp_path):
     rc, out, _ = run("demo", "--json", cwd=tmp_path)
     data = json.loads(out)
     assert {"natural_frequencies_hz", "critical_speeds_rpm", "peak_amplitude_mm", "audit"} <= set(data)
+
+
+# ----------------------------------------------------------------------------- hostile-user classes
+def _write(tmp_path, d, name="m.toml"):
+    f = tmp_path / name
+    f.write_text(tubdrum.Machine.from_dict(d).to_toml())
+    return str(f)
+
+
+def _ref_dict():
+    import copy
+
+    return copy.deepcopy(tubdrum.reference_machine().to_dict())
+
+
+def test_audit_and_check_without_unbalance_exit_0(tmp_path):
+    d = _ref_dict()
+    d.pop("unbalance")
+    f = _write(tmp_path, d)
+    for cmd in (["audit", f], ["audit", f, "--json"], ["check", f], ["frf", f, "--speeds", "10:1200:51"]):
+        rc, out, err = run(*cmd)
+        assert rc == 0 and "Traceback" not in err, (cmd, rc, err)
+        assert "nan" not in out.lower(), out
+    rc, out, _ = run("audit", f)
+    assert "no unbalance" in out
+
+
+def test_machine_without_springs_check_and_simulate(tmp_path):
+    d = _ref_dict()
+    d.pop("spring")
+    f = _write(tmp_path, d)
+    rc, out, err = run("check", f)
+    assert rc == 0, err
+    assert "nan" not in out.lower() and "stiffness centre  none" in out
+    assert "warning: unsupported rigid-body motion" in out
+    rc, out, err = run("check", f, "--json")
+    assert rc == 0 and json.loads(out)["stiffness_center_m"] is None
+    rc, out, err = run("audit", f, "--json")
+    assert rc == 0, err
+    assert any("rigid-body" in w for w in json.loads(out)["warnings"])
+    rc, out, err = run("simulate", f, "--ramp", "5:1200")
+    assert rc == 0, err
+    assert "warning: unsupported rigid-body motion" in out
+
+
+def test_report_without_profile(tmp_path):
+    d = _ref_dict()
+    d["operation"].pop("profile")
+    f = _write(tmp_path, d)
+    rc, out, err = run("report", f, "-o", str(tmp_path / "rep"))
+    assert rc == 0, err
+    page = (tmp_path / "rep" / "report.html").read_text()
+    assert "no run-up is simulated" in page and "could not be computed" not in page
+    rc, _, err = run("simulate", f)
+    assert rc == 2 and "--ramp" in err
+
+
+def test_t_end_zero_is_refused_not_ignored():
+    rc, _, err = run("simulate", REF, "--t-end", "0")
+    assert rc == 2 and "--t-end" in err
+
+
+def test_speed_beyond_range_names_the_option_and_the_file_field(tmp_path):
+    rc, _, err = run("frf", REF, "--speeds", "0:1e9:11")
+    assert rc == 2 and err.count("--speeds") >= 1 and "validated range" in err
+    f = tmp_path / "fast.toml"
+    f.write_text(tubdrum.reference_machine().to_toml().replace("speed_rpm = [0, 1200]", "speed_rpm = [0, 1000000000.0]")
+                 .replace("speed_rpm = [0.0, 1200.0]", "speed_rpm = [0, 1000000000.0]"))
+    rc, _, err = run("check", str(f))
+    assert rc == 2 and "operation.speed_rpm[1]" in err, err
+
+
+def test_frf_coarse_grid_reports_the_refined_peak():
+    rc, out, err = run("frf", REF, "--speeds", "0:1200:5", "--json", "--point", "front edge top")
+    assert rc == 0, err
+    coarse = json.loads(out)["points"][0]["peak_x_mm"]
+    rc, out, err = run("frf", REF, "--speeds", "0:1200:20001", "--json", "--point", "front edge top")
+    fine = json.loads(out)["points"][0]["peak_x_mm"]
+    # the example: the grid alone gave 3.3 mm at 5 speeds, against 15.3 mm; refined, the
+    # 5-speed answer agrees with the 20001-speed one (itself refined; grid step 0.06 rpm)
+    assert coarse == pytest.approx(fine, rel=1e-3) and fine > 15.0
+
+
+def test_demo_and_audit_name_their_measures():
+    from tubdrum.report import demo_summary
+
+    s = demo_summary(tubdrum.reference_machine())
+    assert "largest single-direction 0-peak amplitude" in s["text"]
+    assert "orbit semi-major axis" in s["text"]
+    # the orbit's semi-major axis bounds every single direction: max_t |Re(v e^{iωt})| ≥ max_j |v_j|
+    assert s["peak_orbit_semi_major_axis_mm"] >= s["peak_amplitude_mm"]
+    rc, out, _ = run("audit", REF)
+    assert rc == 0 and "orbit semi-major axis" in out
+
+
+def test_paper_on_another_machine_states_its_own_provenance(tmp_path):
+    d = _ref_dict()
+    d["name"] = "my machine"
+    d["unbalance"][0]["amount"] = 0.3
+    f = _write(tmp_path, d)
+    rc, out, err = run("paper", f, "-o", str(tmp_path / "paper"))
+    assert rc == 0, err
+    geo = (tmp_path / "paper" / "geometry.txt").read_text()
+    assert "reference.toml" not in geo and "12.5 kg x 14.8 mm" not in geo
+    assert f in geo and "U = 300 g m" in geo
+    assert "the geometry is the scenario's" in out

@@ -38,3 +38,22 @@ def test_every_function_and_method_is_stubbed_with_its_parameters():
     assert set(methods) == set(real_methods), (set(methods) ^ set(real_methods))
     for name, obj in real_methods.items():
         assert methods[name] == _params(obj), name
+
+
+def test_machine_methods_show_the_analysis_parameters():
+    """help(Machine.unbalance_response) shows the parameters (not *args, **kwargs), and each
+    delegating method has the module function's parameters and defaults, machine left out."""
+    from tubdrum import audit, harmonic, modal, sweep, transient
+
+    pairs = {
+        "modes": modal.gyroscopic_modes, "campbell": modal.campbell, "connectivity": modal.connectivity,
+        "unbalance_response": harmonic.unbalance_response, "sweep": sweep.sweep, "monte_carlo": sweep.monte_carlo,
+        "simulate": transient.simulate, "audit": audit.audit,
+    }
+    for name, func in pairs.items():
+        meth = inspect.signature(getattr(tubdrum.Machine, name)).parameters
+        fn = inspect.signature(func).parameters
+        assert not any(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) for p in meth.values()), name
+        assert list(meth)[1:] == list(fn)[1:], name
+        for p in list(fn)[1:]:
+            assert meth[p].default == fn[p].default and meth[p].kind == fn[p].kind, (name, p)

@@ -95,6 +95,20 @@ CASES = [
     ("stiffness-huge", lambda d: _set(d, "spring[1].stiffness", 1e300), "spring[1].stiffness", "too large"),
     ("tub-mass-huge", lambda d: _set(d, "tub.mass", 1e200), "tub.mass", "too large"),
     ("drum-center-huge", lambda d: _set(d, "drum.center", 1e6), "drum.center", "too large"),
+    # required data is not defaulted: a drum with mass needs both moments of inertia
+    ("drum-polar-missing", lambda d: _del(d, "drum.inertia.polar"), "drum.inertia.polar", "required when drum.mass > 0"),
+    ("drum-transverse-missing", lambda d: _del(d, "drum.inertia.transverse"), "drum.inertia.transverse", "required"),
+    ("drum-inertia-missing", lambda d: _del(d, "drum.inertia"), "drum.inertia.transverse", "required"),
+    # one limit per quantity, named as written in the file
+    ("speed-rpm-above-range", lambda d: _set(d, "operation.speed_rpm", [0.0, 1e9]), "operation.speed_rpm[1]", "validated range"),
+    ("profile-rpm-above-range", lambda d: _set(d, "operation.profile", [[0, 0], [10, 2e5]]), "operation.profile[1][1]", "validated range"),
+    ("profile-too-long", lambda d: _set(d, "operation.profile", [[float(t), 600.0] for t in range(65)]), "operation.profile", "at most 64"),
+    ("angle-beyond-turn", lambda d: _set(d, "spring[0].angle_deg", 1e25), "spring[0].angle_deg", "360"),
+    ("rotation-beyond-turn", lambda d: _set(d, "damper[0].rotation_deg", -720.0), "damper[0].rotation_deg", "360"),
+    ("phase-beyond-turn", lambda d: _set(d, "unbalance[0].phase_deg", 1e300), "unbalance[0].phase_deg", "360"),
+    # bounded sizes: refused by length before conversion
+    ("profile-list-huge", lambda d: _set(d, "operation.profile", [[0.0, 0.0]] * 5000), "operation.profile", "at most 4096"),
+    ("name-huge", lambda d: _set(d, "name", "x" * 100_000), "name", "at most 65536"),
 ]
 
 
@@ -174,3 +188,58 @@ def test_with_changes_bad_path(ref):
         ref.with_changes({"spring[x].stiffness": 1.0})
     with pytest.raises(ScenarioError, match="did you mean `center`"):
         ref.with_changes({"drum.centre": 0.1})
+
+
+def test_unknown_key_message_is_punctuated(ref_dict):
+    ref_dict["drum"]["centre"] = 0.1
+    with pytest.raises(ScenarioError) as ei:
+        tubdrum.Machine.from_dict(ref_dict)
+    assert str(ei.value) == ("drum.centre: unknown key (did you mean `center`?). "
+                             "Allowed here: mass, inertia, axis, center, length, radius.")
+
+
+def test_huge_value_printed_shortest(ref_dict):
+    ref_dict["tub"]["mass"] = 1e300
+    with pytest.raises(ScenarioError) as ei:
+        tubdrum.Machine.from_dict(ref_dict)
+    assert "(got 1e300)" in str(ei.value)
+
+
+def test_massless_drum_may_omit_its_inertia(ref_dict):
+    ref_dict.pop("unbalance")
+    ref_dict["drum"] = {"mass": 0.0}
+    m = tubdrum.Machine.from_dict(ref_dict)
+    assert m.total_mass == ref_dict["tub"]["mass"]
+
+
+def test_numpy_array_refused_by_size_before_conversion(ref_dict):
+    import numpy as np
+
+    ref_dict["operation"]["profile"] = np.zeros((100_000, 2))
+    with pytest.raises(ScenarioError, match=r"^operation.profile: .*at most 4096"):
+        tubdrum.Machine.from_dict(ref_dict)
+
+
+@pytest.mark.parametrize("special", ["/dev/zero", "/dev/urandom", "/dev/null"])
+def test_devices_refused(special):
+    with pytest.raises(ScenarioError, match="a device"):
+        tubdrum.load(special)
+
+
+def test_directory_and_fifo_refused(tmp_path):
+    import os
+
+    with pytest.raises(ScenarioError, match="a directory"):
+        tubdrum.load(tmp_path)
+    os.mkfifo(tmp_path / "p")
+    with pytest.raises(ScenarioError, match="FIFO"):
+        tubdrum.load(tmp_path / "p")
+
+
+def test_file_over_1_mib_refused_unread(tmp_path):
+    f = tmp_path / "big.toml"
+    f.write_text("# " + "x" * (1 << 20) + "\n")
+    with pytest.raises(ScenarioError, match="at most 1048576 bytes"):
+        tubdrum.load(f)
+    with pytest.raises(ScenarioError, match="at most 1048576 bytes"):
+        tubdrum.Machine.from_toml(f.read_text())
