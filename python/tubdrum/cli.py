@@ -1,7 +1,8 @@
 """The ``tubdrum`` command: every analysis from a scenario file, readable text or ``--json``.
 
 Speeds are given and shown in rpm unless ``--hz`` or ``--rad-s`` is set; amplitudes in mm.
-Exit codes: 0 success; 2 usage error or bad scenario (the message names the field); 1 otherwise.
+Exit codes: 0 success; 2 usage error, bad scenario (the message names the field) or a request
+refused up front as too large; 1 otherwise.
 """
 
 from __future__ import annotations
@@ -627,7 +628,8 @@ def main(argv=None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except (errors.ScenarioError, errors.ArgumentError) as e:
+    except (errors.ScenarioError, errors.ArgumentError, errors.ResourceError) as e:
+        # a bad file, a bad option, or a request refused up front as too large: the input's fault
         print(f"tubdrum {args.command}: error: {e}", file=sys.stderr)
         return 2
     except errors.TubdrumError as e:

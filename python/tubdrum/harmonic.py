@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _core
 from .errors import ArgumentError
-from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S, check_speeds
+from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S, check_result_bytes, check_speeds
 
 DIRECTIONS = ("x", "y", "z")
 _UNBALANCE_KEYS = ("amount", "mass", "radius", "axial", "phase_deg", "name")
@@ -36,7 +36,9 @@ def as_speeds(speeds, name: str = "speeds") -> np.ndarray:
     if speeds is None:
         raise ArgumentError(f"{name}: expected an array of speeds in rad/s, got None")
     try:
-        w = np.array(speeds, dtype=float, ndmin=1)
+        w = np.asarray(speeds, dtype=float)  # no copy of a float array before its size is known
+        if w.ndim == 0:
+            w = w.reshape(1)
     except (TypeError, ValueError):
         raise ArgumentError(f"{name}: expected an array of speeds in rad/s, got {speeds!r}") from None
     if w.ndim != 1:
@@ -44,7 +46,7 @@ def as_speeds(speeds, name: str = "speeds") -> np.ndarray:
     if w.size == 0:
         raise ArgumentError(f"{name}: must hold at least one speed (rad/s)")
     check_speeds(w, name)
-    return np.ascontiguousarray(w)
+    return np.array(w, dtype=float, order="C")  # a copy: the result never aliases the caller's array
 
 
 def _unbalance_tuples(unbalances) -> list[tuple]:
@@ -60,7 +62,11 @@ def _unbalance_tuples(unbalances) -> list[tuple]:
             raise ArgumentError(f"unbalances[{i}]: expected a dict with amount (kg m) or mass + radius, axial, phase_deg")
         for k in u:
             if k not in _UNBALANCE_KEYS:
-                raise ArgumentError(f"unbalances[{i}].{k}: unknown key; allowed: {', '.join(_UNBALANCE_KEYS)}")
+                import difflib
+
+                near = difflib.get_close_matches(str(k), _UNBALANCE_KEYS, n=1)
+                hint = f" (did you mean `{near[0]}`?)" if near else ""
+                raise ArgumentError(f"unbalances[{i}].{k}: unknown key{hint}. Allowed here: {', '.join(_UNBALANCE_KEYS)}.")
 
         def num(key, default=None):
             v = u.get(key, default)
@@ -155,6 +161,9 @@ class UnbalanceResponse:
 
     def _support_arrays(self) -> dict:
         if self._supports is None:
+            n = len(self.support_names) + 2  # every support, the total force and the total moment
+            check_result_bytes(2 * 48.0 * n * len(self.speeds), "support_forces",
+                               f"the support forces of {n - 2} supports at {len(self.speeds)} speeds")
             self._supports = _core.support_amplitudes(self.machine._native, self.speeds, self.q)
         return self._supports
 
@@ -462,6 +471,11 @@ def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResp
     :func:`dynamic_unbalance`. Raises :class:`ArgumentError` for bad arguments and
     :class:`NumericalError` when a speed hits an undamped resonance exactly.
     """
+    # q (k, 6) complex is built twice in Rust and once in numpy, with the speeds: ≈ 300 B per speed
+    # (the support forces, ≈ 48 B per support and speed, are checked when first read); checked
+    # before the speeds are copied
+    k = np.size(speeds) if isinstance(speeds, np.ndarray) else (len(speeds) if hasattr(speeds, "__len__") else 1)
+    check_result_bytes(300.0 * k, "speeds", f"a response at {k} speeds")
     w = as_speeds(speeds)
     tup = None if unbalances is None else _unbalance_tuples(unbalances)
     d = _core.unbalance_response(machine._native, w, tup, supports=False)

@@ -574,6 +574,10 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
     (201, 6)
     """
     w = _speeds(speeds)
+    # eigenvalues, shapes for the tracking, energies and MACs: ≈ 3.5 kB per speed (measured peak)
+    from .units import check_result_bytes
+
+    check_result_bytes(3500.0 * w.size, "speeds", f"a Campbell diagram of {w.size} speeds")
     hs = _harmonics(harmonics)
     with Reporter(progress if len(w) >= 4096 else False, len(w), "campbell", "speed") as cb:
         d = _core.campbell(machine._native, w, hs, _solver(solver), progress=cb)

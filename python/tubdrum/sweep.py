@@ -27,7 +27,6 @@ those of ``client=None`` (see :mod:`tubdrum.distributed` and docs/distributed.md
 
 from __future__ import annotations
 
-import itertools
 import math
 import re
 from typing import Any, Mapping, Sequence
@@ -35,7 +34,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import _core
-from .errors import ArgumentError, TubdrumError
+from .errors import ResourceError, ArgumentError, TubdrumError
 from .harmonic import DIRECTIONS, as_speeds
 from .progress import Reporter
 from .units import COORDINATES, RPM_PER_RAD_S
@@ -256,7 +255,14 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
             if not vals:
                 raise ArgumentError(f"changes[{p!r}]: the list of values is empty")
             grid.append(vals)
-        variants = [dict(zip(paths, combo)) for combo in itertools.product(*grid)]
+        n = int(np.prod([len(g) for g in grid], dtype=float))
+        # the reduced result (value and speed per direction) of every variant lives in this process;
+        # on a cluster the rows (one list per variant) too
+        need = n * (32.0 * len(directions) + (120.0 * len(paths) if client is not None else 0.0))
+        if need > float(max_bytes):
+            raise ResourceError(f"changes: a grid of {n:.4g} variants would need {need / 1e9:.3g} GB in this process "
+                                f"(max_bytes = {float(max_bytes) / 1e9:.3g} GB); use fewer values or raise max_bytes")
+        variants = _GridVariants(paths, grid, n)
         if client is None:
             with Reporter(progress, len(variants), "sweep", "variant") as cb:
                 d = _evaluate(machine, paths, w, out, point, mode, at, grid=grid, chunk=chunk, threads=threads,
@@ -454,6 +460,12 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
                 base = None
             cols.append((q, dist, base))
     n = int(samples)
+    # the drawn samples (one float per path and sample, held twice: by path and as the matrix the
+    # engine reads) and the reduced result (value and speed per direction) live in this process
+    need = n * (16.0 * len(cols) + 16.0 * len(directions))
+    if need > float(max_bytes):
+        raise ResourceError(f"samples: {n} samples of {len(cols)} drawn values would need {need / 1e9:.3g} GB in this "
+                            f"process (max_bytes = {float(max_bytes) / 1e9:.3g} GB); use fewer samples or raise max_bytes")
     n_blocks = -(-n // MC_BLOCK)
     values_by_path, numeric = _block_values(cols, seq.entropy, n, 0, n_blocks)
     paths = [q for q, _, _ in cols]
@@ -481,6 +493,26 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
     red = "max" if mode == "max" else (None if mode == "full" else at)
     return MonteCarloResult(machine, variants, w, label, directions, red, d, paths,
                             samples=values_by_path, seed=seed)
+
+
+class _GridVariants(Sequence):
+    """The variants of a grid as dicts, built on access (first path slowest, as itertools.product)."""
+
+    def __init__(self, paths, grid, n):
+        self._paths, self._grid, self._n = paths, grid, n
+
+    def __len__(self):
+        return self._n
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self._n))]
+        if i < 0:
+            i += self._n
+        if not 0 <= i < self._n:
+            raise IndexError(i)
+        idx = np.unravel_index(i, [len(g) for g in self._grid])
+        return {p: g[int(k)] for p, g, k in zip(self._paths, self._grid, idx)}
 
 
 class _LazyVariants(Sequence):

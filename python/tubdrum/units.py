@@ -9,13 +9,23 @@ import numpy as np
 RPM_PER_RAD_S = 30.0 / math.pi
 
 
+def _num(v, name):
+    from .errors import ArgumentError
+
+    try:
+        return np.asarray(v, dtype=float) if np.ndim(v) else float(v)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{name}: expected a number or an array of numbers, got {v!r}") from None
+
+
 def rpm(n):
     """rpm -> rad/s (omega = 2*pi*n/60). Works on scalars and arrays.
 
     >>> round(rpm(1200.0), 6)
     125.663706
     """
-    return np.asarray(n, dtype=float) * (math.pi / 30.0) if np.ndim(n) else float(n) * math.pi / 30.0
+    x = _num(n, "rpm")
+    return x * (math.pi / 30.0) if np.ndim(n) else x * math.pi / 30.0
 
 
 def to_rpm(omega):
@@ -24,12 +34,13 @@ def to_rpm(omega):
     >>> round(to_rpm(rpm(900.0)), 9)
     900.0
     """
-    return np.asarray(omega, dtype=float) * RPM_PER_RAD_S if np.ndim(omega) else float(omega) * RPM_PER_RAD_S
+    return _num(omega, "to_rpm") * RPM_PER_RAD_S
 
 
 def hz(f):
     """Hz -> rad/s."""
-    return np.asarray(f, dtype=float) * 2.0 * math.pi if np.ndim(f) else float(f) * 2.0 * math.pi
+    x = _num(f, "hz")
+    return x * 2.0 * math.pi
 
 
 COORDINATES = ("x", "y", "z", "alpha", "beta", "gamma")
@@ -75,3 +86,17 @@ def check_speeds(speeds, name: str = "speeds", unit: str = "rad/s", factor: floa
         raise ArgumentError(f"{name}: {flat[i]:g} {unit}{where(i)} is above the validated range "
                             f"(at most {in_unit}{MAX_SPEED:g} rad/s = {MAX_SPEED * RPM_PER_RAD_S:.0f} rpm)")
     return float(w) if a.ndim == 0 else w
+
+
+#: Largest result an analysis call builds in memory, bytes (the default ``max_bytes`` of sweeps):
+#: a request beyond it is refused up front with :class:`ResourceError`, saying what it would need.
+MAX_RESULT_BYTES = 1.0e9
+
+
+def check_result_bytes(need: float, name: str, what: str, max_bytes: float = MAX_RESULT_BYTES) -> None:
+    """Refuses (``ResourceError`` naming ``name``) a result of ``need`` bytes above ``max_bytes``."""
+    from .errors import ResourceError
+
+    if need > max_bytes:
+        raise ResourceError(f"{name}: {what} would need {need / 1e9:.3g} GB (at most {max_bytes / 1e9:.3g} GB); "
+                            "use fewer points, or split the call")

@@ -437,7 +437,7 @@ fn check_steps(t_end: f64, h: f64) -> Result<u64> {
     let n = (t_end / h).ceil().max(1.0);
     if n > MAX_STEPS as f64 {
         return Err(Error::Resource(format!(
-            "step: {n:.3e} steps of {h} s over {t_end} s exceed the limit of {MAX_STEPS}; use a larger step"
+            "step: {n:.3e} steps of {h:?} s over {t_end:?} s exceed the limit of {MAX_STEPS}; use a larger step"
         )));
     }
     Ok(n as u64)
