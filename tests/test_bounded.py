@@ -98,3 +98,35 @@ def test_oversized_dicts_and_text_refused_cheaply(tmp_path, case):
             print('refused:', str(e)[:200])
     """, tmp_path)
     assert "refused:" in out
+
+
+API_CASES = {
+    # broadcast views: 10^8 speeds that take no memory in the caller, so only tubdrum's own use counts
+    "response-1e8-speeds": "m.unbalance_response(np.broadcast_to(np.float64(10.0), (100_000_000,)))",
+    "campbell-1e7-speeds": "m.campbell(np.broadcast_to(np.float64(10.0), (10_000_000,)))",
+    "sweep-grid-1e8-variants": "m.sweep({'drum.center': np.linspace(0, 0.01, 10_000), 'spring[*].stiffness': np.linspace(1e3, 2e3, 10_000)}, [10.0])",
+    "monte-carlo-1e9-samples": "m.monte_carlo(1_000_000_000, {'unbalance[0].amount': ('uniform', 0.0, 0.3)}, [10.0])",
+    "simulate-1e9-s": "m.simulate(tubdrum.Profile.ramp(1e9, 100.0), 1e9)",
+    "newmark-1e10-steps": "m.simulate(10.0, 10.0, method='newmark', step=1e-9)",
+}
+
+
+@pytest.mark.parametrize("case", sorted(API_CASES))
+def test_huge_requests_refused_up_front(tmp_path, case):
+    out = _run(f"""
+        m = tubdrum.reference_machine()
+        try:
+            {API_CASES[case]}
+            raise SystemExit('accepted')
+        except tubdrum.ResourceError as e:
+            print('refused:', str(e)[:200])
+    """, tmp_path)
+    assert "refused:" in out and ("GB" in out or "limit" in out)
+
+
+def test_cli_montecarlo_1e9_samples_exit_2(tmp_path):
+    out = _run("""
+        rc = main(['montecarlo', 'reference', '--samples', '1000000000', '--vary', 'unbalance[0].amount=uniform(0,0.3)'])
+        print('rc', rc)
+    """, tmp_path)
+    assert "rc 2" in out

@@ -411,6 +411,53 @@ def test_reprs_are_short():
         assert len(repr(r)) < 1000, type(r).__name__
 
 
+# ----------------------------------------------------------------------------- provenance
+PROVENANCE = {
+    "renamed": lambda d: d.update(name="my machine"),
+    "other-unbalance": lambda d: d["unbalance"][0].update(amount=0.3),
+    "mass-radius-unbalance": lambda d: d["unbalance"][0].pop("amount") and None or d["unbalance"][0].update(mass=1.0, radius=0.1),
+    "no-unbalance": lambda d: d.pop("unbalance"),
+    "heavier-tub": lambda d: d["tub"].update(mass=80.0),
+}
+
+
+@pytest.mark.parametrize("case", sorted(PROVENANCE))
+def test_paper_geometry_text_claims_only_what_it_ran_on(case):
+    from tubdrum.paper import _geometry_text, paper_machine
+
+    d = ref()
+    PROVENANCE[case](d)
+    base = tubdrum.Machine.from_dict(d)
+    text = _geometry_text(paper_machine(base), base, "/somewhere/my.toml")
+    assert "reference.toml" not in text and "12.5 kg x 14.8 mm" not in text and "(assumed)" not in text
+    assert "Source: /somewhere/my.toml" in text
+    # the resolved unbalance: amount, or mass x radius (1.0 kg x 0.1 m = 100 g m)
+    expect = {"other-unbalance": "U = 300 g m", "mass-radius-unbalance": "U = 100 g m", "no-unbalance": "unbalance: none"}
+    if case in expect:
+        assert expect[case] in text, text
+
+
+def test_paper_geometry_text_of_the_reference_keeps_its_sources():
+    from tubdrum.paper import _geometry_text, paper_machine
+
+    text = _geometry_text(paper_machine(M), M, "ignored")
+    assert "reference.toml" in text and "(assumed)" in text
+
+
+# ----------------------------------------------------------------------------- measures named apart
+def test_demo_and_audit_name_different_measures_differently():
+    from tubdrum.report import demo_summary
+
+    s = demo_summary(M)
+    au = M.audit()
+    assert "largest single-direction 0-peak amplitude" in s["text"] and "orbit semi-major axis" in s["text"]
+    assert "orbit semi-major axis" in au.summary() and "orbit semi-major axis" in au.to_json()["peak_amplitude_measure"]
+    # the same probe, two measures: the orbit's semi-major axis is the larger (max over the ellipse
+    # of |Re(v e^{iωt})| >= max_j |v_j|), and each figure is labelled with its own name
+    assert s["peak_orbit_semi_major_axis_mm"] >= s["peak_amplitude_mm"]
+    assert s["peak_orbit_semi_major_axis_mm"] == pytest.approx(au.peak_amplitude_m * 1e3)
+
+
 # ----------------------------------------------------------------------------- the count
 CLASSES = {
     "1 crashes on valid input": len(CASES_A),
@@ -419,6 +466,8 @@ CLASSES = {
     "4 limits on every path (API, file, CLI)": len(CASES_D) + len(CLI_SPEEDS),
     "5 warnings": len(WARN) + 1,
     "6 coarse-grid peaks": len(GRIDS),
+    "7 provenance": len(PROVENANCE) + 1,
+    "8 measures named apart": 1,
     "9 cosmetics (huge values, reprs)": len(CASES_I) + 1,
 }
 

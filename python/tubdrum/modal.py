@@ -573,11 +573,13 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
     >>> cb.frequencies_hz.shape
     (201, 6)
     """
-    w = _speeds(speeds)
-    # eigenvalues, shapes for the tracking, energies and MACs: ≈ 3.5 kB per speed (measured peak)
+    # eigenvalues, shapes for the tracking, energies and MACs: ≈ 3.5 kB per speed (measured peak),
+    # checked before the speeds are converted
     from .units import check_result_bytes
 
-    check_result_bytes(3500.0 * w.size, "speeds", f"a Campbell diagram of {w.size} speeds")
+    k = np.size(speeds) if isinstance(speeds, np.ndarray) else (len(speeds) if hasattr(speeds, "__len__") else 1)
+    check_result_bytes(3500.0 * k, "speeds", f"a Campbell diagram of {k} speeds")
+    w = _speeds(speeds)
     hs = _harmonics(harmonics)
     with Reporter(progress if len(w) >= 4096 else False, len(w), "campbell", "speed") as cb:
         d = _core.campbell(machine._native, w, hs, _solver(solver), progress=cb)
