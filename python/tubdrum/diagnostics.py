@@ -24,7 +24,8 @@ under-resolved step      a fixed step h gives fewer than ``STEPS_PER_PERIOD`` = 
 
 L is the drum radius when ``[drum] radius`` is given, else the largest distance of a probe or an
 element's attachment from the tub's centre of mass, else the tub's radius of gyration
-√(J_max/m₁).
+√(J_max/m₁). The amplitudes checked are the ones a result reports: at the machine's probes, or at
+the tub's centre of mass when it has none (and the audit's orbit at its probe).
 """
 
 from __future__ import annotations

@@ -162,7 +162,7 @@ def _machine_section(m, warnings=None) -> str:
     unb = d.get("unbalance", [])
     # U = amount, or mass·radius: the core's resolved amounts, not the file's `amount` keys alone
     total_u = sum(float(u[0]) for u in m._info["unbalances"])
-    out.append(f"<div>unbalance<b>{fmt.num(total_u * 1e3, 0)} g·m ({len(unb)} planes)</b></div></div>")
+    out.append(f"<div>unbalance<b>{fmt.num(total_u * 1e3, 0)} g·m ({len(unb)} plane{'' if len(unb) == 1 else 's'})</b></div></div>")
     tub, drum = d["tub"], d["drum"]
     rows = [["tub mass", f"{tub['mass']} kg"], ["tub inertia", f"{tub['inertia']} kg·m²"],
             ["drum mass", f"{drum['mass']} kg"], ["drum inertia", f"{drum.get('inertia', {})} kg·m²"],

@@ -165,7 +165,7 @@ fn bad_speeds_are_argument_errors() {
 
 #[test]
 fn speed_zero_gives_zero_even_without_springs() {
-    let m = Machine::from_toml_str("[tub]\nmass = 10.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\n[[unbalance]]\namount = 0.1\n")
+    let m = Machine::from_toml_str("[tub]\nmass = 10.0\ninertia = [1.0, 1.0, 1.0]\n[drum]\nmass = 1.0\ninertia = { transverse = 0.0, polar = 0.0 }\n[[unbalance]]\namount = 0.1\n")
         .unwrap();
     let r = unbalance_response(&m, &[0.0], None).unwrap();
     assert!(r.q[0].iter().all(|v| *v == Complex::new(0.0, 0.0)));
