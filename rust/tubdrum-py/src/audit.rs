@@ -205,6 +205,9 @@ fn response_curves<'py>(
     Ok((Array1::from(a).into_pyarray(py).into_any(), Array1::from(f).into_pyarray(py).into_any()))
 }
 
+/// (amount, mass, radius, axial, phase_deg) of one unbalance, as `unbalance_response` takes them.
+type UnbalanceTuple = (Option<f64>, Option<f64>, Option<f64>, Option<f64>, f64);
+
 /// Refined peaks over `speeds` (rad/s, >= 0, strictly increasing) for the machine or, when given,
 /// for `unbalances` (amount, mass, radius, axial, phase_deg) instead of its own. `measures`: list of
 /// (kind, index, point): "direction" (index 0/1/2 = x/y/z of tub point `point`, m), "orbit" (the
@@ -219,7 +222,7 @@ fn refined_peaks<'py>(
     machine: &Bound<'py, PyMachine>,
     speeds: PyReadonlyArray1<'py, f64>,
     measures: Vec<(String, usize, [f64; 3])>,
-    unbalances: Option<Vec<(Option<f64>, Option<f64>, Option<f64>, Option<f64>, f64)>>,
+    unbalances: Option<Vec<UnbalanceTuple>>,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let m = machine.get().inner.clone();
     let sp = speeds.as_array().to_vec();
