@@ -218,3 +218,29 @@ def test_paper_on_another_machine_states_its_own_provenance(tmp_path):
     assert "reference.toml" not in geo and "12.5 kg x 14.8 mm" not in geo
     assert f in geo and "U = 300 g m" in geo
     assert "the geometry is the scenario's" in out
+
+
+def test_undamped_layout_warned_and_no_negative_zero(tmp_path):
+    d = _ref_dict()
+    d.pop("damper")
+    f = _write(tmp_path, d)
+    rc, out, err = run("campbell", f, "--speeds", "0:1200:201")
+    assert rc == 0, err
+    assert "ζ = 0.000" in out and "-0.000" not in out
+    rc, out, err = run("modes", f, "--speed", "600")
+    assert rc == 0 and "-0.0000" not in out, out
+    rc, out, err = run("frf", f, "--speeds", "10:1200:301")
+    assert rc == 0, err
+    assert "warning: low damping" in out and "warning: beyond the linear range" in out
+    rc, out, err = run("frf", f, "--speeds", "10:1200:301", "--json")
+    assert any("low damping" in w for w in json.loads(out)["warnings"])
+
+
+def test_report_shows_warnings(tmp_path):
+    d = _ref_dict()
+    d.pop("spring")
+    f = _write(tmp_path, d)
+    rc, _, err = run("report", f, "-o", str(tmp_path / "rep"))
+    assert rc == 0, err
+    page = (tmp_path / "rep" / "report.html").read_text()
+    assert "<b>Warnings</b>" in page and "unsupported rigid-body motion" in page
