@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _core
 from .errors import ArgumentError
-from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S
+from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S, check_result_bytes, check_speeds
 
 DIRECTIONS = ("x", "y", "z")
 _UNBALANCE_KEYS = ("amount", "mass", "radius", "axial", "phase_deg", "name")
@@ -36,28 +36,17 @@ def as_speeds(speeds, name: str = "speeds") -> np.ndarray:
     if speeds is None:
         raise ArgumentError(f"{name}: expected an array of speeds in rad/s, got None")
     try:
-        w = np.array(speeds, dtype=float, ndmin=1)
+        w = np.asarray(speeds, dtype=float)  # no copy of a float array before its size is known
+        if w.ndim == 0:
+            w = w.reshape(1)
     except (TypeError, ValueError):
         raise ArgumentError(f"{name}: expected an array of speeds in rad/s, got {speeds!r}") from None
     if w.ndim != 1:
         raise ArgumentError(f"{name}: expected a 1-D array of speeds, got shape {w.shape}")
     if w.size == 0:
         raise ArgumentError(f"{name}: must hold at least one speed (rad/s)")
-    bad = ~np.isfinite(w) | (w < 0)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise ArgumentError(f"{name}: speeds must be finite and >= 0 rad/s; entry {i} is {w[i]}")
-    _check_max_speed(w, name)
-    return np.ascontiguousarray(w)
-
-
-def _check_max_speed(w, name):
-    from .units import MAX_SPEED
-
-    if np.size(w) and float(np.max(np.abs(w))) > MAX_SPEED:
-        i = int(np.argmax(np.abs(w)))
-        raise ArgumentError(f"{name}: entry {i} is {float(np.ravel(w)[i]):g} rad/s, above the validated range "
-                            f"(|speed| <= {MAX_SPEED:g} rad/s = {MAX_SPEED * 30 / np.pi:.0f} rpm)")
+    check_speeds(w, name)
+    return np.array(w, dtype=float, order="C")  # a copy: the result never aliases the caller's array
 
 
 def _unbalance_tuples(unbalances) -> list[tuple]:
@@ -73,7 +62,11 @@ def _unbalance_tuples(unbalances) -> list[tuple]:
             raise ArgumentError(f"unbalances[{i}]: expected a dict with amount (kg m) or mass + radius, axial, phase_deg")
         for k in u:
             if k not in _UNBALANCE_KEYS:
-                raise ArgumentError(f"unbalances[{i}].{k}: unknown key; allowed: {', '.join(_UNBALANCE_KEYS)}")
+                import difflib
+
+                near = difflib.get_close_matches(str(k), _UNBALANCE_KEYS, n=1)
+                hint = f" (did you mean `{near[0]}`?)" if near else ""
+                raise ArgumentError(f"unbalances[{i}].{k}: unknown key{hint}. Allowed here: {', '.join(_UNBALANCE_KEYS)}.")
 
         def num(key, default=None):
             v = u.get(key, default)
@@ -155,6 +148,7 @@ class UnbalanceResponse:
         self.support_names = machine.support_names
         self.paper_projection = machine.uses_paper_projection
         self.unbalances = unbalances
+        self._warnings = None
 
     def __repr__(self) -> str:
         return (f"<UnbalanceResponse {self.machine_name!r}: {len(self.speeds)} speeds "
@@ -167,6 +161,9 @@ class UnbalanceResponse:
 
     def _support_arrays(self) -> dict:
         if self._supports is None:
+            n = len(self.support_names) + 2  # every support, the total force and the total moment
+            check_result_bytes(2 * 48.0 * n * len(self.speeds), "support_forces",
+                               f"the support forces of {n - 2} supports at {len(self.speeds)} speeds")
             self._supports = _core.support_amplitudes(self.machine._native, self.speeds, self.q)
         return self._supports
 
@@ -211,6 +208,22 @@ class UnbalanceResponse:
         label = output if isinstance(output, str) else f"point {np.round(self.machine.point(output), 4).tolist()}"
         return self.at(output), list(DIRECTIONS), label
 
+    def _measures(self, output) -> list:
+        """The refined-peak measures (see :func:`refined_peaks`) of each curve of ``_curves(output)``."""
+        if output is None or (isinstance(output, str) and output == "q"):
+            return [("coordinate", j, [0.0, 0.0, 0.0]) for j in range(6)]
+        if isinstance(output, str) and output in COORDINATES:
+            return [("coordinate", COORDINATES.index(output), [0.0, 0.0, 0.0])]
+        if isinstance(output, str) and output in ("support_force", "total_force"):
+            return [("total_force", c, [0.0, 0.0, 0.0]) for c in range(3)]
+        if isinstance(output, str) and output == "total_moment":
+            return [("total_moment", c, [0.0, 0.0, 0.0]) for c in range(3)]
+        if isinstance(output, str) and output in self.support_names:
+            i = self.support_names.index(output)
+            return [("support_component", 3 * i + c, [0.0, 0.0, 0.0]) for c in range(3)]
+        r = self.machine.point(output).tolist()
+        return [("direction", c, r) for c in range(3)]
+
     def amplitude(self, output="q", peak_to_peak: bool = False) -> np.ndarray:
         """Real amplitude |X| per speed and direction (0-peak; ×2 with ``peak_to_peak=True``).
 
@@ -226,10 +239,12 @@ class UnbalanceResponse:
         return np.degrees(np.angle(c))
 
     def peaks(self, output="q", min_prominence: float = 0.05) -> list[Peak]:
-        """Local maxima of each direction's 0-peak amplitude on the speed grid (speed and size),
-        ignoring bumps smaller than ``min_prominence`` × that curve's largest value. A maximum at
-        either end of the speed range is not a resonance peak and is not reported."""
+        """Local maxima of each direction's 0-peak amplitude (speed and size), found on the speed
+        grid, ignoring bumps smaller than ``min_prominence`` × that curve's largest value, and each
+        refined between its grid neighbours (:func:`refined_peaks`). A maximum at either end of the
+        speed range is not a resonance peak and is not reported."""
         c, names, label = self._curves(output)
+        measures = self._measures(output)
         a = np.abs(c)
         order = np.argsort(self.speeds, kind="stable")
         w, a = self.speeds[order], a[order]
@@ -244,15 +259,54 @@ class UnbalanceResponse:
                     left = y[: i + 1].min()
                     right = y[i:].min()
                     if y[i] - max(left, right) >= min_prominence * top:
-                        out.append(Peak(label, name, float(w[i]), float(y[i])))
+                        v, at = self._refined([measures[j]], w[i - 1:i + 2])
+                        out.append(Peak(label, name, float(at[0]), float(v[0])))
         return out
 
+    # ------------------------------------------------------------------------- refined peaks
+    def _refined(self, measures, speeds=None) -> tuple[np.ndarray, np.ndarray]:
+        tup = None if self.unbalances is None else _unbalance_tuples(self.unbalances)
+        return refined_peaks(self.machine, self.speeds if speeds is None else speeds, measures, tup)
+
+    def peak_amplitudes(self, point) -> tuple[np.ndarray, np.ndarray]:
+        """Largest single-direction 0-peak amplitude of a tub point (probe name or [x, y, z], m) in
+        x, y and z over the speeds, each refined between grid speeds (the audit's golden-section
+        search around every local maximum of the grid): (amplitudes (3,) m, speeds (3,) rad/s)."""
+        r = self.machine.point(point).tolist()
+        return self._refined([("direction", j, r) for j in range(3)])
+
+    def orbit_peak(self, point) -> tuple[float, float]:
+        """Largest orbit semi-major axis of a tub point over the speeds (the worst direction of the
+        orbit ellipse, the audit's amplitude), refined: (m, rad/s)."""
+        v, w = self._refined([("orbit", 0, self.machine.point(point).tolist())])
+        return float(v[0]), float(w[0])
+
+    def support_force_peaks(self) -> tuple[np.ndarray, np.ndarray]:
+        """Largest |F| = √(Σ|F_c|²) of each support over the speeds, refined: (N (n,), rad/s (n,)),
+        in :attr:`support_names` order."""
+        return self._refined([("support", i, [0.0, 0.0, 0.0]) for i in range(len(self.support_names))])
+
+    @property
+    def warnings(self) -> list[str]:
+        """Sentences on what in this response a person should not take at face value (rigid-body
+        motion, lightly damped modes in the range, amplitudes beyond the linear range):
+        :mod:`tubdrum.diagnostics`. Computed when first read."""
+        if self._warnings is None:
+            from .diagnostics import amplitude_warnings, machine_warnings
+
+            top = float(np.max(self.speeds))
+            out = machine_warnings(self.machine, top)
+            pts = dict(self.machine.probes) or {"the tub's centre of mass": np.zeros(3)}
+            trans = {repr(n) if n in self.machine.probes else n: float(np.max(self.peak_amplitudes(p)[0])) for n, p in pts.items()}
+            rot = float(np.max(np.abs(self.q[:, 3:]))) if self.q.size else 0.0
+            out += amplitude_warnings(self.machine, trans, rot, "steady-state amplitude")
+            self._warnings = out
+        return list(self._warnings)
+
     def max(self, output="q") -> tuple[np.ndarray, np.ndarray]:
-        """Largest 0-peak amplitude per direction and the speed (rad/s) where it occurs."""
-        c, _, _ = self._curves(output)
-        a = np.abs(c)
-        i = np.argmax(a, axis=0)
-        return a[i, np.arange(a.shape[1])], self.speeds[i]
+        """Largest 0-peak amplitude per direction and the speed (rad/s) where it occurs, refined
+        between grid speeds (:func:`refined_peaks`)."""
+        return self._refined(self._measures(output))
 
     # ------------------------------------------------------------------------- plots
     def plot(self, output="q", *, directions: Sequence[str] | None = None, log: bool = False,
@@ -395,6 +449,19 @@ def compare(responses: Iterable[UnbalanceResponse], labels: Iterable[str], outpu
     return fig
 
 
+def refined_peaks(machine, speeds, measures, unbalances=None) -> tuple[np.ndarray, np.ndarray]:
+    """The one peak refinement of every reported peak (Rust, ``tubdrum::audit::refined_peaks``, the
+    audit's): per measure the grid maximum over ``speeds`` (rad/s), then every local maximum of
+    the grid polished by golden section between its neighbours. ``measures``: (kind, index,
+    point) with kind "direction" (index 0/1/2 = x/y/z at point, m), "orbit" (semi-major axis at
+    point), "support" (|F| of support index) or "cabinet_force". ``unbalances``: tuples as
+    :func:`unbalance_response` converts them. Returns (values (n,), speeds (n,) rad/s)."""
+    w = np.unique(as_speeds(speeds))
+    ms = [(str(k), int(i), [float(x) for x in p]) for k, i, p in measures]
+    at, v = _core.refined_peaks(machine._native, np.ascontiguousarray(w), ms, unbalances)
+    return np.asarray(v), np.asarray(at)
+
+
 def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResponse:
     """Steady-state response of ``machine`` at ``speeds`` (rad/s, finite, ≥ 0).
 
@@ -404,6 +471,11 @@ def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResp
     :func:`dynamic_unbalance`. Raises :class:`ArgumentError` for bad arguments and
     :class:`NumericalError` when a speed hits an undamped resonance exactly.
     """
+    # q (k, 6) complex is built twice in Rust and once in numpy, with the speeds: ≈ 300 B per speed
+    # (the support forces, ≈ 48 B per support and speed, are checked when first read); checked
+    # before the speeds are copied
+    k = np.size(speeds) if isinstance(speeds, np.ndarray) else (len(speeds) if hasattr(speeds, "__len__") else 1)
+    check_result_bytes(300.0 * k, "speeds", f"a response at {k} speeds")
     w = as_speeds(speeds)
     tup = None if unbalances is None else _unbalance_tuples(unbalances)
     d = _core.unbalance_response(machine._native, w, tup, supports=False)
@@ -412,5 +484,5 @@ def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResp
 
 __all__ = [
     "UnbalanceResponse", "Peak", "unbalance_response", "compare", "static_unbalance", "couple_unbalance",
-    "dynamic_unbalance", "as_speeds",
+    "dynamic_unbalance", "as_speeds", "refined_peaks",
 ]

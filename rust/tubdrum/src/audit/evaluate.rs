@@ -53,7 +53,7 @@ fn cabinet_force(sys: &HarmonicSystem<f64>, omega: f64, x: &CVec6<f64>) -> [Comp
 
 fn solve(sys: &HarmonicSystem<f64>, omega: f64) -> Result<CVec6<f64>> {
     sys.response(omega).map_err(|e| {
-        Error::Numerical(format!("steady-state solve failed at {:.3} rad/s ({:.1} rpm): {e}", omega, omega * 30.0 / std::f64::consts::PI))
+        Error::Numerical(format!("steady-state solve failed at {omega:?} rad/s ({:?} rpm): {e}", omega * 30.0 / std::f64::consts::PI))
     })
 }
 
@@ -64,10 +64,10 @@ pub fn check_speeds(speeds: &[f64]) -> Result<()> {
     }
     for (i, &w) in speeds.iter().enumerate() {
         if !(w.is_finite() && w > 0.0) {
-            return Err(Error::argument("speeds", format!("speeds[{i}] must be finite and > 0 rad/s (got {w})")));
+            return Err(Error::argument("speeds", format!("speeds[{i}] must be finite and > 0 rad/s (got {w:?})")));
         }
         if i > 0 && w <= speeds[i - 1] {
-            return Err(Error::argument("speeds", format!("must increase strictly (speeds[{i}] = {w} after {})", speeds[i - 1])));
+            return Err(Error::argument("speeds", format!("must increase strictly (speeds[{i}] = {w} after {:?})", speeds[i - 1])));
         }
     }
     Ok(())
@@ -229,6 +229,126 @@ pub fn response_curves(sys: &HarmonicSystem<f64>, point: &Vec3<f64>, speeds: &[f
     Ok((amp, force))
 }
 
+/// What a reported peak measures, from the steady-state X(ω) (all 0-to-peak).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PeakMeasure {
+    /// |(T(r)·X)_j| of tub point r in one direction j (0 x, 1 y, 2 z), m: the largest
+    /// single-direction amplitude.
+    Direction(Vec3<f64>, usize),
+    /// The orbit's semi-major axis of tub point r, m (the audit's amplitude).
+    Orbit(Vec3<f64>),
+    /// |Fᵢ| = √(Σ_c |F_c|²) of support i (springs first, then dampers), N.
+    Support(usize),
+    /// The orbit's semi-major axis of the resultant cabinet force, N (the audit's force).
+    CabinetForce,
+    /// |X_j| of one coordinate j of q = [x, y, z, α, β, γ] (m or rad).
+    Coordinate(usize),
+    /// |F_{i,c}|: component c (0 x, 1 y, 2 z) of the force of support i, N.
+    SupportComponent(usize, usize),
+    /// |(ΣFᵢ)_c|: component c of the total force on the cabinet, N.
+    TotalForce(usize),
+    /// |(Σ rᵢ × Fᵢ)_c|: component c of the total moment about O, N·m.
+    TotalMoment(usize),
+}
+
+/// Complex force amplitude of one support at ω: Kᵢ·T(rᵢ)·X (spring) or iω·Hᵢ·T(rᵢ)·X (damper), N.
+fn support_force(kind: tubdrum_core::element::ElementKind, e: &Element<f64>, omega: f64, x: &CVec6<f64>) -> [Complex64; 3] {
+    let u = point_amplitude(x, &e.attach);
+    let factor = if matches!(kind, tubdrum_core::element::ElementKind::Damper) {
+        Complex64::new(0.0, omega)
+    } else {
+        Complex64::new(1.0, 0.0)
+    };
+    let t = e.tensor;
+    let mut f = [Complex64::new(0.0, 0.0); 3];
+    for (a, fa) in f.iter_mut().enumerate() {
+        *fa = (u[0] * t[(a, 0)] + u[1] * t[(a, 1)] + u[2] * t[(a, 2)]) * factor;
+    }
+    f
+}
+
+/// Σ Fᵢ and Σ rᵢ × Fᵢ over every support at ω.
+fn totals(model: &tubdrum_core::Machine<f64>, omega: f64, x: &CVec6<f64>) -> ([Complex64; 3], [Complex64; 3]) {
+    let zero = Complex64::new(0.0, 0.0);
+    let (mut f, mut m) = ([zero; 3], [zero; 3]);
+    for (kind, e) in model.supports() {
+        let fi = support_force(kind, e, omega, x);
+        let r = e.attach;
+        for a in 0..3 {
+            f[a] += fi[a];
+        }
+        m[0] += fi[2] * r.y - fi[1] * r.z;
+        m[1] += fi[0] * r.z - fi[2] * r.x;
+        m[2] += fi[1] * r.x - fi[0] * r.y;
+    }
+    (f, m)
+}
+
+fn component(v: &[Complex64; 3], c: usize) -> Result<f64> {
+    v.get(c).map(|z| z.norm()).ok_or_else(|| Error::argument("component", format!("must be 0, 1 or 2 (got {c})")))
+}
+
+/// The value of one measure at speed ω for the response X.
+fn measure_value(model: &tubdrum_core::Machine<f64>, sys: &HarmonicSystem<f64>, m: &PeakMeasure, omega: f64, x: &CVec6<f64>) -> Result<f64> {
+    Ok(match m {
+        PeakMeasure::Direction(r, j) => {
+            point_amplitude(x, r).get(*j).map(|c| c.norm()).ok_or_else(|| Error::argument("direction", format!("must be 0, 1 or 2 (got {j})")))?
+        }
+        PeakMeasure::Orbit(r) => orbit_peak(&point_amplitude(x, r)),
+        PeakMeasure::CabinetForce => orbit_peak(&cabinet_force(sys, omega, x)),
+        PeakMeasure::Support(i) | PeakMeasure::SupportComponent(i, _) => {
+            let (kind, e) = model
+                .supports()
+                .nth(*i)
+                .ok_or_else(|| Error::argument("support", format!("no support with index {i}")))?;
+            let f = support_force(kind, e, omega, x);
+            match m {
+                PeakMeasure::SupportComponent(_, c) => component(&f, *c)?,
+                _ => f.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt(),
+            }
+        }
+        PeakMeasure::Coordinate(j) => {
+            x.get(*j).map(|z| z.norm()).ok_or_else(|| Error::argument("coordinate", format!("must be 0..5 (got {j})")))?
+        }
+        PeakMeasure::TotalForce(c) => component(&totals(model, omega, x).0, *c)?,
+        PeakMeasure::TotalMoment(c) => component(&totals(model, omega, x).1, *c)?,
+    })
+}
+
+/// The peak of each measure over `speeds` (rad/s, ≥ 0, strictly increasing): the grid maximum,
+/// then every local maximum of the grid refined by the audit's golden-section search between its
+/// grid neighbours ([`MAX_REFINED_PEAKS`] largest), so a lightly damped resonance between two grid
+/// speeds is not under-reported by a coarse grid. Returns (speed, value) per measure.
+pub fn refined_peaks(model: &tubdrum_core::Machine<f64>, measures: &[PeakMeasure], speeds: &[f64]) -> Result<Vec<(f64, f64)>> {
+    if speeds.is_empty() {
+        return Err(Error::argument("speeds", "must hold at least one speed (rad/s)"));
+    }
+    for (i, &w) in speeds.iter().enumerate() {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(Error::argument("speeds", format!("speeds[{i}] must be finite and >= 0 rad/s (got {w:?})")));
+        }
+        if i > 0 && w <= speeds[i - 1] {
+            return Err(Error::argument("speeds", format!("must increase strictly (speeds[{i}] = {w:?} after {:?})", speeds[i - 1])));
+        }
+    }
+    let sys = HarmonicSystem::new(model);
+    let mut curves = vec![Vec::with_capacity(speeds.len()); measures.len()];
+    for &w in speeds {
+        let x = solve(&sys, w)?;
+        for (c, m) in curves.iter_mut().zip(measures) {
+            c.push(measure_value(model, &sys, m, w, &x)?);
+        }
+    }
+    curves
+        .par_iter()
+        .zip(measures.par_iter())
+        .map(|(c, m)| {
+            let f = |w: f64| solve(&sys, w).and_then(|x| measure_value(model, &sys, m, w, &x));
+            refine_local_maxima(speeds, c, &f)
+        })
+        .collect()
+}
+
 /// A machine that satisfies one rule, all else unchanged.
 #[derive(Clone, Debug)]
 pub struct Correction {
@@ -270,8 +390,11 @@ fn rotated(elements: &[Element<f64>], r: &Mat3<f64>) -> Vec<Element<f64>> {
     elements.iter().map(|e| Element { tensor: r * e.tensor * r.transpose(), ..*e }).collect()
 }
 
+/// A length in mm to 0.1 mm, without a negative zero ("-0.0 mm" reads as a sign error).
 fn mm(v: f64) -> String {
-    format!("{:.1} mm", v * 1e3)
+    let x = v * 1e3;
+    let x = if x.abs() < 0.05 { 0.0 } else { x };
+    format!("{x:.1} mm")
 }
 
 /// The corrected machines, one per rule (each satisfying that rule alone; a rule that already
