@@ -146,6 +146,98 @@ def amplitude_warnings(machine, translations: dict, rotation: float | None = Non
     return out
 
 
+#: Element strain ε below which a linear result is stated to be within the linear range.
+VALIDITY_GOOD = 0.01
+#: Element strain ε beyond which a linear result is stated to be outside the linear range.
+VALIDITY_POOR = 0.10
+
+
+def element_lengths(machine) -> list[tuple[str, np.ndarray, float]]:
+    """(name, attachment point (m), drawn length ℓ₀ (m)) of every spring and damper whose length is
+    known: ``length``, or |anchor − attach| for an anchored element."""
+    d = machine.to_dict()
+    out = []
+    names = iter(machine.support_names)
+    for kind in ("spring", "damper"):
+        for e in d.get(kind, []):
+            name = next(names)
+            a = np.asarray(e["attach"], dtype=float)
+            if "length" in e:
+                out.append((name, a, float(e["length"])))
+            elif "anchor" in e:
+                out.append((name, a, float(np.linalg.norm(np.asarray(e["anchor"], dtype=float) - a))))
+    return out
+
+
+def linear_validity(machine, q: np.ndarray) -> "LinearValidity":
+    """How far a linear result's own amplitudes ``q`` ((k, 6), complex amplitudes or a time history)
+    are from the small-motion assumption: the a-priori bound of the large-motion model.
+
+    The terms the linear model drops are, relative to the ones it keeps, of the order of the element
+    strain ε = |u(aᵢ)|/ℓᵢ (the attachment's displacement over the element's drawn length: how far
+    the element's direction turns) and of the rotation angles ψ (sin ψ ≈ ψ, the follower unbalance
+    force). So ε < 1 % is within the linear range, 1–10 % approximate (expect differences of order
+    ε from the nonlinear model at resonance), beyond 10 % outside it.
+    """
+    q = np.asarray(q)
+    rot = float(np.max(np.abs(q[:, 3:]))) if q.size else 0.0
+    strain, worst = 0.0, None
+    for name, a, length in element_lengths(machine):
+        if not length > 0:
+            continue
+        u = q @ machine.point_map(a.tolist()).T
+        e = float(np.max(np.linalg.norm(np.abs(u), axis=1))) / length if q.size else 0.0
+        if e > strain:
+            strain, worst = e, name
+    if worst is None:
+        L, src = characteristic_length(machine)
+        pts = dict(machine.probes) or {"the tub's centre of mass": np.zeros(3)}
+        for name, r in pts.items():
+            u = q @ machine.point_map(np.asarray(r).tolist()).T
+            e = float(np.max(np.linalg.norm(np.abs(u), axis=1))) / L if q.size else 0.0
+            if e > strain:
+                strain, worst = e, f"{name} against L = {_len(L)} ({src})"
+    return LinearValidity(strain=strain, element=worst, rotation=rot)
+
+
+class LinearValidity:
+    """The linear model's own statement of its validity for one result (:func:`linear_validity`).
+
+    Attributes
+    ----------
+    strain : float — the largest element strain ε = |u|/ℓ over the result
+    element : str or None — where it occurs
+    rotation : float, rad — the largest rotation amplitude
+    verdict : "linear" | "approximate" | "outside"
+    """
+
+    __slots__ = ("strain", "element", "rotation")
+
+    def __init__(self, strain: float, element, rotation: float):
+        self.strain, self.element, self.rotation = float(strain), element, float(rotation)
+
+    @property
+    def verdict(self) -> str:
+        m = max(self.strain, self.rotation)
+        if not np.isfinite(m) or m > VALIDITY_POOR:
+            return "outside"
+        return "linear" if m < VALIDITY_GOOD else "approximate"
+
+    def __str__(self) -> str:
+        where = f" ({self.element})" if self.element else ""
+        head = (f"linear model: element strain ε = {self.strain:.2%}{where}, rotations up to {self.rotation:.3g} rad")
+        tail = {
+            "linear": "within the linear range (the neglected geometric terms are below 1 %)",
+            "approximate": "approximate: the neglected geometric terms are of order ε, so expect differences of that "
+                           "order from the nonlinear model at resonance (simulate(..., model=\"nonlinear\") checks it)",
+            "outside": "outside the linear range: use the nonlinear model (simulate(..., model=\"nonlinear\"))",
+        }[self.verdict]
+        return f"{head}: {tail}."
+
+    def __repr__(self) -> str:
+        return f"<LinearValidity {self.verdict}: strain {self.strain:.3g}, rotation {self.rotation:.3g} rad>"
+
+
 def _len(x: float) -> str:
     from .fmt import num
 
@@ -184,4 +276,5 @@ def machine_warnings(machine, top_speed: float | None = None) -> list[str]:
 __all__ = [
     "LOW_DAMPING", "LINEAR_FRACTION", "LINEAR_ROTATION", "STEPS_PER_PERIOD", "characteristic_length",
     "rigid_body_warnings", "low_damping_warnings", "amplitude_warnings", "step_warnings", "machine_warnings",
+    "linear_validity", "LinearValidity", "element_lengths",
 ]

@@ -303,6 +303,15 @@ class UnbalanceResponse:
             self._warnings = out
         return list(self._warnings)
 
+    @property
+    def linear_validity(self):
+        """The linear model's statement of its own validity for this response: the largest element
+        strain ε = |u|/ℓ and rotation (:func:`tubdrum.diagnostics.linear_validity`). ``str()`` of it
+        is a sentence for people."""
+        from .diagnostics import linear_validity
+
+        return linear_validity(self.machine, self.q)
+
     def max(self, output="q") -> tuple[np.ndarray, np.ndarray]:
         """Largest 0-peak amplitude per direction and the speed (rad/s) where it occurs, refined
         between grid speeds (:func:`refined_peaks`)."""

@@ -359,6 +359,17 @@ class TransientResult:
             return self.q @ native.point_map(r.tolist()).T
         return self.q[:, :3] + np.cross(self.q[:, 3:], r)
 
+    @property
+    def linear_validity(self):
+        """For a linear run, its statement of its own validity (element strain ε = |u|/ℓ and rotations,
+        :func:`tubdrum.diagnostics.linear_validity`); for a nonlinear run None (no small-motion
+        assumption is made)."""
+        if self.model == "nonlinear":
+            return None
+        from .diagnostics import linear_validity
+
+        return linear_validity(self._machine, self.q)
+
     def velocity_at(self, point) -> np.ndarray:
         """Velocity (k, 3) of a tub point, m/s (exact, ṙ + R·(Ω × r), in the nonlinear model)."""
         _, r = self._point(point)
@@ -554,7 +565,7 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         n_rhs=int(d["n_rhs"]),
         profile=profile,
         _machine=machine,
-        **_linearity(machine, d["accel"], d, profile),
+        **_linearity(machine, d["accel"], d, profile, d["model"]),
     )
 
 
@@ -562,7 +573,7 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
 LINEARITY_WARNING = 0.1
 
 
-def _linearity(machine, accel, d=None, profile=None) -> dict:
+def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
     """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (MODEL.md, "Run-up terms"), and the
     other warnings of a run-up (:mod:`tubdrum.diagnostics`): rigid-body motion, lightly damped
     modes crossed, an under-resolved fixed step, amplitudes beyond the linear range."""
@@ -572,6 +583,12 @@ def _linearity(machine, accel, d=None, profile=None) -> dict:
     wdot = float(np.max(np.abs(accel))) if np.size(accel) else 0.0
     ratio = jp * wdot / tilt if tilt > 0 else (np.inf if jp * wdot > 0 else 0.0)
     warnings = []
+    if model == "nonlinear":
+        # the exact model makes no small-motion assumption: only the machine's own warnings apply
+        from .diagnostics import machine_warnings
+
+        top = float(np.max(d["speed"])) if d is not None and np.size(d["speed"]) else None
+        return {"linearity_ratio": float(ratio), "warnings": machine_warnings(machine, top)}
     if ratio > LINEARITY_WARNING and tilt > 0:  # tilt = 0: the rigid-body warning says it
         warnings.append(
             f"J_p·|ω̇| = {jp * wdot:.3g} N·m is {ratio:.0%} of the tilt stiffness min(a44, a66) = {tilt:.3g} N·m/rad: "
