@@ -44,7 +44,13 @@ class Units:
 def _machine(path):
     from .machine import load, reference_machine
 
-    return reference_machine() if path in (None, "reference") else load(path)
+    if path is None or path == "reference":
+        return reference_machine()
+    if path == "hanging" and not os.path.exists(path):
+        from .machine import shipped_machine
+
+        return shipped_machine("hanging")
+    return load(path)
 
 
 def _speeds(args, m, units: Units, n_default=1201):
@@ -150,6 +156,14 @@ def _check_summary(m) -> dict:
         "matrices_si": {"M": mat.M.tolist(), "G_per_rad_s": m.matrices(speed=1.0).G.tolist(),
                         "D": mat.D.tolist(), "A": mat.A.tolist()},
     }
+    if m.has_static_load:
+        st = m.static_equilibrium()
+        out["gravity_m_s2"] = m.gravity
+        out["static_equilibrium"] = {
+            "q": st.q.tolist(), "sag_m": st.sag,
+            "tensions_n": [None if not np.isfinite(t) else float(t) for t in st.tensions],
+            "weight_shares": [None if not np.isfinite(w) else float(w) for w in st.weight_shares],
+            "model": st.model}
     from .diagnostics import machine_warnings
 
     warnings = []
@@ -190,8 +204,23 @@ def cmd_check(args) -> int:
         print(f"  probe             {k}: ({fmt.num(p[0] * 1e3, 0)}, {fmt.num(p[1] * 1e3, 0)}, {fmt.num(p[2] * 1e3, 0)}) mm")
     lo, hi = m.speed_range_rpm
     print(f"  speed range       {fmt.num(lo, 0)}–{fmt.num(hi, 0)} rpm")
+    if "static_equilibrium" in s:
+        st = s["static_equilibrium"]
+        q = st["q"]
+        print(f"  gravity           {fmt.num(m.gravity, 3)} m/s^2: static equilibrium (exact element geometry)")
+        print(f"  static pose       x, y, z = {fmt.num(q[0] * 1e3, 2)}, {fmt.num(q[1] * 1e3, 2)}, {fmt.num(q[2] * 1e3, 2)} mm; "
+              f"alpha, beta, gamma = {fmt.num(q[3] * 1e3, 3)}, {fmt.num(q[4] * 1e3, 3)}, {fmt.num(q[5] * 1e3, 3)} mrad")
+        names = m.support_names
+        for i, t in enumerate(st["tensions_n"]):
+            share = st["weight_shares"][i]
+            share_txt = "" if share is None else f", carries {share:.1%} of the weight"
+            if t is not None:
+                print(f"  tension           {names[i]}: {fmt.num(t, 1)} N{share_txt}")
+            elif share is not None and share != 0:
+                print(f"  support           {names[i]}: carries {share:.1%} of the weight")
     f = ", ".join(fmt.num(v, 3) for v in s["natural_frequencies_hz"])
-    print(f"  natural freqs     {f} Hz (undamped, at rest)")
+    about = "about the static equilibrium" if m.has_static_load else "at rest"
+    print(f"  natural freqs     {f} Hz (undamped, {about})")
     if m.uses_paper_projection:
         print("  note: some elements use the paper's projections (projection = \"paper\")")
     _print_warnings(s["warnings"])
@@ -305,10 +334,14 @@ def cmd_frf(args) -> int:
     fpk, _ = r.support_force_peaks()
     out["support_force_peaks_n"] = {n: float(fpk[i]) for i, n in enumerate(m.support_names)}
     out["warnings"] = r.warnings
+    validity = r.linear_validity
+    out["linear_validity"] = {"strain": validity.strain, "element": validity.element,
+                              "rotation_rad": validity.rotation, "verdict": validity.verdict}
     if not args.json:
         print("\n  support forces (peak of |F|, N, refined):")
         for i, n in enumerate(m.support_names):
             print(f"    {n:<16} {fmt.num(fpk[i], 1):>9} N")
+        print(f"\n  {validity}")
         _print_warnings(out["warnings"])
     else:
         _emit_json(out)
@@ -340,9 +373,13 @@ def cmd_simulate(args) -> int:
     if not (math.isfinite(t_end) and t_end > 0):
         raise errors.ArgumentError(f"--t-end: must be a finite time > 0 s, got {t_end:g}")
     point = _point_arg(m, args.point) or (next(iter(m.probes)) if m.probes else [0.0, 0.0, 0.0])
-    tr = m.simulate(profile, t_end, method=args.method)
+    tr = m.simulate(profile, t_end, method=args.method, model=args.model)
     env = tr.envelope(point)
-    out = {"name": m.name, "method": tr.method, "t_end_s": float(t_end), "samples": int(len(tr.t)),
+    validity = tr.linear_validity
+    out = {"name": m.name, "model": tr.model, "method": tr.method, "t_end_s": float(t_end), "samples": int(len(tr.t)),
+           "linear_validity": None if validity is None else
+           {"strain": validity.strain, "element": validity.element, "rotation_rad": validity.rotation,
+            "verdict": validity.verdict},
            "point": point if isinstance(point, str) else list(point),
            "peak_amplitude_mm": float(env.peak * 1e3), "peak_direction": env.peak_direction,
            "peak_at_" + units.key("speed"): float(units.from_rad_s(env.peak_speed)),
@@ -350,10 +387,13 @@ def cmd_simulate(args) -> int:
     if args.json:
         _emit_json(out)
     else:
-        print(f"{m.name}\nTime integration from rest to t = {t_end:g} s ({tr.method}, {len(tr.t)} samples)")
+        model = "exact large-motion model" if tr.model == "nonlinear" else "linear model"
+        print(f"{m.name}\nTime integration from rest to t = {t_end:g} s ({model}, {tr.method}, {len(tr.t)} samples)")
         print(f"  largest single-direction amplitude at {out['point']} (half peak-to-peak per revolution): "
               f"{fmt.num(out['peak_amplitude_mm'], 3)} mm ({env.peak_direction}) at {fmt.num(out['peak_at_' + units.key('speed')], 1)} {units.label}")
         print(f"  largest excursion from rest: {fmt.num(out['max_excursion_mm'], 3)} mm")
+        if validity is not None:
+            print(f"  {validity}")
         _print_warnings(out["warnings"])
     if args.csv:
         q = tr.at(point)
@@ -584,6 +624,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--ramp", metavar="SECONDS:SPEED", help="linear ramp from rest (default: the file's profile)")
     s.add_argument("--t-end", type=float, help="end time, s (default: end of the profile)")
     s.add_argument("--method", default="auto", help="auto | dopri5 | newmark | generalized_alpha | exact")
+    s.add_argument("--model", default="auto", choices=["auto", "linear", "nonlinear"],
+                   help="linear (small motion) or nonlinear (exact large-motion model: finite rotations, element "
+                        "geometry, gravity); default auto = linear")
     s.add_argument("--point", help="a probe name or x,y,z in m")
     s = add("audit", cmd_audit, "check the paper's five layout requirements and what each miss costs",
             "tubdrum audit reference", [common, outputs])
