@@ -353,6 +353,26 @@ def test_warnings_where_a_person_wants_one(case):
     assert any(word in w for w in res.warnings), res.warnings
 
 
+def test_undamped_unsprung_machine_audits_with_unbounded_or_huge_peaks():
+    """Every spring and damper set to 0: the peak search lands on undamped resonances (a singular
+    system). The audit completes, its text reads "unbounded" or a number with a warning, never a
+    failure or "inf"/"nan"."""
+    d = ref()
+    for kind, keys in (("spring", ("stiffness", "lateral_stiffness")), ("damper", ("damping", "lateral_damping"))):
+        for e in d[kind]:
+            for k in keys:
+                if k in e:
+                    e[k] = 0.0
+            if "components" in e:
+                e["components"] = [0.0, 0.0, 0.0]
+    au = tubdrum.Machine.from_dict(d).audit()
+    sane_text(au.summary())
+    import json
+
+    json.dumps(au.to_json(), allow_nan=False)
+    assert any("rigid-body" in w for w in au.warnings)
+
+
 def test_reference_machine_has_no_warnings():
     """The control: the shipped machine's response, run-up and audit carry no warning (its 15 mm
     peak is 8 % of its 185 mm drum radius, under the 10 % rule; its modes have ζ ≥ 0.04)."""
@@ -464,7 +484,7 @@ CLASSES = {
     "2 unbounded reads (load, CLI, dicts)": 2 * len(READS) + len(DICT_SIZES),
     "3 silent defaults": len(DEFAULTS) + 1,
     "4 limits on every path (API, file, CLI)": len(CASES_D) + len(CLI_SPEEDS),
-    "5 warnings": len(WARN) + 1,
+    "5 warnings": len(WARN) + 2,
     "6 coarse-grid peaks": len(GRIDS),
     "7 provenance": len(PROVENANCE) + 1,
     "8 measures named apart": 1,

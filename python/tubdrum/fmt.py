@@ -1,7 +1,8 @@
 """Number formatting for text a person reads (CLI, summaries, the report): one place.
 
 Fixed-point for ordinary magnitudes, engineering-style %g beyond them (so 1e300 is never printed
-as a 301-digit integer), "n/a" for NaN and ±inf, and no negative zero ("-0.000" is "0.000").
+as a 301-digit integer), "n/a" for NaN, "unbounded" for ±inf (an undamped resonance), and no negative zero ("-0.000" is
+"0.000").
 
 >>> num(12.3456, 2), num(1e300, 0), num(-1e-9, 3), num(float("nan"), 1)
 ('12.35', '1e+300', '0.000', 'n/a')
@@ -19,13 +20,15 @@ LARGE = 1e6
 
 def num(x, decimals: int = 3, *, sig: int = 4) -> str:
     """``x`` with ``decimals`` decimals, or in %g with ``sig`` significant digits when |x| ≥ 1e6;
-    "n/a" when not finite; never "-0"."""
+    "n/a" for NaN, "unbounded" for ±inf; never "-0"."""
     try:
         v = float(x)
     except (TypeError, ValueError):
         return str(x)
-    if not math.isfinite(v):
+    if math.isnan(v):
         return "n/a"
+    if math.isinf(v):
+        return "unbounded"
     if abs(v) >= LARGE:
         return f"{v:.{sig}g}"
     s = f"{v:.{decimals}f}"
@@ -35,13 +38,14 @@ def num(x, decimals: int = 3, *, sig: int = 4) -> str:
 
 
 def mm(x_m, decimals: int = 2) -> str:
-    """A length in m shown in mm: ``mm(0.0152) == '15.20 mm'``; "n/a" (no unit) when not finite."""
+    """A length in m shown in mm: ``mm(0.0152) == '15.20 mm'``; "n/a" or "unbounded" (no unit) when
+    not finite."""
     try:
         v = float(x_m)
     except (TypeError, ValueError):
         return str(x_m)
     if not math.isfinite(v):
-        return "n/a"
+        return num(v)
     return f"{num(v * 1e3, decimals)} mm"
 
 

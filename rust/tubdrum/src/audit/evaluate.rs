@@ -123,7 +123,8 @@ pub const MAX_REFINED_PEAKS: usize = 8;
 /// Refines every local maximum of the sampled curve `values` (at most [`MAX_REFINED_PEAKS`],
 /// largest first) by golden section between its grid neighbours: a lightly damped resonance
 /// that falls between two grid speeds still lifts one of them above its neighbours, and is found
-/// there even when another peak is higher on the grid. Returns the highest (speed, value).
+/// there even when another peak is higher on the grid. Returns the highest (speed, value); the
+/// value is +inf where the search meets a singular system (an undamped resonance).
 fn refine_local_maxima(speeds: &[f64], values: &[f64], f: &dyn Fn(f64) -> Result<f64>) -> Result<(f64, f64)> {
     let n = values.len();
     let mut cand: Vec<usize> = (0..n)
@@ -137,7 +138,13 @@ fn refine_local_maxima(speeds: &[f64], values: &[f64], f: &dyn Fn(f64) -> Result
         let b = speeds[(i + 1).min(n - 1)];
         let (mut w, mut v) = (speeds[i], values[i]);
         if b > a {
-            let (x, fx) = golden_max(a, b, f)?;
+            // a search that lands on an undamped resonance finds a singular system: the peak there
+            // is unbounded, reported as +inf (callers show it as such and warn), not as a failure
+            let g = |x: f64| match f(x) {
+                Err(Error::Numerical(_)) => Ok(f64::INFINITY),
+                r => r,
+            };
+            let (x, fx) = golden_max(a, b, &g)?;
             if fx > v {
                 w = x;
                 v = fx;
