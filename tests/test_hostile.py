@@ -272,6 +272,8 @@ PATHS = {
     "audit-speeds": (lambda w: M.audit(speeds=[1.0, w]), "speeds"),
     "sweep-speeds": (lambda w: M.sweep({"drum.center": [0.0]}, [1.0, w]), "speeds"),
     "matrices-forcing": (lambda w: M.forcing(w) if not math.isfinite(w) or w < 0 else M.unbalance_response([w]), "speed"),
+    "forcing": (lambda w: M.forcing(w), "speed"),
+    "matrices": (lambda w: M.matrices(speed=w), "speed"),
     "file-speed_rpm": (lambda w: M.with_changes({"operation.speed_rpm": [0.0, w * 30 / math.pi]}), "operation.speed_rpm"),
     "file-profile": (lambda w: M.with_changes({"operation.profile": [[0.0, 0.0], [10.0, w * 30 / math.pi]]}),
                      "operation.profile[1]"),
@@ -305,6 +307,9 @@ CLI_SPEEDS = [
     (["simulate", "reference", "--t-end", "0"], "--t-end"),
     (["simulate", "reference", "--t-end", "-5"], "--t-end"),
     (["campbell", "reference", "--harmonics", "one"], "--harmonics"),
+    (["frf", "reference", "--point", "1e300,0,0"], "--point"),
+    (["simulate", "reference", "--point", "nan,0,0"], "--point"),
+    (["montecarlo", "reference", "--samples", "1000000000", "--vary", "unbalance[0].amount=uniform(0,0.3)"], "samples"),
 ]
 
 

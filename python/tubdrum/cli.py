@@ -79,6 +79,10 @@ def _point_arg(m, spec):
         xyz = []
     if len(xyz) != 3:
         raise errors.ArgumentError(f"--point: expected a probe name {sorted(m.probes)} or x,y,z in m, got {spec!r}")
+    try:
+        m.point(xyz)  # the API's check of a point, named as the user wrote it
+    except errors.ArgumentError as e:
+        raise errors.ArgumentError("--point" + str(e)[len("point"):]) from None
     return xyz
 
 

@@ -150,9 +150,14 @@ class Machine:
             if point not in probes:
                 raise ArgumentError(f"point: no probe named {point!r}; the machine's probes are {sorted(probes)}")
             return probes[point]
-        p = np.asarray(point, dtype=float)
+        try:
+            p = np.asarray(point, dtype=float)
+        except (TypeError, ValueError):
+            raise ArgumentError(f"point: expected a probe name or [x, y, z] in m, got {point!r}") from None
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ArgumentError(f"point: expected a probe name or [x, y, z] in m (finite), got {point!r}")
+        if np.max(np.abs(p)) > MAX_LENGTH:  # the scenario's bound on every length
+            raise ArgumentError(f"point: coordinates must be at most {MAX_LENGTH:g} m in magnitude, got {p.tolist()}")
         return p
 
     def __repr__(self) -> str:
@@ -262,6 +267,9 @@ def _scalar(name: str, v) -> float:
         raise ArgumentError(f"{name}: must be a finite number, got {x}")
     return x
 
+
+#: Largest length accepted anywhere, m (the core's MAX_LENGTH: no drum machine is 10 km across).
+MAX_LENGTH = 1.0e4
 
 #: Largest scenario accepted, bytes (file or TOML text). The reference machine is ≈3 kB and the
 #: longest field, ``[operation] profile``, holds at most 64 pairs; a file far larger is not a
