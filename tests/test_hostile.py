@@ -272,6 +272,8 @@ PATHS = {
     "audit-speeds": (lambda w: M.audit(speeds=[1.0, w]), "speeds"),
     "sweep-speeds": (lambda w: M.sweep({"drum.center": [0.0]}, [1.0, w]), "speeds"),
     "matrices-forcing": (lambda w: M.forcing(w) if not math.isfinite(w) or w < 0 else M.unbalance_response([w]), "speed"),
+    "forcing": (lambda w: M.forcing(w), "speed"),
+    "matrices": (lambda w: M.matrices(speed=w), "speed"),
     "file-speed_rpm": (lambda w: M.with_changes({"operation.speed_rpm": [0.0, w * 30 / math.pi]}), "operation.speed_rpm"),
     "file-profile": (lambda w: M.with_changes({"operation.profile": [[0.0, 0.0], [10.0, w * 30 / math.pi]]}),
                      "operation.profile[1]"),
@@ -305,6 +307,9 @@ CLI_SPEEDS = [
     (["simulate", "reference", "--t-end", "0"], "--t-end"),
     (["simulate", "reference", "--t-end", "-5"], "--t-end"),
     (["campbell", "reference", "--harmonics", "one"], "--harmonics"),
+    (["frf", "reference", "--point", "1e300,0,0"], "--point"),
+    (["simulate", "reference", "--point", "nan,0,0"], "--point"),
+    (["montecarlo", "reference", "--samples", "1000000000", "--vary", "unbalance[0].amount=uniform(0,0.3)"], "samples"),
 ]
 
 
@@ -351,6 +356,26 @@ def test_warnings_where_a_person_wants_one(case):
     make, word = WARN[case]
     res = make()
     assert any(word in w for w in res.warnings), res.warnings
+
+
+def test_undamped_unsprung_machine_audits_with_unbounded_or_huge_peaks():
+    """Every spring and damper set to 0: the peak search lands on undamped resonances (a singular
+    system). The audit completes, its text reads "unbounded" or a number with a warning, never a
+    failure or "inf"/"nan"."""
+    d = ref()
+    for kind, keys in (("spring", ("stiffness", "lateral_stiffness")), ("damper", ("damping", "lateral_damping"))):
+        for e in d[kind]:
+            for k in keys:
+                if k in e:
+                    e[k] = 0.0
+            if "components" in e:
+                e["components"] = [0.0, 0.0, 0.0]
+    au = tubdrum.Machine.from_dict(d).audit()
+    sane_text(au.summary())
+    import json
+
+    json.dumps(au.to_json(), allow_nan=False)
+    assert any("rigid-body" in w for w in au.warnings)
 
 
 def test_reference_machine_has_no_warnings():
@@ -464,7 +489,7 @@ CLASSES = {
     "2 unbounded reads (load, CLI, dicts)": 2 * len(READS) + len(DICT_SIZES),
     "3 silent defaults": len(DEFAULTS) + 1,
     "4 limits on every path (API, file, CLI)": len(CASES_D) + len(CLI_SPEEDS),
-    "5 warnings": len(WARN) + 1,
+    "5 warnings": len(WARN) + 2,
     "6 coarse-grid peaks": len(GRIDS),
     "7 provenance": len(PROVENANCE) + 1,
     "8 measures named apart": 1,
