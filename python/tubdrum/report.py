@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import TubdrumError
 from . import errors, fmt
 from .units import COORDINATE_LABELS
 
@@ -198,6 +199,29 @@ def _machine_section(m, warnings=None) -> str:
     return "".join(out)
 
 
+def _static_section(m, warnings=None) -> str:
+    """With gravity or preload: the static equilibrium the linear analyses linearise about."""
+    st = m.static_equilibrium()
+    q = st.q
+    rows = [["x, y, z [mm]", ", ".join(fmt.num(v * 1e3, 2) for v in q[:3])],
+            ["α, β, γ [mrad]", ", ".join(fmt.num(v * 1e3, 3) for v in q[3:])],
+            ["sag of the centre of mass [mm]", fmt.num(st.sag * 1e3, 2)]]
+    names = m.support_names
+    for i, t in enumerate(st.tensions):
+        share = st.weight_shares[i]
+        share_txt = "" if not np.isfinite(share) else f" ({share:.1%} of the weight)"
+        if np.isfinite(t):
+            rows.append([f"tension of {names[i]} [N]", fmt.num(t, 1) + share_txt])
+        elif np.isfinite(share) and share != 0:
+            rows.append([f"{names[i]} carries", f"{share:.1%} of the weight"])
+    return (f"<p>Gravity {fmt.num(m.gravity, 3)} m/s²: the tub's rest position, the stable minimum of the exact "
+            "potential (spring tensions along their current directions, shear and component stiffnesses, weights), "
+            "found by continuation in the load from g = 0. Every linear result below (matrices, modes, Campbell "
+            "diagram, response, audit) is linearised about it; A includes the tensions' pendulum stiffness and the "
+            "weights acting on the turned tub (A_geometric).</p>" + _table(["quantity", "value"], rows, 1)
+            + _matrix_table(st.A_geometric, "A_geometric, the part of A due to gravity and tension (N/m, N, N·m)"))
+
+
 def _matrices_section(m, warnings=None) -> str:
     mat = m.matrices()
     g1 = m.matrices(speed=1.0).G
@@ -209,7 +233,8 @@ def _modes_section(m, warnings=None) -> str:
     um = m.undamped_modes()
     rows = [[k + 1, f"{f:.4f}", f"{60 * f:.1f}", dom, "rigid body" if rb else ""]
             for k, (f, dom, rb) in enumerate(zip(um.frequencies_hz, um.dominant_coordinates(), um.rigid_body))]
-    out = "<p>Undamped modes at rest, A φ = λ M φ:</p>" + _table(["mode", "f [Hz]", "f [rpm]", "dominant", ""], rows, 1)
+    about = "about the static equilibrium" if m.has_static_load else "at rest"
+    out = f"<p>Undamped modes {about}, A φ = λ M φ:</p>" + _table(["mode", "f [Hz]", "f [rpm]", "dominant", ""], rows, 1)
     out += _img(um.plot(), "undamped mode shapes")
     cm = m.modes(top_speed(m))
     out += f"<p>Damped gyroscopic modes at the top speed {m.speed_range_rpm[1]:.0f} rpm:</p><pre>{_esc(cm.table())}</pre>"
@@ -249,6 +274,7 @@ def _response_section(m, warnings) -> str:
     fpk, fw = r.support_force_peaks()
     rows = [[n, fmt.num(fpk[i], 1), fmt.num(fw[i] * 30 / np.pi, 0), fmt.num(fmag[-1, i], 1)] for i, n in enumerate(m.support_names)]
     out.append(_table(["support", "peak |F| [N] (refined)", "at [rpm]", "at top speed [N]"], rows, 1))
+    out.append(f"<p>Validity: {_esc(str(r.linear_validity))}</p>")
     return "".join(out)
 
 
@@ -270,7 +296,22 @@ def _runup_section(m, warnings) -> str:
     out.append(_img(tr.plot_orbit(p), "orbit"))
     env = tr.envelope(p)
     out.append(f"<p>Largest single-direction amplitude during the run-up {fmt.mm(env.peak)} ({_esc(env.peak_direction)}) at "
-               f"{fmt.num(env.peak_speed * 30 / np.pi, 0)} rpm; largest excursion from rest {fmt.mm(np.max(env.excursion))}.</p>")
+               f"{fmt.num(env.peak_speed * 30 / np.pi, 0)} rpm; largest excursion from rest {fmt.mm(np.max(env.excursion))} "
+               f"(linear model).</p>")
+    if tr.linear_validity is not None:
+        out.append(f"<p>Validity: {_esc(str(tr.linear_validity))}</p>")
+    try:
+        trn = m.simulate(profile, profile.duration, t_eval=tr.t, model="nonlinear", rtol=1e-7)
+    except TubdrumError as e:
+        out.append(f"<p>The exact large-motion model was not run: {_esc(str(e))}.</p>")
+    else:
+        envn = trn.envelope(p)
+        diff = float(np.max(np.abs(trn.at(p) - tr.at(p))))
+        peak = float(np.max(np.abs(trn.at(p))))
+        out.append(f"<p>The exact large-motion model (finite rotations, element geometry, gravity, the unbalance as a "
+                   f"point mass, the drive reaction) along the same profile: largest single-direction amplitude "
+                   f"{fmt.mm(envn.peak)} ({_esc(envn.peak_direction)}) at {fmt.num(envn.peak_speed * 30 / np.pi, 0)} rpm; "
+                   f"the linear run differs from it by at most {fmt.mm(diff)} ({diff / peak:.1%} of its peak).</p>")
     return "".join(out)
 
 
@@ -317,6 +358,8 @@ def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg:
     t0 = time.perf_counter()
     rep = _Report(m, progress)
     rep.section("Machine", lambda w: _machine_section(m, w))
+    if m.has_static_load:
+        rep.section("Static equilibrium under gravity", lambda w: _static_section(m, w))
     rep.section("System matrices", lambda w: _matrices_section(m, w))
     rep.section("Modes", lambda w: _modes_section(m, w))
     rep.section("Campbell diagram and critical speeds", lambda w: _campbell_section(m, w))
