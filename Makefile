@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.24" "matplotlib>=3.7" "tqdm>=4.60" \
-		"pytest>=7" "sympy>=1.12" "hypothesis>=6.80" "scipy>=1.10" "dask[distributed]>=2024.1"
+		"pytest>=7" "sympy>=1.12" "hypothesis>=6.80" "scipy>=1.10" "dask[distributed]>=2024.1" "mujoco>=3.1"
 	touch $(STAMP)
 
 $(BUILD_STAMP): $(STAMP) $(RUST_SOURCES) $(PY_SOURCES)
