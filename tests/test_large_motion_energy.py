@@ -261,7 +261,7 @@ def test_generalized_alpha_nonlinear_is_second_order():
     m = tubdrum.Machine.from_dict(d)
     te = np.linspace(0.0, 1.0, 1001)
     prof = tubdrum.Profile.table([(0.0, 0.0), (1.0, 60.0)])
-    u0 = np.asarray(m.simulate(prof, 1.0, t_eval=te, model="nonlinear", method="dopri5", rtol=1e-11).at("front edge top"))
+    u0 = np.asarray(m.simulate(prof, 1.0, t_eval=te, model="nonlinear", method="dopri5", rtol=1e-11).vibration_at("front edge top"))
     errs = []
     for h in (5e-4, 2.5e-4, 1.25e-4):
         try:
@@ -270,7 +270,7 @@ def test_generalized_alpha_nonlinear_is_second_order():
             if "generalized" in str(e):
                 pytest.skip(f"no fixed-step nonlinear integrator yet: {e}")
             raise
-        errs.append(np.abs(np.asarray(tr.at("front edge top")) - u0).max() / np.abs(u0).max())
+        errs.append(np.abs(np.asarray(tr.vibration_at("front edge top")) - u0).max() / np.abs(u0).max())
     print("generalized-alpha errors", errs)
     assert errs[-1] < 1e-3
     for e1, e2 in zip(errs, errs[1:]):

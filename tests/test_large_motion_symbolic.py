@@ -254,9 +254,9 @@ def test_forcing_at_static_equilibrium(name):
 @need_static
 def test_output_maps_at_static_equilibrium():
     """The output maps about q_s (MODEL.md: "T(r) becomes ∂p(a)/∂q at q_s"): a linear run's .at(a)
-    is ∂p(a)/∂q(q_s)·q (the Jacobian from the sympy kinematics), and a nonlinear run's .pose, .q and
-    .at(a) are the pose, pose − q_s and p(a) at the pose − p(a) at q_s (the docstring's choice; MODEL.md
-    writes p(a) − a, which differs by the static displacement p_s(a) − a)."""
+    is ∂p(a)/∂q(q_s)·q (the Jacobian from the sympy kinematics), and a nonlinear run's .pose, .q,
+    .at(a) and .vibration_at(a) are the pose, pose − q_s, p(a) − a (MODEL.md) and p(a) at the pose −
+    p(a) at q_s."""
     d = L.asymmetric()
     m = tubdrum.Machine.from_dict(d)
     ref = L.Reference(d)
@@ -272,7 +272,8 @@ def test_output_maps_at_static_equilibrium():
     pose = np.asarray(nl.pose, float)
     np.testing.assert_allclose(np.asarray(nl.q), pose - qs, rtol=0, atol=1e-15)
     p = np.array([ref.point(q, a) for q in pose])
-    np.testing.assert_allclose(np.asarray(nl.at(a)), p - ref.point(qs, a), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(np.asarray(nl.at(a)), p - a, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(np.asarray(nl.vibration_at(a)), p - ref.point(qs, a), rtol=0, atol=1e-14)
 
 
 @need_static

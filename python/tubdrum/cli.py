@@ -400,7 +400,7 @@ def cmd_simulate(args) -> int:
             print(f"  {validity}")
         _print_warnings(out["warnings"])
     if args.csv:
-        q = tr.at(point)
+        q = tr.vibration_at(point)
         _write_csv(args.csv, "simulation", ["t_s", units.key("speed"), "x_mm", "y_mm", "z_mm"],
                    [tr.t, units.from_rad_s(tr.speed)] + [q[:, j] * 1e3 for j in range(3)])
     if args.plot:

@@ -306,8 +306,8 @@ def _runup_section(m, warnings) -> str:
         out.append(f"<p>The exact large-motion model was not run: {_esc(str(e))}.</p>")
     else:
         envn = trn.envelope(p)
-        diff = float(np.max(np.abs(trn.at(p) - tr.at(p))))
-        peak = float(np.max(np.abs(trn.at(p))))
+        diff = float(np.max(np.abs(trn.vibration_at(p) - tr.vibration_at(p))))
+        peak = float(np.max(np.abs(trn.vibration_at(p))))
         out.append(f"<p>The exact large-motion model (finite rotations, element geometry, gravity, the unbalance as a "
                    f"point mass, the drive reaction) along the same profile: largest single-direction amplitude "
                    f"{fmt.mm(envn.peak)} ({_esc(envn.peak_direction)}) at {fmt.num(envn.peak_speed * 30 / np.pi, 0)} rpm; "

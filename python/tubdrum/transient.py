@@ -345,19 +345,31 @@ class TransientResult:
         return (point if isinstance(point, str) else f"({r[0]:g}, {r[1]:g}, {r[2]:g}) m"), r
 
     def at(self, point) -> np.ndarray:
-        """Displacement (k, 3) of a tub point (probe name or [x, y, z], m) from its static position, m.
+        """Displacement (k, 3) of a tub point (probe name or [x, y, z], m), m.
 
-        Linear model: T(r)·q = u + ψ × r (∂p/∂q·q about a static equilibrium). Nonlinear model:
-        the exact p(r) at the pose minus p(r) at the static equilibrium (finite rotations).
+        Linear model: T(r)·q = u + ψ × r, the vibration about the static position (∂p/∂q·q about a
+        static equilibrium). Nonlinear model: p(r) − r, the exact displacement from the drawn
+        configuration (finite rotations; the static sag included). :meth:`vibration_at` is the
+        displacement from the static position in both models.
         """
         _, r = self._point(point)
         native = self._machine._native
         if self.model == "nonlinear":
-            rest = native.point_motion(np.asarray(self.pose[:1] - self.q[:1]), r.tolist())
-            return native.point_motion(np.ascontiguousarray(self.pose), r.tolist()) - rest
+            return native.point_motion(np.ascontiguousarray(self.pose), r.tolist())
         if self._machine.has_static_load:
             return self.q @ native.point_map(r.tolist()).T
         return self.q[:, :3] + np.cross(self.q[:, 3:], r)
+
+    def vibration_at(self, point) -> np.ndarray:
+        """Displacement (k, 3) of a tub point from its static position, m: what the linear model's
+        :meth:`at` gives, and in the nonlinear model p(r) at the pose minus p(r) at the static
+        equilibrium q_s (exact)."""
+        if self.model != "nonlinear":
+            return self.at(point)
+        _, r = self._point(point)
+        native = self._machine._native
+        q_s = np.ascontiguousarray(self.pose[:1] - self.q[:1])
+        return native.point_motion(np.ascontiguousarray(self.pose), r.tolist()) - native.point_motion(q_s, r.tolist())
 
     @property
     def linear_validity(self):
@@ -384,7 +396,7 @@ class TransientResult:
         """Vibration amplitude per drum revolution against the speed in that revolution (default point:
         the machine's first probe): see :class:`Envelope`."""
         label, r = self._point(point)
-        u = self.q[:, :3] + np.cross(self.q[:, 3:], r)
+        u = self.vibration_at(r)
         rev = np.floor(self.theta / _TWO_PI).astype(np.int64)
         starts = np.flatnonzero(np.r_[True, rev[1:] != rev[:-1]])
         if len(starts) > 1:  # leave out the last, incomplete revolution
@@ -416,7 +428,7 @@ class TransientResult:
         from .plotting import COLORS, new_figure, title
 
         label, r = self._point(point)
-        u = self.at(r)
+        u = self.vibration_at(r)
         fig, axes = new_figure(3, 1, height=7.2, sharex=True)
         for j, lab in enumerate("xyz"):
             axes[0].plot(self.t, 1e3 * u[:, j], color=COLORS[j], lw=0.7, label=f"u_{lab}")
@@ -456,7 +468,7 @@ class TransientResult:
         from .plotting import new_figure, title
 
         label, r = self._point(point)
-        u = 1e3 * self.at(r)
+        u = 1e3 * self.vibration_at(r)
         sel = np.ones(len(self.t), bool)
         if t_range is not None:
             sel = (self.t >= t_range[0]) & (self.t <= t_range[1])
