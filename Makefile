@@ -57,7 +57,7 @@ lint:
 
 test: build rust-test nostd lint pytest
 
-# Benchmarks (issue 8): own environment for the optional comparison tools (never needed by `make test`),
+# Benchmarks: own environment for the optional comparison tools (never needed by `make test`),
 # brief criterion runs, then benches/compare.py regenerates BENCHMARKS.md. A few minutes on 2 cores.
 BENCH_VENV := .venv-bench
 BENCH_PY := $(BENCH_VENV)/bin/python

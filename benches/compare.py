@@ -1,4 +1,4 @@
-"""Benchmark comparison (issue 8): the same work done by tubdrum and by the tools a user would pick
+"""Benchmark comparison: the same work done by tubdrum and by the tools a user would pick
 instead, in one process on one machine. Not a test: nothing here passes or fails on a time.
 
 Run:  .venv-bench/bin/python benches/compare.py [--quick] [--json benches/out/compare.json]

@@ -1,4 +1,4 @@
-"""Benchmark (issue 10): a Monte Carlo of 10^5 samples x 10^3 speeds on the reference machine,
+"""Benchmark: a Monte Carlo of 10^5 samples x 10^3 speeds on the reference machine,
 
 - embedded (client=None) with 1 and with 2 rayon threads (the scaling of the in-process engine);
 - on a 2-worker LocalCluster (processes, 1 Dask thread and 1 rayon thread per worker): the cost of

@@ -1,4 +1,4 @@
-"""Design audit (issue 6): constructed machines with known answers, couplings removed by each
+"""Design audit: constructed machines with known answers, couplings removed by each
 rule, costs recomputed from the corrected machines, bad arguments.
 
 The constructed machines are point-symmetric (every element has a twin at −r with the same

@@ -1,4 +1,4 @@
-"""Sweeps and Monte Carlo on a dask.distributed cluster (issue 10): equal to a plain loop, bitwise
+"""Sweeps and Monte Carlo on a dask.distributed cluster: equal to a plain loop, bitwise
 equal to the embedded engine whatever the workers, blocks, chunks and threads; a worker killed
 mid-run loses nothing; a real error fails the call naming the sample. Every server listens on
 loopback, is bounded in time and is shut down by its fixture."""

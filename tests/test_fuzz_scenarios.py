@@ -1,4 +1,4 @@
-"""Property-based fuzzing of scenario input (issue 11): random nested dicts and TOML text with wrong
+"""Property-based fuzzing of scenario input: random nested dicts and TOML text with wrong
 types, missing and extra keys, huge/tiny/negative/NaN/±inf/subnormal numbers, long lists and deep
 nesting. Every input either builds a machine whose matrices are finite, or raises ScenarioError —
 never another exception, never a crash."""

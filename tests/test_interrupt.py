@@ -1,4 +1,4 @@
-"""Ctrl-C during a long call (issue 11, item 5): the call stops within a fraction of a second with
+"""Ctrl-C during a long call: the call stops within a fraction of a second with
 KeyboardInterrupt, and the machine gives bit-identical results afterwards (no corrupt state).
 
 Each case runs in a subprocess that sends itself SIGINT while the call runs: a KeyboardInterrupt

@@ -1,4 +1,4 @@
-"""Layout optimisation (issue 6, part 3): reduces the objective, respects bounds and
+"""Layout optimisation: reduces the objective, respects bounds and
 constraints, reports "after" figures recomputed from the returned machine; bad arguments.
 Budgets are small (a few generations) so the file runs in seconds."""
 

@@ -1,4 +1,4 @@
-"""Reliability (issue 11): determinism across runs and thread counts, thread safety under
+"""Reliability: determinism across runs and thread counts, thread safety under
 concurrent calls, bounded resources, no panic across the boundary."""
 
 import concurrent.futures as cf

@@ -182,7 +182,7 @@ def test_sweep_and_mc_bad_inputs(ref):
         ref.sweep({"drum.center": []}, W)
     with pytest.raises(tubdrum.ArgumentError, match="changes"):
         ref.sweep({"drum.center": 0.1}, W)
-    with pytest.raises(NotImplementedError, match="issue 10"):
+    with pytest.raises(NotImplementedError, match="dask.distributed.Client"):
         ref.sweep({"drum.center": [0.0]}, W, client=object())
     with pytest.raises(tubdrum.ArgumentError, match="samples"):
         ref.monte_carlo(0, {"drum.center": ("uniform", 0, 1)}, W)

@@ -1,4 +1,4 @@
-"""Time integration (issue 5): profiles, integrator orders, energy, steady state, SciPy agreement, errors.
+"""Time integration: profiles, integrator orders, energy, steady state, SciPy agreement, errors.
 
 Every reference here is computed independently in the test from ``m.matrices(speed, accel)``,
 ``m.forcing(speed)`` and ``m.forcing_at(theta, speed, accel)`` (MODEL.md's equations written out

@@ -1,4 +1,4 @@
-//! Criterion benchmarks of the firmware path (issue 9), f32 and f64 on the reference machine:
+//! Criterion benchmarks of the firmware path, f32 and f64 on the reference machine:
 //! cost per demodulated sample, per unbalance estimate (16 measurements: 4 accelerometers × 2
 //! speeds × 2 blocks), per safe-top-speed scan (400 speeds) and per twin step (constant speed:
 //! the LU is reused; ramp: refactored every step).

@@ -1,4 +1,4 @@
-//! Criterion benchmarks of time integration on the reference machine (issue 5):
+//! Criterion benchmarks of time integration on the reference machine:
 //! - the core fixed-step stepper's cost per step (Newmark and generalized-α, f64 and f32), during a
 //!   ramp (ω changes every step, so the 6×6 effective matrix is refactored) and at constant speed
 //!   (the factorization is reused);

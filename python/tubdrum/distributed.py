@@ -63,10 +63,10 @@ def check_client(client):
     except ImportError:
         raise NotImplementedError(
             "client: running on a cluster needs dask.distributed (pip install 'tubdrum[dask]'), "
-            "see issue 10 and docs/distributed.md; use client=None to run in-process") from None
+            "see docs/distributed.md; use client=None to run in-process") from None
     if not isinstance(client, Client):
         raise NotImplementedError(
-            f"client: expected a dask.distributed.Client (issue 10) or None (in-process), "
+            f"client: expected a dask.distributed.Client or None (in-process), "
             f"got {type(client).__name__}")
 
 

@@ -1,4 +1,4 @@
-"""Optimisation of the suspension layout (issue 6, part 3).
+"""Optimisation of the suspension layout.
 
 :func:`optimize` chooses scenario values (attachment coordinates, angles, stiffnesses, ...)
 within bounds to minimise a vibration objective with SciPy's ``differential_evolution``, then

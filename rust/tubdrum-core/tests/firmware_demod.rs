@@ -1,4 +1,4 @@
-//! Synchronous demodulation on the drum angle (issue 9): exact on whole revolutions whatever the
+//! Synchronous demodulation on the drum angle: exact on whole revolutions whatever the
 //! speed does inside the block, the model's phase convention, an honest noise estimate.
 #![allow(clippy::unwrap_used)]
 

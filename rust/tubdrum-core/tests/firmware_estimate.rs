@@ -1,4 +1,4 @@
-//! Unbalance estimation (issue 9): known unbalances are recovered from synthetic sensor data
+//! Unbalance estimation: known unbalances are recovered from synthetic sensor data
 //! produced by a time simulation of the reference machine (core stepper, Newmark, with speed
 //! ripple, sensor noise and a 4096-count encoder angle), and cases the data cannot resolve are
 //! flagged instead of answered.

@@ -1,4 +1,4 @@
-//! Safe spin-speed limit (issue 9): the recommended top speed and ramp, run on the core's
+//! Safe spin-speed limit: the recommended top speed and ramp, run on the core's
 //! fixed-step time model of the true machine, keep the excursion within the clearance and the
 //! transmitted force within the limit; the passage margin is checked against run-ups.
 #![allow(clippy::unwrap_used)]

@@ -1,4 +1,4 @@
-//! f32 against f64 on the reference machine (issue 9, precision): the model, the steady state,
+//! f32 against f64 on the reference machine: the model, the steady state,
 //! the stepper, the estimate and the limit computed in f32 (a Cortex-M4F's FPU) agree with f64
 //! within documented tolerances.
 //!

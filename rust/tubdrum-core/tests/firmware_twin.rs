@@ -1,4 +1,4 @@
-//! The digital twin (issue 9): with a profile's speed states it reproduces the core stepper, its
+//! The digital twin: with a profile's speed states it reproduces the core stepper, its
 //! forcing is the model's Q(t), and at constant speed it settles on the steady state.
 #![allow(clippy::unwrap_used)]
 

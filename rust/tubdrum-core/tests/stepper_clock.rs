@@ -1,4 +1,4 @@
-//! Regression (issue 9 report): the f32 stepper accumulated t ← t + h, drifting ~k·ε·t over long
+//! Regression (found in the f32 firmware runs): the f32 stepper accumulated t ← t + h, drifting ~k·ε·t over long
 //! runs; time is now t₀ + k·h from a step count.
 
 use tubdrum_core::element::ElementSpec;

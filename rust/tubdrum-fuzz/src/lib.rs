@@ -1,4 +1,4 @@
-//! Fuzz targets of tubdrum (issue 11).
+//! Fuzz targets of tubdrum.
 //!
 //! Each target takes arbitrary bytes and must never panic except through its own `assert!`s, which
 //! state what tubdrum promises: an input is either refused with an error, or its results are

@@ -1,4 +1,4 @@
-//! Bounded fuzz smoke on the stable toolchain (issue 11): every target over the checked-in corpus
+//! Bounded fuzz smoke on the stable toolchain: every target over the checked-in corpus
 //! (`corpus/<target>/`, the regression inputs) and over seeded random inputs. A panic is reported
 //! with the target, the seed and the input's bytes in hex, so it can be replayed and added to the
 //! corpus. `TUBDRUM_FUZZ_CASES` sets the random cases per target (default 20 000: about a second).

@@ -1,4 +1,4 @@
-//! Time integration: speed profiles, integrators, run-ups (issue 5).
+//! Time integration: speed profiles, integrators, run-ups.
 //!
 //! Solves MODEL.md's equations of motion from a given initial state (default: rest) under a speed
 //! profile ω(t) ([`tubdrum_core::profile::Profile`], θ(t) = ∫₀ᵗ ω dt in closed form):

@@ -1,4 +1,4 @@
-//! Cancellation (issue 11, item 5): every cancellable analysis stops with `Error::Interrupted`
+//! Cancellation: every cancellable analysis stops with `Error::Interrupted`
 //! once its flag is set, and gives exactly the uncancelled result when it is not.
 
 use nalgebra::Vector3;

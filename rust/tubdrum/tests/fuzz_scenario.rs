@@ -1,4 +1,4 @@
-//! Bounded fuzz smoke of scenario parsing (issue 11): arbitrary text, and the reference file with
+//! Bounded fuzz smoke of scenario parsing: arbitrary text, and the reference file with
 //! random splices, never panic; every accepted machine assembles to finite matrices.
 
 use proptest::prelude::*;

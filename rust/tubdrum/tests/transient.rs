@@ -1,4 +1,4 @@
-//! Time integration (issue 5): measured orders, energy, exact vs adaptive, argument errors.
+//! Time integration: measured orders, energy, exact vs adaptive, argument errors.
 use tubdrum::core::profile::{Interpolation, Profile};
 use tubdrum::core::stepper::{Scheme, Stepper};
 use tubdrum::core::Vec6;

@@ -1,4 +1,4 @@
-//! The core in controller firmware (issue 9): synchronous measurement, unbalance estimation,
+//! The core in controller firmware: synchronous measurement, unbalance estimation,
 //! safe spin-speed limit and a real-time model, all `no_std`, heap-free and panic-free, generic
 //! over [`Real`] (f32 for a Cortex-M4F's single-precision FPU, f64 on the host).
 //!
