@@ -290,6 +290,24 @@ fn spring_force<T: Real>(e: &Element<T>, p: &Vec3<T>) -> Vec3<T> {
     }
 }
 
+/// ê = (b − p)/|b − p|, the element's current unit axis from the tub point at `p` towards its world
+/// end b; n̂ when the length is unknown (the infinitely long element) or the points coincide.
+#[inline]
+fn current_axis<T: Real>(e: &Element<T>, p: &Vec3<T>) -> Vec3<T> {
+    match e.world_end() {
+        Some(b) => {
+            let d = b - p;
+            let l = d.norm();
+            if l > T::zero() {
+                d / l
+            } else {
+                e.direction
+            }
+        }
+        None => e.direction,
+    }
+}
+
 /// The force of a damper on the tub at tub-point position `p` moving at ṗ (world axes, N):
 /// −H_p·ṗ of [`damper_tensor`], without forming the tensor.
 #[inline]
@@ -299,18 +317,7 @@ fn damper_force<T: Real>(e: &Element<T>, p: &Vec3<T>, pdot: &Vec3<T>) -> Vec3<T>
         Form::Paper => -(e.tensor * pdot),
         Form::Axial => {
             let n = e.direction;
-            let ehat = match e.world_end() {
-                Some(b) => {
-                    let d = b - p;
-                    let l = d.norm();
-                    if l > T::zero() {
-                        d / l
-                    } else {
-                        n
-                    }
-                }
-                None => n,
-            };
+            let ehat = current_axis(e, p);
             let lateral = if e.lateral != T::zero() { -(pdot - n * n.dot(pdot)) * e.lateral } else { Vec3::zeros() };
             -(ehat * (ehat.dot(pdot) * e.axial)) + lateral
         }
@@ -325,18 +332,7 @@ fn damper_tensor<T: Real>(e: &Element<T>, p: &Vec3<T>) -> Mat3<T> {
         Form::Paper => e.tensor,
         Form::Axial => {
             let n = e.direction;
-            let ehat = match e.world_end() {
-                Some(b) => {
-                    let d = b - p;
-                    let l = d.norm();
-                    if l > T::zero() {
-                        d / l
-                    } else {
-                        n
-                    }
-                }
-                None => n,
-            };
+            let ehat = current_axis(e, p);
             ehat * ehat.transpose() * e.axial + (Mat3::identity() - n * n.transpose()) * e.lateral
         }
     }

@@ -436,15 +436,7 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     }
 
     // --- derived outputs
-    let mut theta = Vec::with_capacity(k);
-    let mut speed = Vec::with_capacity(k);
-    let mut accel = Vec::with_capacity(k);
-    for &t in &t_eval {
-        let s = profile.state(t);
-        theta.push(s.theta);
-        speed.push(s.omega);
-        accel.push(s.omegadot);
-    }
+    let (theta, speed, accel) = drum_states(profile, &t_eval);
     let qddot = if opts.accelerations {
         let rhs = rhs::Rhs::new(&machine.model, profile)?;
         let mut a = vec![0.0; 6 * k];
@@ -535,15 +527,7 @@ fn simulate_nonlinear(
         };
         dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
     };
-    let mut theta = Vec::with_capacity(k);
-    let mut speed = Vec::with_capacity(k);
-    let mut accel = Vec::with_capacity(k);
-    for &t in &t_eval {
-        let s = profile.state(t);
-        theta.push(s.theta);
-        speed.push(s.omega);
-        accel.push(s.omegadot);
-    }
+    let (theta, speed, accel) = drum_states(profile, &t_eval);
     let out_q: Vec<f64> = out_p.chunks_exact(6).flat_map(|p| (0..6).map(move |j| p[j] - q_s[j])).collect();
     let qddot = if opts.accelerations {
         let mut a = vec![0.0; 6 * k];
@@ -594,6 +578,20 @@ fn simulate_nonlinear(
         step: step_used,
         stats,
     })
+}
+
+/// θ, ω, ω̇ of the profile at the output times (rad, rad/s, rad/s²).
+fn drum_states(profile: &Profile<f64>, t_eval: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let mut theta = Vec::with_capacity(t_eval.len());
+    let mut speed = Vec::with_capacity(t_eval.len());
+    let mut accel = Vec::with_capacity(t_eval.len());
+    for &t in t_eval {
+        let s = profile.state(t);
+        theta.push(s.theta);
+        speed.push(s.omega);
+        accel.push(s.omegadot);
+    }
+    (theta, speed, accel)
 }
 
 fn check_steps(t_end: f64, h: f64) -> Result<u64> {
