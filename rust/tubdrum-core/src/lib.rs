@@ -16,7 +16,9 @@
 //! - [`modal`]: the undamped generalized symmetric eigenproblem A φ = λ M φ;
 //! - [`harmonic`]: the steady-state solve (A − ω²M + iω(G + D)) X = F;
 //! - [`large_motion`]: the exact model with gravity, preload and finite rotations, its static
-//!   equilibrium and the linearisation about it (which every linear analysis then uses).
+//!   equilibrium and the linearisation about it (which every linear analysis then uses);
+//! - [`stepper`] and [`nonlinear_stepper`]: fixed-step generalized-α of the linear model and of
+//!   the exact one (modified Newton on finite-difference Jacobians, no heap: a firmware twin);
 //!
 //! All numerics are generic over [`Real`] (f32 or f64).
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -29,6 +31,7 @@ pub mod firmware;
 pub mod harmonic;
 pub mod large_motion;
 pub mod modal;
+pub mod nonlinear_stepper;
 pub mod model;
 pub mod profile;
 pub mod stepper;

@@ -10,7 +10,8 @@
 //!   no truncation error, O(1) per output sample ([`exact`]);
 //! - `Dopri5`: adaptive Dormand–Prince 5(4) with rtol/atol and dense output ([`dopri`]), order 5;
 //! - `Newmark` / `GeneralizedAlpha`: the core's fixed-step stepper
-//!   ([`tubdrum_core::stepper`]), order 2, outputs by cubic Hermite interpolation between steps;
+//!   ([`tubdrum_core::stepper`]; for [`Model::Nonlinear`] [`tubdrum_core::nonlinear_stepper`]),
+//!   order 2, outputs by cubic Hermite interpolation between steps;
 //! - `Auto`: `Exact` when the profile is constant, else `Dopri5`.
 //!
 //! Outputs: q, q̇ (m, rad; m/s, rad/s), optionally q̈, the drum angle, speed and acceleration, and
@@ -25,6 +26,7 @@ use crate::error::{Error, Result};
 use crate::machine::Machine;
 use nalgebra::SVector;
 use tubdrum_core::profile::{Interpolation, Profile, MAX_KNOTS};
+use tubdrum_core::nonlinear_stepper::{NonlinearState, NonlinearStepper};
 use tubdrum_core::stepper::{Scheme, State, Stepper};
 use tubdrum_core::{CVec6, Vec6};
 
@@ -429,7 +431,9 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
                 let h0 = opts.step.unwrap_or(2.0 * std::f64::consts::PI / wc / STEPS_PER_PERIOD);
                 check_steps(t_end, h0)?;
                 step_used = Some(h0.min(t_end));
-                stats = fixed_step(machine, profile, scheme, h0, t_end, q0, v0, &t_eval, &mut emit, cancel)?;
+                let stepper = Stepper::new(&machine.model, profile, scheme, h0)?;
+                let s = stepper.initial_state(0.0, q0, v0)?;
+                stats = fixed_step(&mut LinearRun { stepper, s }, profile, h0, t_end, &t_eval, &mut emit, cancel)?;
             }
             Method::Auto => return Err(Error::Numerical("internal: method not resolved".into())),
         }
@@ -489,10 +493,13 @@ fn simulate_nonlinear(
     tubdrum_core::large_motion::require_large_motion(model)?;
     let method = match opts.method {
         Method::Auto | Method::Dopri5 => Method::Dopri5,
-        other => {
+        Method::Newmark => Method::Newmark,
+        Method::GeneralizedAlpha(r) if r.is_finite() && (0.0..=1.0).contains(&r) => Method::GeneralizedAlpha(r),
+        Method::GeneralizedAlpha(r) => return Err(Error::argument("rho_inf", format!("must be in [0, 1] (got {r})"))),
+        Method::Exact => {
             return Err(Error::argument(
                 "method",
-                format!("the nonlinear model runs with \"dopri5\" (or \"auto\"); {:?} is for the linear model", other.name()),
+                "the nonlinear model runs with \"dopri5\" (or \"auto\"), \"newmark\" or \"generalized-alpha\"; \"exact\" is for the linear model",
             ))
         }
     };
@@ -506,26 +513,40 @@ fn simulate_nonlinear(
     let rhs = rhs::NonlinearRhs { model, profile };
     let period = 2.0 * std::f64::consts::PI / wc;
     let mut step_used = None;
-    let control = match opts.step {
-        Some(h) => {
-            check_steps(t_end, h)?;
-            step_used = Some(h);
-            dopri::Control::Fixed(h)
-        }
-        None => {
-            // the linear steady state sets the scale, capped where the linear response of a
-            // lightly damped machine is unbounded (0.05 m: the nonlinear motion is not)
-            let scale = response_scale(machine, profile, wc, opts).min(NONLINEAR_SCALE_CAP);
-            let atol_q = opts.atol.unwrap_or(opts.rtol * scale);
-            dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
-        }
+    let mut emit = |i: usize, _t: f64, z: &SVector<f64, 12>| {
+        out_p[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(0).as_slice());
+        out_v[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(6).as_slice());
     };
-    let stats = {
-        let mut emit = |i: usize, _t: f64, z: &SVector<f64, 12>| {
-            out_p[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(0).as_slice());
-            out_v[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(6).as_slice());
-        };
-        dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
+    let stats = match method {
+        Method::Newmark | Method::GeneralizedAlpha(_) => {
+            let scheme = match method {
+                Method::GeneralizedAlpha(r) => Scheme::generalized_alpha(r)?,
+                _ => Scheme::newmark_average(),
+            };
+            let h0 = opts.step.unwrap_or(period / STEPS_PER_PERIOD);
+            check_steps(t_end, h0)?;
+            step_used = Some(h0.min(t_end));
+            let mut stepper = NonlinearStepper::new(model, profile, scheme, h0)?;
+            let s = stepper.initial_state(0.0, z0.fixed_rows::<6>(0).into_owned(), z0.fixed_rows::<6>(6).into_owned())?;
+            fixed_step(&mut NonlinearRun { stepper, s }, profile, h0, t_end, &t_eval, &mut emit, cancel)?
+        }
+        _ => {
+            let control = match opts.step {
+                Some(h) => {
+                    check_steps(t_end, h)?;
+                    step_used = Some(h);
+                    dopri::Control::Fixed(h)
+                }
+                None => {
+                    // the linear steady state sets the scale, capped where the linear response of a
+                    // lightly damped machine is unbounded (0.05 m: the nonlinear motion is not)
+                    let scale = response_scale(machine, profile, wc, opts).min(NONLINEAR_SCALE_CAP);
+                    let atol_q = opts.atol.unwrap_or(opts.rtol * scale);
+                    dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
+                }
+            };
+            dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
+        }
     };
     let (theta, speed, accel) = drum_states(profile, &t_eval);
     let out_q: Vec<f64> = out_p.chunks_exact(6).flat_map(|p| (0..6).map(move |j| p[j] - q_s[j])).collect();
@@ -622,26 +643,86 @@ pub fn support_forces(machine: &Machine, q: &[f64], qdot: &[f64]) -> Vec<f64> {
     out
 }
 
-/// Runs the core stepper with steps of at most `h_max`, landing a step on every profile knot
-/// inside (0, t_end) and restarting the acceleration where ω̇ jumps (second order across knots),
-/// and interpolates the outputs at `t_eval`: q by the cubic Hermite through (q, q̇) at the step
-/// ends, q̇ by the one through (q̇, a).
-#[allow(clippy::too_many_arguments)]
+/// A fixed-step integrator and its state, as [`fixed_step`] drives it: the linear
+/// [`Stepper`] or the exact model's [`NonlinearStepper`].
+trait FixedRun {
+    fn set_step(&mut self, h: f64) -> std::result::Result<(), tubdrum_core::ModelError>;
+    fn step(&mut self) -> std::result::Result<(), tubdrum_core::ModelError>;
+    fn restart(&mut self) -> std::result::Result<(), tubdrum_core::ModelError>;
+    /// (t, q, q̇, the acceleration the Hermite of q̇ uses).
+    fn now(&self) -> (f64, Vec6<f64>, Vec6<f64>, Vec6<f64>);
+    fn set_time(&mut self, t: f64);
+    /// Right-hand-side evaluations so far, when the integrator counts them.
+    fn evaluations(&self) -> Option<u64>;
+}
+
+struct LinearRun<'a> {
+    stepper: Stepper<'a, f64>,
+    s: State<f64>,
+}
+
+impl FixedRun for LinearRun<'_> {
+    fn set_step(&mut self, h: f64) -> std::result::Result<(), tubdrum_core::ModelError> {
+        self.stepper.set_step(h)
+    }
+    fn step(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
+        self.stepper.step(&mut self.s)
+    }
+    fn restart(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
+        self.stepper.restart(&mut self.s)
+    }
+    fn now(&self) -> (f64, Vec6<f64>, Vec6<f64>, Vec6<f64>) {
+        (self.s.t, self.s.q, self.s.qdot, self.s.qddot)
+    }
+    fn set_time(&mut self, t: f64) {
+        self.s.t = t;
+    }
+    fn evaluations(&self) -> Option<u64> {
+        None
+    }
+}
+
+/// The exact model's run: q is the pose, and q̇'s Hermite uses the model's q̈ = f(t, q, q̇).
+struct NonlinearRun<'a> {
+    stepper: NonlinearStepper<'a, f64>,
+    s: NonlinearState<f64>,
+}
+
+impl FixedRun for NonlinearRun<'_> {
+    fn set_step(&mut self, h: f64) -> std::result::Result<(), tubdrum_core::ModelError> {
+        self.stepper.set_step(h)
+    }
+    fn step(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
+        self.stepper.step(&mut self.s)
+    }
+    fn restart(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
+        self.stepper.restart(&mut self.s)
+    }
+    fn now(&self) -> (f64, Vec6<f64>, Vec6<f64>, Vec6<f64>) {
+        (self.s.t, self.s.q, self.s.qdot, self.s.qddot)
+    }
+    fn set_time(&mut self, t: f64) {
+        self.s.t = t;
+    }
+    fn evaluations(&self) -> Option<u64> {
+        Some(self.stepper.evaluations())
+    }
+}
+
+/// Runs a fixed-step integrator with steps of at most `h_max`, landing a step on every profile
+/// knot inside (0, t_end) and restarting the acceleration where ω̇ jumps (second order across
+/// knots), and interpolates the outputs at `t_eval`: q by the cubic Hermite through (q, q̇) at the
+/// step ends, q̇ by the one through (q̇, a).
 fn fixed_step(
-    machine: &Machine,
+    run: &mut dyn FixedRun,
     profile: &Profile<f64>,
-    scheme: Scheme<f64>,
     h_max: f64,
     t_end: f64,
-    q0: Vec6<f64>,
-    v0: Vec6<f64>,
     t_eval: &[f64],
     emit: &mut dyn FnMut(usize, f64, &SVector<f64, 12>),
     cancel: Cancel<'_>,
 ) -> Result<Stats> {
     let num = |e: tubdrum_core::ModelError| Error::Numerical(format!("fixed-step integration: {e}"));
-    let mut stepper = Stepper::new(&machine.model, profile, scheme, h_max)?;
-    let mut s = stepper.initial_state(0.0, q0, v0)?;
     let mut next = 0usize;
     let pack = |q: &Vec6<f64>, v: &Vec6<f64>| {
         let mut z = SVector::<f64, 12>::zeros();
@@ -649,9 +730,12 @@ fn fixed_step(
         z.fixed_rows_mut::<6>(6).copy_from(v);
         z
     };
-    while next < t_eval.len() && t_eval[next] <= 0.0 {
-        emit(next, t_eval[next], &pack(&s.q, &s.qdot));
-        next += 1;
+    {
+        let (_, q, v, _) = run.now();
+        while next < t_eval.len() && t_eval[next] <= 0.0 {
+            emit(next, t_eval[next], &pack(&q, &v));
+            next += 1;
+        }
     }
     let mut ends: Vec<f64> = profile.times().iter().copied().filter(|&b| b > 0.0 && b < t_end).collect();
     ends.push(t_end);
@@ -660,35 +744,36 @@ fn fixed_step(
     for (si, &tb) in ends.iter().enumerate() {
         let n = ((tb - ta) / h_max * (1.0 - 1e-12)).ceil().max(1.0) as u64;
         let h = (tb - ta) / n as f64;
-        stepper.set_step(h).map_err(num)?;
+        run.set_step(h).map_err(num)?;
         for i in 0..n {
             if i % CANCEL_EVERY == 0 {
                 cancel.check()?;
             }
-            let prev: State<f64> = s;
-            stepper.step(&mut s).map_err(num)?;
+            let (t0, q0, v0, a0) = run.now();
+            run.step().map_err(num)?;
             if i + 1 == n {
-                s.t = tb;
+                run.set_time(tb);
             }
+            let (t1s, q1, v1, a1) = run.now();
             let last_overall = si + 1 == ends.len() && i + 1 == n;
-            let t1 = if last_overall { f64::INFINITY } else { s.t };
-            let hh = s.t - prev.t;
+            let t1 = if last_overall { f64::INFINITY } else { t1s };
+            let hh = t1s - t0;
             while next < t_eval.len() && t_eval[next] <= t1 {
-                let tau = ((t_eval[next] - prev.t) / hh).clamp(0.0, 1.0);
+                let tau = ((t_eval[next] - t0) / hh).clamp(0.0, 1.0);
                 let (h00, h10, h01, h11) = hermite(tau);
-                let q = prev.q * h00 + prev.qdot * (hh * h10) + s.q * h01 + s.qdot * (hh * h11);
-                let v = prev.qdot * h00 + prev.qddot * (hh * h10) + s.qdot * h01 + s.qddot * (hh * h11);
+                let q = q0 * h00 + v0 * (hh * h10) + q1 * h01 + v1 * (hh * h11);
+                let v = v0 * h00 + a0 * (hh * h10) + v1 * h01 + a1 * (hh * h11);
                 emit(next, t_eval[next], &pack(&q, &v));
                 next += 1;
             }
         }
         n_total += n;
         if profile.is_kink(tb) {
-            stepper.restart(&mut s).map_err(num)?;
+            run.restart().map_err(num)?;
         }
         ta = tb;
     }
-    Ok(Stats { n_steps: n_total, n_rejected: 0, n_rhs: n_total })
+    Ok(Stats { n_steps: n_total, n_rejected: 0, n_rhs: run.evaluations().unwrap_or(n_total) })
 }
 
 /// Cubic Hermite basis at τ ∈ [0, 1].

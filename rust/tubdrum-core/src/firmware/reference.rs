@@ -60,6 +60,37 @@ pub fn reference_builder<T: Real>() -> Result<MachineBuilder<T>> {
     Ok(b)
 }
 
+/// The hanging reference machine of `python/tubdrum/machines/hanging.toml`: the reference
+/// machine with gravity g = 9.81 m/s², springs of drawn length 0.22 m (unstretched: the tub sags
+/// until their tension carries it, and that tension gives the pendulum stiffness, so the
+/// reference's lateral stand-in of 1200 N/m is left out) and dampers of length 0.20 m. No
+/// unbalance yet; `build()` finds the static equilibrium and linearises about it.
+pub fn reference_builder_hanging<T: Real>() -> Result<MachineBuilder<T>> {
+    let tub = TubSpec { mass: 48.2, inertia: [[1.58, 0.0, 0.0], [0.0, 2.17, 0.0], [0.0, 0.0, 1.58]] };
+    let drum = DrumSpec {
+        mass: 12.5,
+        transverse_inertia: 0.25,
+        polar_inertia: 0.40,
+        axis: [0.0, 0.0],
+        center: 0.0,
+        radius: Some(DRUM_RADIUS),
+    };
+    let long = |e: ElementSpec, l: f64| ElementSpec { length: Some(l), ..e };
+    let mut b = MachineBuilder::<T>::new(&tub, &drum)?;
+    b.add_spring(&long(inclined([-0.20, -0.025882, 0.22], 6000.0, 0.0, 75.0, -1.0), 0.22))?;
+    b.add_spring(&long(inclined([0.20, -0.025882, 0.22], 6000.0, 0.0, 75.0, 1.0), 0.22))?;
+    b.add_spring(&components([0.0, 0.20, 0.05], [401.924, 3000.0, 1500.0]))?;
+    b.add_damper(&long(inclined([-0.15, -0.060810, -0.25], 175.0, 0.0, 70.0, 1.0), 0.20))?;
+    b.add_damper(&long(inclined([0.15, -0.060810, -0.25], 175.0, 0.0, 70.0, -1.0), 0.20))?;
+    b.add_damper(&components([0.0, 0.20, 0.05], [36.397, 150.0, 100.0]))?;
+    b.add_probe(FRONT_EDGE_TOP)?;
+    b.set_gravity(HANGING_GRAVITY)?;
+    Ok(b)
+}
+
+/// g of `hanging.toml`, m/s².
+pub const HANGING_GRAVITY: f64 = 9.81;
+
 /// The reference machine with the file's unbalance replaced by one unbalance of `amount` kg·m in
 /// plane `axial` (m) at phase `phase_deg` (degrees); the file's is (0.185, 0.0, 0.0). Probe 0 is
 /// the front edge top.
