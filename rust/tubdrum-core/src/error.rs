@@ -26,6 +26,8 @@ pub enum Item {
     System,
     /// `[environment]` (gravity).
     Environment,
+    /// `[[balancer]]` entry.
+    Balancer(u16),
 }
 
 impl fmt::Display for Item {
@@ -40,6 +42,7 @@ impl fmt::Display for Item {
             Item::Argument => write!(f, "argument"),
             Item::Environment => write!(f, "environment"),
             Item::System => write!(f, "machine"),
+            Item::Balancer(i) => write!(f, "balancer[{i}]"),
         }
     }
 }

@@ -129,7 +129,7 @@ pub fn omega_map<T: Real>(angles: &Vec3<T>) -> Mat3<T> {
 }
 
 /// Ė·(α̇, β̇, γ̇) (rad/s²): the part of Ω̇ that comes from E's own change.
-fn omega_map_rate<T: Real>(angles: &Vec3<T>, rates: &Vec3<T>) -> Vec3<T> {
+pub(crate) fn omega_map_rate<T: Real>(angles: &Vec3<T>, rates: &Vec3<T>) -> Vec3<T> {
     let (sb, cb) = (angles.y.sin(), angles.y.cos());
     let (sg, cg) = (angles.z.sin(), angles.z.cos());
     let (ad, bd, gd) = (rates.x, rates.y, rates.z);
@@ -139,7 +139,7 @@ fn omega_map_rate<T: Real>(angles: &Vec3<T>, rates: &Vec3<T>) -> Vec3<T> {
 }
 
 /// (α̇, β̇, γ̇) = E⁻¹·Ω; refuses |cos β| below 1e-6 (gimbal lock).
-fn angle_rates<T: Real>(angles: &Vec3<T>, w: &Vec3<T>) -> Result<Vec3<T>> {
+pub(crate) fn angle_rates<T: Real>(angles: &Vec3<T>, w: &Vec3<T>) -> Result<Vec3<T>> {
     let cb = angles.y.cos();
     if !(cb.abs() > c(1e-6)) {
         return Err(ModelError::new(Item::System, "pose", ErrorKind::GimbalLock, f64::NAN));
@@ -717,7 +717,7 @@ pub struct Drive<T> {
 
 /// The unbalance point masses: (μₖ, eₖ = Uₖ/μₖ, yₖ, φₖ), with the single-unbalance rule of
 /// MODEL.md (an `amount`-only entry in the drum's plane makes the whole drum its mass).
-fn point_masses<T: Real>(m: &Machine<T>) -> impl Iterator<Item = (T, T, T, T)> + '_ {
+pub(crate) fn point_masses<T: Real>(m: &Machine<T>) -> impl Iterator<Item = (T, T, T, T)> + '_ {
     m.unbalances().iter().filter_map(move |u| {
         // an `amount`-only entry is the whole drum's offset (μ = m₂); a `mass` entry keeps its mass
         // on the axis even at U = 0
@@ -732,7 +732,7 @@ fn point_masses<T: Real>(m: &Machine<T>) -> impl Iterator<Item = (T, T, T, T)> +
 
 /// The forces of every element on the tub at pose q and rate q̇, as a body wrench about O in tub
 /// axes [F_b; M_b] (N, N·m). Spring forces include preloads; dashpots h·ℓ̇·ê.
-fn element_wrench<T: Real>(m: &Machine<T>, rot: &Mat3<T>, r: &Vec3<T>, v_world: &Vec3<T>, w_body: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+pub(crate) fn element_wrench<T: Real>(m: &Machine<T>, rot: &Mat3<T>, r: &Vec3<T>, v_world: &Vec3<T>, w_body: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
     let mut f_b = Vec3::zeros();
     let mut m_b = Vec3::zeros();
     let rt = rot.transpose();

@@ -19,11 +19,14 @@
 //!   equilibrium and the linearisation about it (which every linear analysis then uses);
 //! - [`stepper`] and [`nonlinear_stepper`]: fixed-step generalized-α of the linear model and of
 //!   the exact one (modified Newton on finite-difference Jacobians, no heap: a firmware twin);
+//! - [`balancer`]: ball and liquid self-balancing devices as extra degrees of freedom of the exact
+//!   model (particles on rings on the drum, the coupled (6 + n) equations).
 //!
 //! All numerics are generic over [`Real`] (f32 or f64).
 #![cfg_attr(not(feature = "std"), no_std)]
 
 pub mod assembly;
+pub mod balancer;
 pub mod eigen12;
 pub mod element;
 pub mod error;
