@@ -87,3 +87,35 @@ fn ramp_peak_is_the_maximum_of_the_stepper_run() {
     }
     assert!((r.excursion.0 - best).abs() <= 1e-9 * best);
 }
+
+#[test]
+fn hanging_twin_uses_the_linearisation_about_the_static_equilibrium() {
+    // With gravity the twin's C = G + D and K = A + ω̇·K_ω̇ are the linearisation's full matrices:
+    // it reproduces the core stepper (which uses them too) when its forcing is the model's without
+    // the unbalance weight moment U·g (not part of the twin's forcing; here the machine has U = 0
+    // beyond a forcing shape given explicitly, so both see the same forcing).
+    use tubdrum_core::firmware::reference::reference_builder_hanging;
+    use tubdrum_core::model::UnbalanceSpec;
+    let mut b = reference_builder_hanging::<f64>().unwrap();
+    b.add_unbalance(&UnbalanceSpec { amount: Some(0.0), ..UnbalanceSpec::default() }).unwrap();
+    let m = b.build().unwrap();
+    let eq = m.equilibrium.expect("gravity gives an equilibrium");
+    // the linearised G has entries beyond the paper model's α–γ pair when the tub is pitched
+    assert!(eq.pose[3].abs() > 1e-4);
+    let p = Profile::table(&[(0.0, 0.0), (2.0, 60.0)], Interpolation::Smooth).unwrap();
+    let h = 1e-3;
+    let scheme = Scheme::newmark_average();
+    let mut st = Stepper::new(&m, &p, scheme, h).unwrap();
+    let q0 = Vec6::new(0.002, -0.001, 0.003, 0.01, -0.005, 0.008);
+    let mut a = st.initial_state(0.0, q0, Vec6::zeros()).unwrap();
+    let mut twin = Twin::new(&m, &m.forcing_shape(), scheme, h).unwrap();
+    let mut bs = twin.start(0.0, q0, Vec6::zeros(), p.state(0.0)).unwrap();
+    let (mut scale, mut diff) = (0.0f64, 0.0f64);
+    for k in 1..=2000 {
+        st.step(&mut a).unwrap();
+        twin.step(&mut bs, p.state(h * k as f64)).unwrap();
+        scale = scale.max(a.q.norm());
+        diff = diff.max((a.q - bs.q).norm());
+    }
+    assert!(diff <= 1e-9 * scale, "{diff} vs {scale}");
+}

@@ -48,6 +48,9 @@ pub struct Twin<T: Real> {
     /// The speed state at the start of the current step.
     last: SpeedState<T>,
     cache: Option<(T, T, LU<T, U6, U6>)>,
+    /// About a static equilibrium (gravity, preload): G(ω)/ω, K_ω̇ and the drive reaction per unit
+    /// ω̇ as full matrices / vector (the linearisation's; `None`: the paper model's two entries).
+    general: Option<(Mat6<T>, Mat6<T>, Vec6<T>)>,
 }
 
 fn singular(field: &'static str) -> ModelError {
@@ -82,6 +85,13 @@ impl<T: Real> Twin<T> {
             h,
             last: SpeedState { theta: z, omega: z, omegadot: z },
             cache: None,
+            general: machine.equilibrium.as_ref().map(|eq| {
+                let mut drive = Vec6::zeros();
+                if let Some(v) = drive.get_mut(4) {
+                    *v = -machine.drum_polar_inertia;
+                }
+                (eq.gyroscopic_per_speed, eq.k_omegadot, eq.wrench_map * drive)
+            }),
         })
     }
 
@@ -100,7 +110,9 @@ impl<T: Real> Twin<T> {
         Ok(())
     }
 
-    /// Q(θ, ω, ω̇) = Re(F₁·e^{iθ}·(ω² − iω̇)) + [0, 0, 0, 0, −J_p·ω̇, 0] (N, N·m).
+    /// Q(θ, ω, ω̇) = Re(F₁·e^{iθ}·(ω² − iω̇)) + [0, 0, 0, 0, −J_p·ω̇, 0] (N, N·m); about a static
+    /// equilibrium the drive reaction is W·[0, 0, 0, 0, −J_p, 0]·ω̇. The unbalances' weight moment
+    /// U·g is not part of the twin's forcing: the shape F₁ comes from an estimate of U·e^{iφ} alone.
     // constant index 4 (β) on a 6-vector; user data never chooses an index
     #[allow(clippy::indexing_slicing)]
     pub fn forcing(&self, s: &SpeedState<T>) -> Vec6<T> {
@@ -112,6 +124,9 @@ impl<T: Real> Twin<T> {
         for (qk, fk) in q.iter_mut().zip(self.shape.iter()) {
             *qk = fk.re * pr - fk.im * pi;
         }
+        if let Some((_, _, drive)) = &self.general {
+            return q + drive * s.omegadot;
+        }
         q[4] -= self.polar_inertia * s.omegadot;
         q
     }
@@ -120,6 +135,9 @@ impl<T: Real> Twin<T> {
     // constant indices 3, 5 (α, γ) on 6×6 matrices; user data never chooses an index
     #[allow(clippy::indexing_slicing)]
     fn c_k(&self, s: &SpeedState<T>) -> (Mat6<T>, Mat6<T>) {
+        if let Some((g1, kod, _)) = &self.general {
+            return (self.damping + g1 * s.omega, self.stiffness + kod * s.omegadot);
+        }
         let mut cm = self.damping;
         let jw = self.polar_inertia * s.omega;
         cm[(3, 5)] -= jw;
