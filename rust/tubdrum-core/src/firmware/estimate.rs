@@ -9,7 +9,17 @@
 //! Y(ω) = Σ_p H_p(ω)·U_p,  H_p(ω) = (iω)ᵏ·nᵀ·T(r)·Z(ω)⁻¹·ω²·f_p
 //!
 //! (Z(ω) = A − ω²M + iω(G(ω) + D); k = 0, 1, 2 for displacement, velocity, acceleration). The
-//! influence coefficients H_p come from [`HarmonicSystem::response_to`]. Given m measurements
+//! influence coefficients H_p come from [`HarmonicSystem::response_to`].
+//!
+//! **Gravity.** On a machine with gravity (linearised about its static pose q_s) two terms join
+//! the influence coefficients: the unit unbalance's weight at its rotating position, a 1× moment
+//! w_p independent of ω (MODEL.md, [`crate::Machine::forcing_gravity`]), so
+//! H_p = rₛ(ω)·Z(ω)⁻¹·(ω²·f_p + w_p); and an accelerometer's sensor row
+//! rₛ = nᵀ·(−ω²·R_sᵀ·J_s(r) + [0 | G_acc]), which holds the tilt term g·ψ a tub-fixed
+//! accelerometer reads ([`super::StaticPose`]; [`EstimateConfig::tilt_correction`] leaves that
+//! term out, for comparison). Without gravity both are absent and the estimate is computed
+//! exactly as before. The
+//! Given m measurements
 //! Yⱼ (from [`super::demod`]) with error rms σⱼ, the weighted least-squares problem
 //! min Σ |(Yⱼ − Σ_p Hⱼₚ·U_p)/σⱼ|² is solved by a streaming complex Givens QR (2×2 triangle R,
 //! no storage per measurement, no squaring of the condition number).
@@ -36,7 +46,7 @@
 //! - `poor_fit`: the residual is large (relative residual > `max_residual`) and not explained by
 //!   the measurement noise (fit ratio > [`MAX_FIT_RATIO`]).
 
-use super::{arg, finite_arg, non_negative_arg, positive_arg, cabs, carg, plane_forcing_shape, to_f64, Sensor};
+use super::{arg, finite_arg, non_negative_arg, positive_arg, cabs, carg, plane_forcing_shape, to_f64, Sensor, StaticPose};
 use crate::error::{ErrorKind, Result};
 use crate::harmonic::HarmonicSystem;
 use crate::{c, Complex, CVec6, Machine, Real};
@@ -72,12 +82,23 @@ pub struct EstimateConfig<T> {
     /// Largest acceptable relative residual when it is also statistically significant
     /// (default 0.25, see [`Flags::poor_fit`]).
     pub max_residual: T,
+    /// With gravity: model the tilt term g·ψ of accelerometers ([`super::StaticPose`]; default
+    /// `true`). `false` treats them as reading nᵀ·T(r)·q̈ alone (the unbalance's weight moment stays
+    /// in the forcing). No effect without gravity.
+    pub tilt_correction: bool,
 }
 
 impl<T: Real> EstimateConfig<T> {
     /// Defaults for planes `planes` (m).
     pub fn new(planes: [T; 2]) -> Self {
-        EstimateConfig { planes, max_condition: c(20.0), max_sensitivity: c(2.0), min_snr: c(10.0), max_residual: c(0.25) }
+        EstimateConfig {
+            planes,
+            max_condition: c(20.0),
+            max_sensitivity: c(2.0),
+            min_snr: c(10.0),
+            max_residual: c(0.25),
+            tilt_correction: true,
+        }
     }
 
     /// Defaults with the planes at the drum's ends, y_D ± L/2 (L: drum length, m).
@@ -158,32 +179,87 @@ impl<T: Real> UnbalanceEstimate<T> {
     }
 }
 
-/// Influence coefficients (H_a, H_b) of one sensor at speed ω (signal units per kg·m).
+/// Influence coefficients (H_a, H_b) of one sensor at speed ω (signal units per kg·m), without
+/// gravity: H_p = (iω)ᵏ·nᵀ·T(r)·Z(ω)⁻¹·ω²·f_p.
 pub fn influence<T: Real>(
     sys: &HarmonicSystem<T>,
     shapes: &[CVec6<T>; 2],
     sensor: &Sensor<T>,
     omega: T,
 ) -> Result<[Complex<T>; 2]> {
+    influence_with(sys, shapes, &Gravity::none(), sensor, omega)
+}
+
+/// What gravity adds to the influence coefficients (module docs): each plane's unit weight
+/// moment w_p (N·m per kg·m) and the static pose for accelerometers' tilt term.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gravity<T: Real> {
+    /// w_a, w_b: [`crate::Machine::forcing_gravity`] of a unit unbalance in each plane.
+    pub weights: Option<[CVec6<T>; 2]>,
+    /// The static pose (accelerometers' tilt term).
+    pub pose: Option<StaticPose<T>>,
+}
+
+impl<T: Real> Gravity<T> {
+    /// No gravity: [`influence`]'s coefficients.
+    pub fn none() -> Self {
+        Gravity { weights: None, pose: None }
+    }
+
+    /// The weight moments of unit unbalances in `planes` and, when `tilt`, the static pose, for a
+    /// machine with gravity ([`Gravity::none`] without).
+    pub fn of(machine: &Machine<T>, planes: [T; 2], tilt: bool) -> Self {
+        if !(machine.gravity > T::zero()) || machine.equilibrium.is_none() {
+            return Self::none();
+        }
+        let w = |y: T| {
+            let unit = crate::model::Unbalance { amount: T::one(), axial: y, phase: T::zero(), mass: None };
+            machine.with_single_unbalance(unit).forcing_gravity()
+        };
+        let [ya, yb] = planes;
+        Gravity { weights: Some([w(ya), w(yb)]), pose: if tilt { StaticPose::of(machine) } else { None } }
+    }
+}
+
+/// Influence coefficients with gravity: H_p = rₛ(ω)·Z(ω)⁻¹·(ω²·f_p + w_p), rₛ the sensor row of
+/// [`Sensor::reading_at`] (module docs). With [`Gravity::none`] this is [`influence`].
+pub fn influence_with<T: Real>(
+    sys: &HarmonicSystem<T>,
+    shapes: &[CVec6<T>; 2],
+    gravity: &Gravity<T>,
+    sensor: &Sensor<T>,
+    omega: T,
+) -> Result<[Complex<T>; 2]> {
     let w2 = Complex::new(omega * omega, T::zero());
     let mut h = [Complex::new(T::zero(), T::zero()); 2];
-    for (hp, shape) in h.iter_mut().zip(shapes.iter()) {
-        let x = sys.response_to(omega, &(shape * w2))?;
-        *hp = sensor.reading(omega, &x);
+    for (p, (hp, shape)) in h.iter_mut().zip(shapes.iter()).enumerate() {
+        let mut f = shape * w2;
+        if let Some(wp) = gravity.weights.as_ref().and_then(|w| w.get(p)) {
+            f += wp;
+        }
+        let x = sys.response_to(omega, &f)?;
+        *hp = sensor.reading_at(gravity.pose.as_ref(), omega, &x);
     }
     Ok(h)
 }
 
 /// Stiffness sensitivity max_p |d ln H_p / d ln κ| with A → κ·A, by central differences with
 /// relative step δ = 4·ε^{1/3} (ε of `T`).
-fn sensitivity<T: Real>(sys: &HarmonicSystem<T>, shapes: &[CVec6<T>; 2], sensor: &Sensor<T>, omega: T, h: &[Complex<T>; 2]) -> Result<T> {
+fn sensitivity<T: Real>(
+    sys: &HarmonicSystem<T>,
+    shapes: &[CVec6<T>; 2],
+    gravity: &Gravity<T>,
+    sensor: &Sensor<T>,
+    omega: T,
+    h: &[Complex<T>; 2],
+) -> Result<T> {
     let delta = T::default_epsilon().powf(c(1.0 / 3.0)) * c::<T>(4.0);
     let mut lo_sys = *sys;
     lo_sys.stiffness *= T::one() - delta;
     let mut hi_sys = *sys;
     hi_sys.stiffness *= T::one() + delta;
-    let lo = influence(&lo_sys, shapes, sensor, omega)?;
-    let hi = influence(&hi_sys, shapes, sensor, omega)?;
+    let lo = influence_with(&lo_sys, shapes, gravity, sensor, omega)?;
+    let hi = influence_with(&hi_sys, shapes, gravity, sensor, omega)?;
     let mut worst = T::zero();
     for ((&hp, &hip), &lop) in h.iter().zip(hi.iter()).zip(lo.iter()) {
         let a = cabs(hp);
@@ -307,13 +383,14 @@ pub fn estimate_unbalance<T: Real>(
     // --- influence coefficients and the streaming QR
     let sys = HarmonicSystem::new(machine);
     let shapes = [plane_forcing_shape(machine, ya), plane_forcing_shape(machine, yb)];
+    let gravity = Gravity::of(machine, cfg.planes, cfg.tilt_correction);
     let mut qr = Qr2::<T>::new();
     let mut worst_sens = T::zero();
     for m in measurements {
-        let h = influence(&sys, &shapes, &m.sensor, m.speed)?;
+        let h = influence_with(&sys, &shapes, &gravity, &m.sensor, m.speed)?;
         let w = if weighted { T::one() / m.sigma } else { T::one() };
         qr.add(h[0] * w, h[1] * w, m.amplitude * w);
-        let s = sensitivity(&sys, &shapes, &m.sensor, m.speed, &h)?;
+        let s = sensitivity(&sys, &shapes, &gravity, &m.sensor, m.speed, &h)?;
         if s > worst_sens {
             worst_sens = s;
         }

@@ -37,7 +37,7 @@ pub mod reference;
 pub mod twin;
 
 use crate::error::{ErrorKind, Item, ModelError, Result};
-use crate::{c, Complex, CVec3, CVec6, Real, Vec3};
+use crate::{c, Complex, CVec3, CVec6, Mat3, Real, Vec3};
 
 /// What a sensor measures along its direction n at its tub point r.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,8 +46,9 @@ pub enum Quantity {
     Displacement,
     /// Velocity nᵀ·T(r)·q̇, m/s.
     Velocity,
-    /// Acceleration nᵀ·T(r)·q̈, m/s² (an ideal accelerometer; the gravity component that a tilted
-    /// accelerometer also sees, g·ψ, is not in MODEL.md's linear model and is not modelled).
+    /// Acceleration nᵀ·T(r)·q̈, m/s² (an ideal accelerometer). On a machine with gravity it is the
+    /// specific force in tub axes, which also holds the tilt term g·(∂Rᵀ/∂ψ)·e_z·ψ
+    /// ([`StaticPose`], [`Sensor::reading_at`]).
     Acceleration,
 }
 
@@ -106,6 +107,76 @@ impl<T: Real> Sensor<T> {
             s += *uk * *dk;
         }
         s * self.quantity.factor(omega)
+    }
+
+    /// [`Sensor::reading`] with gravity: for an accelerometer on a machine with a [`StaticPose`]
+    /// the specific force Y = nᵀ·(−ω²·R_sᵀ·J_s(r) + [0 | G_acc])·X (derivation at
+    /// [`StaticPose`]); every other case (no pose: g = 0, or not an accelerometer) is exactly
+    /// [`Sensor::reading`].
+    pub fn reading_at(&self, pose: Option<&StaticPose<T>>, omega: T, x: &CVec6<T>) -> Complex<T> {
+        let p = match (pose, self.quantity) {
+            (Some(p), Quantity::Acceleration) => p,
+            _ => return self.reading(omega, x),
+        };
+        let part = |f: fn(&Complex<T>) -> T| {
+            let v: crate::Vec6<T> = x.map(|z| f(&z));
+            let t = Vec3::new(v.x, v.y, v.z);
+            let psi = Vec3::new(v.w, v.a, v.b);
+            let mut u = t;
+            for (d, &pk) in p.d_rot.iter().zip(psi.iter()) {
+                u += d * self.point * pk;
+            }
+            let acc = p.rot_t * u * (-omega * omega) + p.tilt * psi;
+            self.direction.dot(&acc)
+        };
+        Complex::new(part(|z| z.re), part(|z| z.im))
+    }
+}
+
+/// What a tub-fixed accelerometer sees of gravity, linearised about the static pose q_s.
+///
+/// An accelerometer at tub point r measures the specific force in tub axes,
+/// f = Rᵀ·(p̈ − g_w), g_w = (0, 0, −g), p = r_O + R·r (MODEL.md's pose). About q_s
+/// (q = q_s + δq, R_s = R(ψ_s)) to first order:
+///
+/// - Rᵀ·p̈ = R_sᵀ·J_s(r)·δq̈, J_s(r) = ∂p/∂q at q_s = [I | ∂R/∂ψᵢ·r] (p̈ is already first order);
+/// - g·Rᵀ·e_z = g·R_sᵀ·e_z (constant: no 1× content) + G_acc·δψ, G_acc = g·[(∂R/∂ψᵢ)ᵀ_s·e_z].
+///
+/// At ψ_s = 0, with R = Rx(α)·Ry(β)·Rz(γ), ∂R/∂ψᵢ = \[eᵢ\]× and (∂R/∂ψᵢ)ᵀ·e_z = −eᵢ × e_z, so
+/// G_acc·δψ = −g·δψ × e_z = g·(−δβ, δα, 0) and f ≈ T(r)·δq̈ + (−g·β, g·α, g): pitching by β > 0
+/// turns the tub's +X axis down (Ry(β)·e_x = (cos β, 0, −sin β)), and the reaction to gravity,
+/// +g along world Z, then has the component −g·sin β on it. The steady-state 1× reading at
+/// speed ω is therefore
+///
+/// Y = nᵀ·(−ω²·R_sᵀ·J_s(r) + [0 | G_acc])·X.
+///
+/// Against the translational part the tilt term is g/ω² against the lever arm |r|: at 90 rpm
+/// g/ω² = 0.11 m, the same order as a tub's 0.2–0.3 m; at 1000 rpm 9 mm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StaticPose<T: Real> {
+    /// R_sᵀ (world → tub axes at q_s).
+    pub rot_t: Mat3<T>,
+    /// ∂R/∂ψᵢ at q_s, i = α, β, γ.
+    pub d_rot: [Mat3<T>; 3],
+    /// G_acc, columns g·(∂R/∂ψᵢ)ᵀ·e_z at q_s: m/s² per rad.
+    pub tilt: Mat3<T>,
+}
+
+impl<T: Real> StaticPose<T> {
+    /// The static pose of a machine with gravity (its linearisation's q_s); `None` without
+    /// gravity, where every sensor reads as [`Sensor::reading`].
+    pub fn of(machine: &crate::Machine<T>) -> Option<Self> {
+        if !(machine.gravity > T::zero()) {
+            return None;
+        }
+        let eq = machine.equilibrium.as_ref()?;
+        let rot = crate::large_motion::rotation(&eq.pose.fixed_rows::<3>(3).into_owned());
+        let ez = Vec3::new(T::zero(), T::zero(), machine.gravity);
+        let mut tilt = Mat3::zeros();
+        for (i, d) in rot.d.iter().enumerate() {
+            tilt.column_mut(i).copy_from(&(d.transpose() * ez));
+        }
+        Some(StaticPose { rot_t: rot.r.transpose(), d_rot: rot.d, tilt })
     }
 }
 
