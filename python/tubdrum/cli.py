@@ -561,12 +561,38 @@ def cmd_demo(args) -> int:
     outdir = Path(args.output)
     path = write_report(m, outdir, force=True, progress=not args.quiet and sys.stderr.isatty(), svg=False)
     summary["report_html"] = str(path)
+    summary["hanging"] = _demo_hanging()
     if args.json:
         _emit_json(summary)
         return 0
     print(summary["text"])
+    print(summary["hanging"]["text"])
     print(f"\nreport: {path}")
     return 0
+
+
+def _demo_hanging() -> dict:
+    """The same machine hanging on its springs under gravity: the static equilibrium, the frequencies
+    about it, and its run-up in the linear and the exact large-motion model."""
+    from .machine import shipped_machine
+    from .transient import Profile
+
+    h = shipped_machine("hanging")
+    st = h.static_equilibrium()
+    f = h.undamped_modes().frequencies_hz
+    p = Profile.from_machine(h)
+    lin = h.simulate(p, p.duration, model="linear")
+    nl = h.simulate(p, p.duration, t_eval=lin.t, model="nonlinear", rtol=1e-7)
+    probe = next(iter(h.probes))
+    el, en = lin.envelope(probe), nl.envelope(probe)
+    tensions = [float(t) for t in st.tensions if np.isfinite(t)]
+    text = (f"\nthe same machine hanging under gravity (tubdrum check hanging):\n"
+            f"  sag {fmt.num(st.sag * 1e3, 1)} mm, spring tensions {', '.join(fmt.num(t, 1) for t in tensions)} N\n"
+            f"  natural frequencies about the static equilibrium: {', '.join(fmt.num(v, 2) for v in f)} Hz\n"
+            f"  run-up peak at {probe}: {fmt.num(el.peak * 1e3, 2)} mm (linear model), "
+            f"{fmt.num(en.peak * 1e3, 2)} mm (exact large-motion model)")
+    return {"sag_m": float(st.sag), "tensions_n": tensions, "natural_frequencies_hz": f.tolist(),
+            "runup_peak_linear_m": float(el.peak), "runup_peak_nonlinear_m": float(en.peak), "text": text}
 
 
 # ----------------------------------------------------------------------------- parser
