@@ -235,3 +235,43 @@ fn jacobi_integral_bounded_with_rho_one_and_dissipated_only_at_high_frequency() 
     assert!((6.0..10.0).contains(&(l32 / l64)), "rho 0.5: loss ratio {} per halved step is not cubic", l32 / l64);
     assert!(coarse < -0.9, "rho 0.5 at 2 steps per period keeps {coarse}");
 }
+
+#[test]
+fn f32_stepper_follows_the_f64_one() {
+    // The firmware precision: the same run (hanging machine, reference unbalance, 600 rpm from
+    // rest at q_s, h = 1 ms, 0.5 s) in f32 and f64. f32 carries ε = 1.2e-7 relative to the pose
+    // (0.05 m of sag: 6e-9 m) and the Newton tolerance 100ε of the accelerations (with the weight's
+    // g in its scale: 1e-4 m/s², i.e. βh²·1e-4 = 3e-11 m a step); over 500 steps of a lightly
+    // damped motion those stay far below 1e-3 of the vibration, which is asserted.
+    let p64 = Profile::<f64>::constant(600.0 * core::f64::consts::PI / 30.0).unwrap();
+    let p32 = Profile::<f32>::constant(600.0 * core::f64::consts::PI / 30.0).unwrap();
+    let m64 = hanging(0.185);
+    let mut b = reference_builder_hanging::<f32>().unwrap();
+    b.add_unbalance(&UnbalanceSpec { amount: Some(0.185), ..Default::default() }).unwrap();
+    let m32 = b.build().unwrap();
+    let scheme = Scheme::generalized_alpha(0.8).unwrap();
+    let qs64 = q_s(&m64);
+    let qs32 = m32.equilibrium.map(|e| e.pose).unwrap();
+    // start both at the f64 q_s: the f32 build's own q_s is left with 0.36 N of generalized force
+    // (the static solve's f32 tolerance, 6.8e-5 m off; 0.7 m/s² of acceleration there), which
+    // would start a free vibration of that size
+    let g32 = tubdrum_core::large_motion::potential_gradient(&m32, &qs32);
+    println!("f32 q_s: generalized force left {:.3e}, |q_s32 − q_s64| = {:.3e}", g32.amax(), (qs32.map(|v| v as f64) - qs64).amax());
+    let start32 = qs64.map(|v| v as f32);
+    let mut a = NonlinearStepper::new(&m64, &p64, scheme, 1e-3).unwrap();
+    let mut s64 = a.initial_state(0.0, qs64, Vec6::zeros()).unwrap();
+    let mut bst = NonlinearStepper::new(&m32, &p32, Scheme::<f32>::generalized_alpha(0.8).unwrap(), 1e-3f32).unwrap();
+    let mut s32 = bst.initial_state(0.0, start32, Vec6::zeros()).unwrap();
+    let r = Vec3::from(FRONT_EDGE_TOP);
+    let (mut d, mut amp) = (0.0f64, 0.0f64);
+    for _ in 0..500 {
+        a.step(&mut s64).unwrap();
+        bst.step(&mut s32).unwrap();
+        let q32 = s32.q.map(|v| v as f64);
+        let u64_ = point_position(&s64.q, &r) - point_position(&qs64, &r);
+        d = d.max((point_position(&q32, &r) - point_position(&s64.q, &r)).norm());
+        amp = amp.max(u64_.norm());
+    }
+    println!("f32 against f64: {d:.3e} m of a {amp:.3e} m vibration; f32 evaluations {}", bst.evaluations());
+    assert!(d < 1e-3 * amp, "f32 run differs by {d} m of {amp} m");
+}
