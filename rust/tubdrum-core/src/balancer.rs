@@ -48,7 +48,9 @@
 //!   race, N_p > 0 with N_p = m_p·(R·φ̇_p² + g_b·ρ̂_p − (Ω×V + Ω×(Ω×c_p) + 2·Ω×ċ_p)·ρ̂_p),
 //!   ρ̂_p = −n_p outwards (the tub's own acceleration V̇, Ω̇ is left out of this test: it is
 //!   evaluated before the solve). A ball slower than √(g/R) falls off the top of its path, where
-//!   it loses its grip; so with gravity, balls below √(g/R) do not circulate.
+//!   it loses its grip; so with gravity, balls below √(g/R) do not circulate. The grip is ramped
+//!   from 0 at N = 0 to 1 at N = [`GRIP_RAMP`]·m_p·g (a ball held where its grip vanishes is then
+//!   a smooth state, not a chattering switch); without gravity the drag always acts.
 //! - **Contact** between neighbours on a ring: with the particles in index order around the ring
 //!   (ψ₀ < ψ₁ < … < ψ₀ + 2π, an order the contact keeps), the angular gap of neighbours is
 //!   g = ψ_{j+1} − ψ_j − δ (the last pair wraps by 2π); for g < 0 a compliant penalty pushes them
@@ -96,6 +98,8 @@ pub const DEFAULT_FILL: f64 = 0.5;
 pub const CONTACT_HZ: f64 = 200.0;
 /// Damping ratio of the neighbour contact.
 pub const CONTACT_ZETA: f64 = 0.5;
+/// Width of the drag's grip ramp as a fraction of the particle's weight (see the module docs).
+pub const GRIP_RAMP: f64 = 0.05;
 
 /// The kind of a self-balancing device.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -373,6 +377,19 @@ impl<T: Real> Balancers<T> {
     }
 }
 
+/// The share of the drag a particle feels at normal force N (N) with weight m_p·g (N): 1 without
+/// gravity; with gravity 0 for N ≤ 0 (lifted off the outer wall), 1 for N ≥ [`GRIP_RAMP`]·m_p·g and
+/// linear between (so that a particle held where its grip just vanishes is a smooth state, not a
+/// chattering switch).
+#[inline]
+fn grip<T: Real>(normal: T, weight: T) -> T {
+    if !(weight > T::zero()) {
+        return T::one();
+    }
+    let ramp = weight * c(GRIP_RAMP);
+    (normal / ramp).max(T::zero()).min(T::one())
+}
+
 /// A particle's position c_p (m), tangent t_p and inward normal n_p in tub axes at angle φ.
 #[inline]
 fn frame<T: Real>(m: &Machine<T>, r: &Ring<T>, phi: T) -> (Vec3<T>, Vec3<T>, Vec3<T>) {
@@ -492,7 +509,7 @@ pub fn acceleration<T: Real>(
             // the frame's share of the particle's acceleration: Ω×V + Ω×(Ω×c) + 2Ω×ċ
             let a_frame = w.cross(&v) + w.cross(&w.cross(&ck)) + w.cross(&ckd) * two;
             let normal = (rad * phid * phid - (gb - a_frame).dot(&n)) * mp; // N_p, ρ̂ = −n
-            let drag = if normal > T::zero() { ring.drag * pd } else { T::zero() };
+            let drag = ring.drag * pd * grip(normal, mp * m.gravity);
             let r_p = mp * rad * t.dot(&(gb - a_frame)) - mp * rad * rad * drive.omegadot - drag
                 + tau.get(p).copied().unwrap_or(T::zero());
             let mut bp = Vec6::zeros();
@@ -602,4 +619,36 @@ pub fn resultant<T: Real>(b: &Balancers<T>, psi: &[T]) -> (T, T) {
         }
     }
     (re, im)
+}
+
+/// The static body wrench [F_b; M_b] about O in tub axes (N, N·m) at pose q with everything at
+/// rest and the particles held at angles ψ (drum at θ): the elements' forces and the weight of
+/// tub, drum, unbalances (on the axis, as in the static equilibrium) and particles. The static
+/// pose with the devices is its zero.
+pub fn static_wrench<T: Real>(m: &Machine<T>, b: &Balancers<T>, q: &Vec6<T>, psi: &[T], theta: T) -> Vec6<T> {
+    let r = q.fixed_rows::<3>(0).into_owned();
+    let ang = q.fixed_rows::<3>(3).into_owned();
+    let rot = rotation_matrix(&ang);
+    let gb = rot.transpose() * Vec3::new(T::zero(), T::zero(), -m.gravity);
+    let zero = Vec3::zeros();
+    let (mut f_b, mut m_b) = element_wrench(m, &rot, &r, &zero, &zero);
+    // tub at O, the whole drum (unbalances on the axis in their planes) at d
+    let mut s = m.drum_center * m.drum_mass;
+    for (mu, _, y, _) in point_masses(m) {
+        s += Vec3::new(T::zero(), y - m.drum_center.y, T::zero()) * mu;
+    }
+    let mut mass = m.tub_mass + m.drum_mass;
+    for ring in b.rings() {
+        for p in ring.start..ring.start + ring.n {
+            let (ck, _, _) = frame(m, ring, theta + psi.get(p).copied().unwrap_or(T::zero()));
+            s += ck * ring.mass;
+            mass += ring.mass;
+        }
+    }
+    f_b += gb * mass;
+    m_b += s.cross(&gb);
+    let mut out = Vec6::zeros();
+    out.fixed_rows_mut::<3>(0).copy_from(&f_b);
+    out.fixed_rows_mut::<3>(3).copy_from(&m_b);
+    out
 }

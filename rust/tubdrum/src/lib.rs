@@ -5,6 +5,7 @@
 //! assembly (`tubdrum-core::assembly`) → analyses (one module each) → results.
 
 pub mod audit;
+pub mod balancer;
 pub mod cancel;
 pub mod error;
 pub mod harmonic;

@@ -175,6 +175,11 @@ impl Machine {
         })
     }
 
+    /// The validated `[[balancer]]` devices (none: an empty set).
+    pub fn balancers(&self) -> Result<tubdrum_core::balancer::Balancers<f64>> {
+        crate::balancer::build(&self.scenario.balancers, self.scenario.drum.center)
+    }
+
     /// System centre of mass (m₂·d)/(m₁ + m₂), m.
     pub fn center_of_mass(&self) -> [f64; 3] {
         let m = &self.model;

@@ -15,7 +15,8 @@ use toml::{Table, Value};
 use tubdrum_core::element::{ElementKind, ElementSpec, Projection};
 use tubdrum_core::model::{DrumSpec, TubSpec, UnbalanceSpec};
 
-const TOP_KEYS: &[&str] = &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation", "environment"];
+const TOP_KEYS: &[&str] =
+    &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation", "environment", "balancer"];
 const ENVIRONMENT_KEYS: &[&str] = &["gravity"];
 const TUB_KEYS: &[&str] = &["mass", "inertia"];
 const DRUM_KEYS: &[&str] = &["mass", "inertia", "axis", "center", "length", "radius"];
@@ -87,6 +88,8 @@ pub struct Scenario {
     pub operation: Operation,
     /// `[environment] gravity`, m/s² along −Z (0: the paper's model, no gravity).
     pub gravity: f64,
+    /// `[[balancer]]`: self-balancing devices on the drum ([`crate::balancer`]).
+    pub balancers: Vec<tubdrum_core::balancer::BalancerSpec>,
 }
 
 fn inertia(v: &Value, path: &str) -> Result<[[f64; 3]; 3]> {
@@ -358,6 +361,14 @@ impl Scenario {
             }
         };
 
+        let balancers = top
+            .tables("balancer")?
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| crate::balancer::parse(t, i))
+            .collect::<Result<Vec<_>>>()?;
+        crate::balancer::build(&balancers, drum.center)?;
+
         let scenario = Scenario {
             source: table,
             name,
@@ -370,6 +381,7 @@ impl Scenario {
             probes,
             operation,
             gravity,
+            balancers,
         };
         // Full validation through the core, so that every error surfaces at load time; with
         // lengths and constants bounded the matrices cannot overflow, checked here as a safety net.
