@@ -334,6 +334,14 @@ class Machine:
         return simulate(self, profile, t_end, t_eval=t_eval, method=method, rtol=rtol, atol=atol, step=step,
                         rho_inf=rho_inf, q0=q0, qdot0=qdot0, accelerations=accelerations, model=model)
 
+    def balancer_efficiency(self, profile=None, *, t_end=None, probe=None, speeds=None, settle=None, rtol: float = 1e-7):
+        """The ``[[balancer]]`` devices' efficiency, the paper's measure (front-edge amplitude
+        without the devices over with them, nonlinear model): see
+        :func:`tubdrum.balancer.balancer_efficiency`."""
+        from .balancer import balancer_efficiency
+
+        return balancer_efficiency(self, profile, t_end=t_end, probe=probe, speeds=speeds, settle=settle, rtol=rtol)
+
     def audit(self, *, probe=None, speeds=None, meet_tol_m: float = 1e-6,
               axis_offset_m: float = _LIMITS["axis_offset_m"], principal_axis_deg: float = _LIMITS["principal_axis_deg"],
               drum_offset_m: float = _LIMITS["drum_offset_m"], stiffness_center_m: float = _LIMITS["stiffness_center_m"],

@@ -303,6 +303,8 @@ class TransientResult:
     linearity_ratio : float — J_p·max|ω̇| / min(a₄₄, a₆₆): the run-up term K_ω̇ relative to the
         tilt stiffness. MODEL.md: where it approaches 1 the linear model itself loses accuracy.
     warnings : list of str — e.g. when ``linearity_ratio`` exceeds 0.1
+    balancer_angles : (k, n) float, rad — every ball's (liquid segment's) angle on the drum,
+        measured like an unbalance's phase (n = 0 without ``[[balancer]]``; :mod:`tubdrum.balancer`)
     """
 
     __repr__ = short_repr
@@ -328,6 +330,7 @@ class TransientResult:
     warnings: list = field(default_factory=list)
     model: str = "linear"
     pose: np.ndarray = None
+    balancer_angles: np.ndarray = None
 
     @property
     def speed_rpm(self) -> np.ndarray:
@@ -517,8 +520,9 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
     model : "linear" | "nonlinear" | "auto". "nonlinear" integrates the exact large-motion model
         (finite rotations, element geometry, gravity, the unbalance as point masses, the drive
         reaction; needs every element's ``length`` and, unless there is one unbalance in the drum's
-        plane, each unbalance's ``mass``) with "dopri5"; "auto" is "linear" for the elements tubdrum
-        has today, all of which the linear model represents.
+        plane, each unbalance's ``mass``) with "dopri5"; "auto" is "nonlinear" for a machine with
+        ``[[balancer]]`` devices (their balls are degrees of freedom of the exact model only) and
+        "linear" otherwise.
 
     Returns
     -------
@@ -555,8 +559,16 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         if a.shape != (6,) or not np.all(np.isfinite(a)):
             raise ArgumentError(f"{name}: expected 6 finite numbers (x, y, z, alpha, beta, gamma), got {v!r}")
         vecs.append(a.tolist())
-    d = _core.transient_simulate(machine._native, profile.kind, profile._points, t_end, te, method, rtol, atol, step,
-                                 rho_inf, vecs[0], vecs[1], bool(accelerations), model)
+    if _core.balancer_devices(machine._native):
+        # [[balancer]] devices are degrees of freedom of the exact model only (tubdrum.balancer)
+        if model == "linear":
+            raise ArgumentError("model: a machine with [[balancer]] devices runs in the nonlinear model (\"nonlinear\" or \"auto\")")
+        model = "nonlinear"
+        d = _core.balancer_simulate(machine._native, profile.kind, profile._points, t_end, te, method, rtol, atol, step,
+                                    vecs[0], vecs[1], bool(accelerations), model)
+    else:
+        d = _core.transient_simulate(machine._native, profile.kind, profile._points, t_end, te, method, rtol, atol,
+                                     step, rho_inf, vecs[0], vecs[1], bool(accelerations), model)
     return TransientResult(
         machine_name=machine.name,
         method=d["method"],
@@ -578,6 +590,7 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         profile=profile,
         _machine=machine,
         **_linearity(machine, d["accel"], d, profile, d["model"]),
+        balancer_angles=d.get("balancer_angles", np.zeros((len(d["t"]), 0))),
     )
 
 

@@ -8,6 +8,7 @@
 use pyo3::prelude::*;
 
 pub mod audit;
+pub mod balancer;
 pub mod convert;
 pub mod harmonic;
 pub mod machine;
@@ -155,5 +156,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     harmonic::register(m)?;
     transient::register(m)?;
     audit::register(m)?;
+    balancer::register(m)?;
     Ok(())
 }

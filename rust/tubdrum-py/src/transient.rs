@@ -19,11 +19,11 @@ fn interpolation(kind: &str) -> tubdrum::Result<Interpolation> {
     }
 }
 
-fn profile(kind: &str, points: &[(f64, f64)]) -> tubdrum::Result<Profile<f64>> {
+pub(crate) fn profile(kind: &str, points: &[(f64, f64)]) -> tubdrum::Result<Profile<f64>> {
     transient::profile_from_points(points, interpolation(kind)?)
 }
 
-fn six(name: &str, v: Option<Vec<f64>>) -> tubdrum::Result<[f64; 6]> {
+pub(crate) fn six(name: &str, v: Option<Vec<f64>>) -> tubdrum::Result<[f64; 6]> {
     match v {
         None => Ok([0.0; 6]),
         Some(v) => <[f64; 6]>::try_from(v.as_slice())
@@ -31,7 +31,7 @@ fn six(name: &str, v: Option<Vec<f64>>) -> tubdrum::Result<[f64; 6]> {
     }
 }
 
-fn rows(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyAny>> {
+pub(crate) fn rows(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyAny>> {
     let k = v.len() / cols;
     let a = Array2::from_shape_vec((k, cols), v).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     Ok(a.into_pyarray(py).into_any())
