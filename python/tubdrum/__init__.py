@@ -4,6 +4,8 @@ The six-degree-of-freedom tub–drum model (a rigid tub on springs and dampers w
 drum spinning inside), with a Rust core. Everything is SI (rad/s, m, rad, N); use :func:`rpm` to
 convert speeds.
 
+Examples
+--------
 >>> import tubdrum
 >>> m = tubdrum.reference_machine()
 >>> round(float(m.undamped_modes().frequencies_hz[0]), 3)

@@ -36,6 +36,8 @@ amplitude and the peak resultant force on the cabinet over ``[operation] speed_r
 recomputed for it. Amplitudes and forces are 0-to-peak in the worst direction (the semi-major
 axis of the orbit ellipse).
 
+Examples
+--------
 >>> import tubdrum
 >>> au = tubdrum.reference_machine().audit()
 >>> au.stiffness_center.shape
@@ -665,6 +667,8 @@ def audit(
     axis_offset_m ... damping_axes_deg : float
         The limits of rules 1–5b (m or degrees, >= 0); ``limits`` may give them as a dict instead.
 
+    Examples
+    --------
     >>> import tubdrum
     >>> au = tubdrum.reference_machine().audit(stiffness_center_m=0.05)
     >>> au.rule("4a").limit

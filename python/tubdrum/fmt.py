@@ -4,6 +4,8 @@ Fixed-point for ordinary magnitudes, engineering-style %g beyond them (so 1e300 
 as a 301-digit integer), "n/a" for NaN, "unbounded" for ±inf (an undamped resonance), and no negative zero ("-0.000" is
 "0.000").
 
+Examples
+--------
 >>> num(12.3456, 2), num(1e300, 0), num(-1e-9, 3), num(float("nan"), 1)
 ('12.35', '1e+300', '0.000', 'n/a')
 >>> mm(0.0152)

@@ -8,6 +8,8 @@ All amplitudes are complex **0-to-peak** amplitudes in SI units (m, rad, N, N·m
 is twice that and is labelled so wherever it is offered. The whole speed array is solved in one
 Rust call (batched kernel, rayon across speeds, GIL released).
 
+Examples
+--------
 >>> import numpy as np, tubdrum
 >>> m = tubdrum.reference_machine()
 >>> r = m.unbalance_response(tubdrum.rpm(np.linspace(100, 1200, 50)))

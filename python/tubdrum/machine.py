@@ -70,6 +70,8 @@ class StaticEquilibrium:
 class Machine:
     """A validated machine. Build it with :func:`load`, :meth:`from_dict` or :func:`reference_machine`.
 
+    Examples
+    --------
     >>> import tubdrum
     >>> m = tubdrum.reference_machine()
     >>> m.matrices().M.shape
@@ -117,6 +119,8 @@ class Machine:
         """A modified copy. Keys are paths such as ``"drum.center"``, ``"spring[0].rotation_deg"``,
         ``"spring[*].stiffness"`` (every entry alike), ``"tub.inertia"``.
 
+        Examples
+        --------
         >>> m = reference_machine().with_changes({"drum.center": 0.09})
         >>> m.to_dict()["drum"]["center"]
         0.09
@@ -221,6 +225,8 @@ class Machine:
         Without gravity and preload the drawn configuration is the equilibrium (q = 0) and the
         tensions are zero.
 
+        Examples
+        --------
         >>> import tubdrum
         >>> m = tubdrum.shipped_machine("hanging")
         >>> st = m.static_equilibrium()

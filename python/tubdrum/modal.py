@@ -9,6 +9,8 @@ with q(t) = Re(φ e^{λt}); the damped natural frequency is f_d = Im λ / 2π, t
 |λ| / 2π and the damping ratio ζ = −Re λ / |λ|. Whirl is forward when the orbit in the plane normal
 to Y turns like the drum (from +X toward −Z).
 
+Examples
+--------
 >>> import tubdrum
 >>> m = tubdrum.reference_machine()
 >>> cm = m.modes(tubdrum.rpm(600.0))
@@ -337,6 +339,8 @@ def gyroscopic_modes(machine, speed, solver: str = "schur") -> GyroscopicModes:
     and null vectors of the 6×6 pencil; ``"faer"``: faer's eigendecomposition of the plain state
     matrix (an independent check).
 
+    Examples
+    --------
     >>> import tubdrum
     >>> cm = tubdrum.reference_machine().modes(0.0)
     >>> bool((cm.damping_ratios > 0).all())
@@ -568,6 +572,8 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
     A φ = Ω² (M − i (J_p/k)(E₅₃ − E₃₅)) φ, ω = Ω/k (MODEL.md). ``progress``: a bar of the speeds
     solved, for grids of 4096 speeds and more (None: only when stderr is a terminal).
 
+    Examples
+    --------
     >>> import numpy as np, tubdrum
     >>> cb = tubdrum.reference_machine().campbell(np.linspace(0.0, tubdrum.rpm(1200.0), 201))
     >>> cb.frequencies_hz.shape
@@ -702,6 +708,8 @@ def connectivity(machine, threshold: float = 0.05) -> Connectivity:
     physical terms behind it (static and centrifugal moments of stiffness, inertia products,
     drum offset d) in words.
 
+    Examples
+    --------
     >>> import tubdrum
     >>> c = tubdrum.reference_machine().connectivity()
     >>> c.coupling.shape

@@ -31,6 +31,8 @@ The reported before/after figures are recomputed from the returned machines on a
 finer than the optimiser's, with every local peak refined between grid points, so an optimum that
 hides a resonance between the optimiser's grid speeds shows up in the "after" figures.
 
+Examples
+--------
 >>> import tubdrum
 >>> from tubdrum.optimize import optimize
 >>> r = optimize(tubdrum.reference_machine(), {"spring[0].attach[2], spring[1].attach[2]": (0.15, 0.25)},

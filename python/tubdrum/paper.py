@@ -8,6 +8,8 @@ bellows and front-edge probe) with every angled spring and damper switched to
 removed, as that mode allows none). Every figure title and CSV header says so, and
 ``geometry.txt`` lists the geometry used.
 
+Examples
+--------
 >>> from tubdrum.paper import paper_machine
 >>> import tubdrum
 >>> paper_machine(tubdrum.reference_machine()).uses_paper_projection

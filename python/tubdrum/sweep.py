@@ -18,6 +18,8 @@ Engines: ``client=None`` runs in-process (all cores; dask is never imported). A
 calling the same Rust kernel (:func:`_evaluate`), and gathers them in order: the results are bitwise
 those of ``client=None`` (see :mod:`tubdrum.distributed` and docs/distributed.md).
 
+Examples
+--------
 >>> import numpy as np, tubdrum
 >>> m = tubdrum.reference_machine()
 >>> sw = m.sweep({"drum.center": [0.0, 0.09]}, tubdrum.rpm(np.linspace(50, 1200, 200)))

@@ -14,6 +14,8 @@ from rest (or from ``q0``, ``qdot0``) with θ(0) = 0. The integrators are in Rus
   fixed-step stepper of ``tubdrum-core`` that firmware runs (2nd order, step ``step``);
 - ``"auto"``: ``"exact"`` for a constant profile, ``"dopri5"`` otherwise; ``result.method`` says which.
 
+Examples
+--------
 >>> import tubdrum
 >>> m = tubdrum.reference_machine()
 >>> tr = m.simulate(tubdrum.Profile.constant(tubdrum.rpm(600.0)), 2.0)
@@ -47,6 +49,8 @@ class Profile:
     and after the last. Between knots ω is linear (``kind="linear"``: ω̇ piecewise constant) or a
     cubic smoothstep (``kind="smooth"``: C¹, ω̇ = 0 at every knot). At most 64 knots.
 
+    Examples
+    --------
     >>> p = Profile.ramp(20.0, rpm(1200.0))
     >>> round(float(p.speed(10.0) * 30 / np.pi), 6), round(float(p.theta(20.0)), 6)
     (600.0, 1256.637061)

@@ -21,6 +21,8 @@ def _num(v, name):
 def rpm(n):
     """rpm -> rad/s (omega = 2*pi*n/60). Works on scalars and arrays.
 
+    Examples
+    --------
     >>> round(rpm(1200.0), 6)
     125.663706
     """
@@ -31,6 +33,8 @@ def rpm(n):
 def to_rpm(omega):
     """rad/s -> rpm.
 
+    Examples
+    --------
     >>> round(to_rpm(rpm(900.0)), 9)
     900.0
     """
