@@ -10,7 +10,7 @@ BUILD_STAMP := $(VENV)/.build-stamp
 RUST_SOURCES := $(shell find rust -name '*.rs' -o -name Cargo.toml | grep -v /target/) Cargo.toml pyproject.toml
 PY_SOURCES := $(shell find python -name '*.py' -o -name '*.toml' -o -name '*.pyi')
 
-.PHONY: demo test build rust-test nostd lint pytest bench fuzz fuzz-libfuzzer clean
+.PHONY: demo test build rust-test nostd lint pytest docs docs-check bench fuzz fuzz-libfuzzer clean
 
 # `make` builds the extension and runs the Rust tests in one profile (release without cross-crate
 # LTO), so the dependencies are compiled once, not once per profile: this halves `make test`'s
@@ -21,7 +21,8 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.24" "matplotlib>=3.7" "tqdm>=4.60" \
-		"pytest>=7" "sympy>=1.12" "hypothesis>=6.80" "scipy>=1.10" "dask[distributed]>=2024.1" "mujoco>=3.1"
+		"pytest>=7" "sympy>=1.12" "hypothesis>=6.80" "scipy>=1.10" "dask[distributed]>=2024.1" "mujoco>=3.1" \
+		"mkdocs>=1.5" "mkdocs-material>=9" "mkdocstrings[python]>=0.24"
 	touch $(STAMP)
 
 $(BUILD_STAMP): $(STAMP) $(RUST_SOURCES) $(PY_SOURCES)
@@ -55,7 +56,25 @@ lint:
 	cargo clippy -p tubdrum-core -p tubdrum -p tubdrum-py -p tubdrum-fuzz --lib --quiet
 	cargo clippy -p tubdrum-core --lib --no-default-features --quiet
 
-test: build rust-test nostd lint pytest
+# The documentation site (mkdocs-material + mkdocstrings, config mkdocs.yml, pages in docs/) into site/:
+# the scenario and CLI references are generated from the parser's key tables and the argparse
+# definitions, the examples gallery is run (its figures land in docs/img/, committed), then a strict
+# build (a warning is an error). Open site/index.html.
+MKDOCS := NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs
+docs: build
+	$(PY) docs/gen_schema.py
+	MPLBACKEND=Agg $(PY) docs/gen_examples.py
+	$(MKDOCS) build --strict --quiet
+	@echo "site/index.html"
+
+# What `make test` checks of the docs: the generated references are rebuilt and the site builds
+# strictly (into a scratch directory), without running the examples gallery.
+docs-check: build
+	$(PY) docs/gen_schema.py
+	rm -rf $(VENV)/docs-site
+	$(MKDOCS) build --strict --quiet --site-dir $(abspath $(VENV))/docs-site
+
+test: build rust-test nostd lint pytest docs-check
 
 # Benchmarks: own environment for the optional comparison tools (never needed by `make test`),
 # brief criterion runs, then benches/compare.py regenerates BENCHMARKS.md. A few minutes on 2 cores.
