@@ -61,7 +61,14 @@ lint:
 # definitions, the examples gallery is run (its figures land in docs/img/, committed), then a strict
 # build (a warning is an error). Open site/index.html.
 MKDOCS := NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs
-docs: build
+DOCS_REQUIREMENTS := "mkdocs>=1.5" "mkdocs-material>=9" "mkdocstrings[python]>=0.24"
+DOCS_STAMP := $(VENV)/.docs-stamp
+# A venv made before the docs requirements joined $(STAMP)'s list gets them here (no rebuild of the extension).
+$(DOCS_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet $(DOCS_REQUIREMENTS)
+	touch $(DOCS_STAMP)
+
+docs: build $(DOCS_STAMP)
 	$(PY) docs/gen_schema.py
 	MPLBACKEND=Agg $(PY) docs/gen_examples.py
 	$(MKDOCS) build --strict --quiet
@@ -69,7 +76,7 @@ docs: build
 
 # What `make test` checks of the docs: the generated references are rebuilt and the site builds
 # strictly (into a scratch directory), without running the examples gallery.
-docs-check: build
+docs-check: build $(DOCS_STAMP)
 	$(PY) docs/gen_schema.py
 	rm -rf $(VENV)/docs-site
 	$(MKDOCS) build --strict --quiet --site-dir $(abspath $(VENV))/docs-site
