@@ -135,3 +135,118 @@ def test_the_papers_claim_efficiency_is_higher_on_the_corrected_layout():
 def test_efficiency_needs_devices():
     with pytest.raises(ArgumentError, match="no \\[\\[balancer\\]\\]"):
         tubdrum.reference_machine().balancer_efficiency()
+
+
+# --- the balanced state and its stability against an independent sympy Lagrangian ---------------
+
+_A, _K, _H = 0.25, 5000.0, 50.0
+_PTS = [[_A, 0.0, 0.0], [-_A, 0.0, 0.0], [0.0, 0.0, _A], [0.0, 0.0, -_A]]
+
+
+def _axisymmetric_machine():
+    """Isotropic bellows and dampers at four points of the XZ plane: the support is axisymmetric
+    about the spin axis, so in drum-rotating coordinates the linearised motion in the XZ plane is
+    time-invariant (and y, α, γ decouple from it at linear order)."""
+    return tubdrum.Machine.from_dict({
+        "tub": {"mass": 50.0, "inertia": [2.0, 2.5, 2.0]},
+        "drum": {"mass": 10.0, "inertia": {"transverse": 0.2, "polar": 0.3}, "axis": [0.0, 0.0], "center": 0.0},
+        "unbalance": [{"amount": 0.02, "phase_deg": 30.0}],
+        "spring": [{"attach": p, "components": [_K, _K, _K]} for p in _PTS],
+        "damper": [{"attach": p, "components": [_H, _H, _H]} for p in _PTS],
+        "probe": [{"name": "front", "point": [0.0, 0.3, 0.3]}],
+        "balancer": [{"kind": "ball", "mass": 0.2, "radius": 0.25, "drag": 0.002, "count": 2, "ball_diameter": 0.02}],
+    })
+
+
+@pytest.fixture(scope="module")
+def planar_linearisation():
+    """The planar problem built independently: tub translation (u, w) in drum-rotating axes and its
+    rotation β about Y, the drum (polar inertia at β̇ + ω, its whole mass at e = U/m₂ as the
+    amount-only unbalance), two balls at θ + ψⱼ on R_b; Lagrange's equations from sympy with a
+    Rayleigh function for the dashpots and the balls' drag, linearised about u = w = β = 0,
+    ψ = ψ* (the closed-form balanced angles). Returns λ(ω): the eigenvalues of the 10×10
+    first-order matrix (checked to be time-invariant and the state to be an equilibrium)."""
+    sp = pytest.importorskip("sympy")
+    q = sp.symbols("u w b p1 p2")
+    qd = sp.symbols("ud wd bd p1d p2d")
+    qdd = sp.symbols("udd wdd bdd p1dd p2dd")
+    t, om = sp.symbols("t omega", positive=True)
+    u, w, b, p1, p2 = q
+    th = om * t
+
+    def ry(a):  # rotation about +Y on (x, z): a tub angle φ points along (cos φ, −sin φ)
+        return sp.Matrix([[sp.cos(a), sp.sin(a)], [-sp.sin(a), sp.cos(a)]])
+
+    def ddt(e):
+        return sum(sp.diff(e, a) * ad for a, ad in zip(q, qd)) + sp.diff(e, t)
+
+    r = ry(th) * sp.Matrix([u, w])
+    m1, m2, j1, jp, unb, ph = 50.0, 10.0, 2.5, 0.3, 0.02, np.radians(30.0)
+    mb, rb, cb = 0.1, 0.25, 0.002
+    vr = sp.Matrix([ddt(r[0]), ddt(r[1])])
+    kin = 0.5 * m1 * (vr.T * vr)[0] + 0.5 * j1 * qd[2] ** 2 + 0.5 * jp * (qd[2] + om) ** 2
+    for mass, rad, ang in [(m2, unb / m2, th + ph), (mb, rb, th + p1), (mb, rb, th + p2)]:
+        pp = r + ry(b) * sp.Matrix([rad * sp.cos(ang), -rad * sp.sin(ang)])
+        v = sp.Matrix([ddt(pp[0]), ddt(pp[1])])
+        kin += 0.5 * mass * (v.T * v)[0]
+    pot, ray = 0, 0.5 * cb * (qd[3] ** 2 + qd[4] ** 2)
+    for a in _PTS:
+        pp = r + ry(b) * sp.Matrix([a[0], a[2]]) - sp.Matrix([a[0], a[2]])
+        v = sp.Matrix([ddt(pp[0]), ddt(pp[1])])
+        pot += 0.5 * _K * (pp.T * pp)[0]
+        ray += 0.5 * _H * (v.T * v)[0]
+    lag = kin - pot
+    eqs = []
+    for qi, qdi in zip(q, qd):
+        p_i = sp.diff(lag, qdi)
+        dt = sum(sp.diff(p_i, a) * ad for a, ad in zip(q, qd)) + sum(sp.diff(p_i, a) * ad for a, ad in zip(qd, qdd)) + sp.diff(p_i, t)
+        eqs.append(dt - sp.diff(lag, qi) + sp.diff(ray, qdi))
+    alpha = np.arccos(unb / (2 * mb * rb))
+    base = np.arctan2(-np.sin(ph), -np.cos(ph))
+    at = {u: 0, w: 0, b: 0, p1: base - alpha, p2: base + alpha}
+    at.update({x: 0 for x in qd + qdd})
+    jac = [sp.lambdify([om, t], sp.Matrix([[sp.diff(E, x) for x in xs] for E in eqs]).subs(at), "numpy") for xs in (qdd, qd, q)]
+    res = sp.lambdify([om, t], sp.Matrix(eqs).subs(at), "numpy")
+
+    def eigenvalues(speed):
+        mm, cc, kk = (np.array(f(speed, 0.37), dtype=float) for f in jac)
+        for f, ref in zip(jac, (mm, cc, kk)):
+            np.testing.assert_allclose(np.array(f(speed, 1.9), dtype=float), ref, atol=1e-9)
+        assert np.abs(np.array(res(speed, 0.8), dtype=float)).max() < 1e-9
+        first = np.block([[np.zeros((5, 5)), np.eye(5)], [-np.linalg.solve(mm, kk), -np.linalg.solve(mm, cc)]])
+        return np.linalg.eigvals(first)
+
+    return eigenvalues
+
+
+@pytest.mark.parametrize("speed", [15.0, 18.0, 22.0, 30.0, 60.0])
+def test_floquet_multipliers_match_the_independent_linearisation(planar_linearisation, speed):
+    """Each eigenvalue λ of the independent planar model appears among the Rust balanced state's
+    Floquet multipliers as exp(λ·T), T = 2π/ω (the rotating axes turn by 2π in T, so the two
+    spectra map exactly); measured agreement 3e-6 (central differences of 1e-7 and rtol 1e-11)."""
+    lam = planar_linearisation(speed)
+    s = tubdrum.balancer.balanced_state(_axisymmetric_machine(), speed)
+    period = 2 * np.pi / speed
+    for lk in lam:
+        assert np.min(np.abs(s.multipliers - np.exp(lk * period))) < 2e-5, (lk, np.exp(lk * period))
+    np.testing.assert_allclose(s.spectral_radius, np.exp(lam.real.max() * period), atol=2e-5)
+    assert s.residual < 1e-9
+
+
+def test_stability_boundary_matches_the_independent_linearisation(planar_linearisation):
+    """The speed above which perfect balancing is stable: Rust (shooting + Floquet, scan and
+    bisection) against the independent model's max Re λ = 0 (bisection); within 0.1 %."""
+    lo, hi = 15.0, 60.0
+    f = lambda wv: planar_linearisation(wv).real.max()
+    # the independent boundary: the last sign change of max Re λ on a scan, then bisection
+    ws = np.geomspace(lo, hi, 12)
+    signs = [f(wv) < 0 for wv in ws]
+    k = max(i for i in range(1, len(ws)) if signs[i] and not signs[i - 1])
+    assert all(signs[k:])
+    a, b = ws[k - 1], ws[k]
+    while b - a > 1e-5 * b:
+        mid = 0.5 * (a + b)
+        a, b = (a, mid) if f(mid) < 0 else (mid, b)
+    rust = tubdrum.balancer.stability_boundary(_axisymmetric_machine(), lo, hi, 12)
+    print(f"balanced state stable above {rust:.4f} rad/s (independent model {b:.4f} rad/s)")
+    assert abs(rust / b - 1.0) < 1e-3

@@ -31,7 +31,8 @@ from . import _core
 from .errors import ArgumentError
 from .fmt import short_repr
 
-__all__ = ["BalancerEfficiency", "balancer_efficiency", "without_balancers", "devices"]
+__all__ = ["BalancerEfficiency", "BalancedState", "balancer_efficiency", "balanced_state", "stability_boundary",
+           "without_balancers", "devices"]
 
 
 def devices(machine) -> list:
@@ -163,3 +164,48 @@ def balancer_efficiency(machine, profile=None, *, t_end=None, probe=None, speeds
     e_with, e_without, t, w = e_with[:n], e_without[:n], t[:n], w[:n]
     return BalancerEfficiency(float(e_without.max() / e_with.max()), float(e_without.mean() / e_with.mean()),
                               str(label), "nonlinear", "profile", w, e_with, e_without, t, runs[0], runs[1])
+
+
+@dataclass(frozen=True)
+class BalancedState:
+    """The balanced steady state of one two-ball balancer at a constant speed, found directly
+    (shooting over one revolution from the closed-form angles ψ = arg(−W) ± arccos(|W|/(2·m_b·R_b)),
+    W = Σ Uₖ·e^{iφₖ}), and its stability from the linearisation about it.
+
+    Attributes
+    ----------
+    speed : float, rad/s
+    angles : (n,) float, rad on the drum — the balls on the orbit at θ = 0
+    state : (12 + 2n,) float — [pose, pose rate, ψ, ψ̇] on the orbit at θ = 0
+    multipliers : (12 + 2n,) complex — Floquet multipliers (eigenvalues of the one-revolution
+        monodromy matrix), largest modulus first
+    spectral_radius : float — the largest |multiplier|; ``stable`` when below 1
+    """
+
+    __repr__ = short_repr
+
+    speed: float
+    angles: np.ndarray
+    state: np.ndarray
+    multipliers: np.ndarray
+    spectral_radius: float
+    iterations: int
+    residual: float
+
+    @property
+    def stable(self) -> bool:
+        return bool(self.spectral_radius < 1.0)
+
+
+def balanced_state(machine, speed: float) -> BalancedState:
+    """The balanced periodic orbit at ``speed`` (rad/s) and its Floquet multipliers: see
+    :class:`BalancedState`."""
+    d = _core.balancer_steady_state(machine._native, float(speed))
+    return BalancedState(float(d["speed"]), d["angles"], d["state"], d["multipliers"], float(d["spectral_radius"]),
+                         int(d["iterations"]), float(d["residual"]))
+
+
+def stability_boundary(machine, lo: float, hi: float, n_scan: int = 16):
+    """The lowest speed in [lo, hi] (rad/s) above which perfect balancing is stable (scan of
+    ``n_scan`` log-spaced speeds, then bisection to 1e-4), or None when it is stable nowhere."""
+    return _core.balancer_stability_boundary(machine._native, float(lo), float(hi), int(n_scan))

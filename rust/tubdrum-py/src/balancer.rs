@@ -103,8 +103,35 @@ fn balancer_simulate<'py>(
     Ok(d)
 }
 
+/// The balanced periodic orbit at `speed` (rad/s) and its Floquet multipliers.
+#[pyfunction]
+fn balancer_steady_state<'py>(py: Python<'py>, machine: &PyMachine, speed: f64) -> PyResult<Bound<'py, PyDict>> {
+    let m = machine.inner.clone();
+    let s = crate::run(py, move || tubdrum::balancer::balanced_state(&m, speed))?;
+    let d = PyDict::new(py);
+    d.set_item("speed", s.speed)?;
+    d.set_item("state", Array1::from_vec(s.state).into_pyarray(py))?;
+    d.set_item("angles", Array1::from_vec(s.angles).into_pyarray(py))?;
+    let mult: Vec<num_complex::Complex64> = s.multipliers.iter().map(|&(re, im)| num_complex::Complex64::new(re, im)).collect();
+    d.set_item("multipliers", Array1::from_vec(mult).into_pyarray(py))?;
+    d.set_item("spectral_radius", s.spectral_radius)?;
+    d.set_item("iterations", s.iterations)?;
+    d.set_item("residual", s.residual)?;
+    Ok(d)
+}
+
+/// The lowest speed in [lo, hi] above which the balanced state is stable (None: nowhere).
+#[pyfunction]
+#[pyo3(signature = (machine, lo, hi, n_scan=16))]
+fn balancer_stability_boundary(py: Python<'_>, machine: &PyMachine, lo: f64, hi: f64, n_scan: usize) -> PyResult<Option<f64>> {
+    let m = machine.inner.clone();
+    crate::run(py, move || tubdrum::balancer::stability_boundary(&m, lo, hi, n_scan))
+}
+
 /// Registers this module's functions on `tubdrum._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(balancer_steady_state, m)?)?;
+    m.add_function(wrap_pyfunction!(balancer_stability_boundary, m)?)?;
     m.add_function(wrap_pyfunction!(balancer_devices, m)?)?;
     m.add_function(wrap_pyfunction!(balancer_simulate, m)?)?;
     Ok(())

@@ -496,3 +496,159 @@ fn integrate(
     }
     Ok(stats)
 }
+
+/// The balanced steady state at a constant speed and its stability ([`balanced_state`]).
+#[derive(Clone, Debug)]
+pub struct BalancedState {
+    /// ω, rad/s.
+    pub speed: f64,
+    /// z = [q (pose), q̇, ψ, ψ̇] on the periodic orbit at θ = 0 (multiples of 2π), SI.
+    pub state: Vec<f64>,
+    /// ψ of every particle on the orbit at θ = 0, rad on the drum.
+    pub angles: Vec<f64>,
+    /// The Floquet multipliers of the orbit (eigenvalues of the one-revolution monodromy matrix),
+    /// as (re, im), largest modulus first.
+    pub multipliers: Vec<(f64, f64)>,
+    /// The largest |multiplier|: the orbit is stable when below 1.
+    pub spectral_radius: f64,
+    /// Shooting iterations used.
+    pub iterations: usize,
+    /// |z(T) − z(0)| at the end (max norm, SI).
+    pub residual: f64,
+}
+
+/// The closed-form balanced angles of a single two-ball device: its resultant cancels the static
+/// resultant W = Σ Uₖ·e^{iφₖ} of the unbalances, ψ = arg(−W) ± arccos(|W|/(2·m_b·R_b)) (rad).
+/// Errors when the machine has another device set or the balls are too light (|W| > 2·m_b·R_b).
+pub fn balanced_angles(machine: &Machine) -> Result<Vec<f64>> {
+    let b = machine.balancers()?;
+    let rings = b.rings();
+    if !(b.len() == 1 && rings.len() == 1 && rings[0].n == 2) {
+        return Err(Error::argument(
+            "machine",
+            "the direct balanced state is implemented for one ball balancer with two balls (other devices: run to steady state with simulate)",
+        ));
+    }
+    let (mut wr, mut wi) = (0.0, 0.0);
+    for u in machine.model.unbalances() {
+        wr += u.amount * u.phase.cos();
+        wi += u.amount * u.phase.sin();
+    }
+    let w = wr.hypot(wi);
+    let cap = 2.0 * rings[0].mass * rings[0].radius;
+    if w > cap {
+        return Err(Error::argument("machine", format!("the balls' capacity 2·m_b·R_b = {cap:.4} kg m is below the unbalance {w:.4} kg m: no balanced state")));
+    }
+    let base = (-wi).atan2(-wr);
+    let a = (w / cap).acos();
+    Ok(vec![base - a, base + a])
+}
+
+/// The balanced periodic orbit at constant speed ω (rad/s) by shooting: Newton on
+/// z(T) − z(0) = 0 over one revolution T = 2π/ω, with the monodromy matrix Φ = ∂z(T)/∂z(0) by
+/// central differences (steps 1e-7 of each state's scale) and the one-revolution runs at rtol
+/// 1e-11; the start is the closed-form [`balanced_angles`] with the tub at the static pose (an exact
+/// equilibrium without gravity when the race is in the unbalance's plane). Φ's eigenvalues are the
+/// Floquet multipliers: the balanced state is stable when all lie inside the unit circle.
+pub fn balanced_state(machine: &Machine, speed: f64) -> Result<BalancedState> {
+    if !(speed.is_finite() && speed > 0.0 && speed <= tubdrum_core::error::MAX_SPEED) {
+        return Err(Error::argument("speed", format!("must be a finite speed in (0, 1e4] rad/s (got {speed:?})")));
+    }
+    tubdrum_core::large_motion::require_large_motion(&machine.model)?;
+    let devices = machine.balancers()?;
+    let psi = balanced_angles(machine)?;
+    let n = devices.n_particles();
+    let model = &machine.model;
+    let core_qs = model.equilibrium.map(|e| e.pose).unwrap_or_else(Vec6::zeros);
+    let q_s = static_pose(model, &devices, &psi, core_qs)?;
+    let dim = 12 + 2 * n;
+    let mut z = vec![0.0; dim];
+    z[..6].copy_from_slice(q_s.as_slice());
+    z[12..12 + n].copy_from_slice(&psi);
+    let profile = Profile::table(&[(0.0, speed)], tubdrum_core::profile::Interpolation::Linear)?;
+    let sys = System { machine: model, devices: &devices, profile: &profile, n };
+    let period = 2.0 * std::f64::consts::PI / speed;
+    let scale: Vec<f64> = (0..dim)
+        .map(|i| match i {
+            0..=5 => 1e-3,
+            6..=11 => 1e-3 * speed,
+            i if i < 12 + n => 1.0,
+            _ => speed,
+        })
+        .collect();
+    let atol: Vec<f64> = scale.iter().map(|s| s * 1e-13).collect();
+    let flow = |z0: &[f64]| -> Result<Vec<f64>> {
+        let mut out = vec![0.0; dim];
+        integrate(&sys, z0, period, &[period], 1e-11, &atol, None, period * 1e-3, &mut out, Cancel::NEVER)?;
+        Ok(out)
+    };
+    let monodromy = |z0: &[f64]| -> Result<nalgebra::DMatrix<f64>> {
+        let mut phi = nalgebra::DMatrix::<f64>::zeros(dim, dim);
+        for j in 0..dim {
+            let h = 1e-7 * scale[j];
+            let (mut zp, mut zm) = (z0.to_vec(), z0.to_vec());
+            zp[j] += h;
+            zm[j] -= h;
+            let (fp, fm) = (flow(&zp)?, flow(&zm)?);
+            for i in 0..dim {
+                phi[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        Ok(phi)
+    };
+    let mut iterations = 0;
+    let mut residual;
+    loop {
+        let zt = flow(&z)?;
+        let r: Vec<f64> = zt.iter().zip(&z).map(|(a, b)| a - b).collect();
+        residual = r.iter().zip(&scale).fold(0.0f64, |a, (x, s)| a.max((x / s).abs()));
+        if residual < 1e-9 || iterations >= 12 {
+            break;
+        }
+        let phi = monodromy(&z)?;
+        let jac = phi - nalgebra::DMatrix::<f64>::identity(dim, dim);
+        let dz = jac.lu().solve(&nalgebra::DVector::from_vec(r.iter().map(|x| -x).collect())).ok_or_else(|| {
+            Error::Numerical("balanced state: the monodromy matrix has a multiplier at 1 (a neutral direction)".into())
+        })?;
+        for i in 0..dim {
+            z[i] += dz[i];
+        }
+        iterations += 1;
+    }
+    if residual >= 1e-6 {
+        return Err(Error::Numerical(format!("balanced state at {speed} rad/s: shooting did not converge (residual {residual:e})")));
+    }
+    let phi = monodromy(&z)?;
+    let mut mult: Vec<(f64, f64)> = phi.complex_eigenvalues().iter().map(|c| (c.re, c.im)).collect();
+    mult.sort_by(|a, b| b.0.hypot(b.1).total_cmp(&a.0.hypot(a.1)));
+    let spectral_radius = mult.first().map_or(0.0, |m| m.0.hypot(m.1));
+    let residual = z.iter().zip(flow(&z)?).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    Ok(BalancedState { speed, angles: z[12..12 + n].to_vec(), state: z, multipliers: mult, spectral_radius, iterations, residual })
+}
+
+/// The lowest speed in [lo, hi] (rad/s) above which the balanced state is stable (spectral radius
+/// < 1), by a scan of `n_scan` speeds and bisection to 1e-4 relative; `None` when it is stable
+/// nowhere on the scan.
+pub fn stability_boundary(machine: &Machine, lo: f64, hi: f64, n_scan: usize) -> Result<Option<f64>> {
+    if !(lo > 0.0 && hi > lo && n_scan >= 2) {
+        return Err(Error::argument("speeds", format!("need 0 < lo < hi and at least 2 scan speeds (got {lo}, {hi}, {n_scan})")));
+    }
+    let stable = |w: f64| -> Result<bool> { Ok(balanced_state(machine, w)?.spectral_radius < 1.0) };
+    let speeds: Vec<f64> = (0..n_scan).map(|i| lo * (hi / lo).powf(i as f64 / (n_scan - 1) as f64)).collect();
+    let flags: Vec<bool> = speeds.iter().map(|&w| stable(w)).collect::<Result<_>>()?;
+    // the last unstable → stable transition from which every higher scan speed is stable
+    let Some(first_stable) = (0..n_scan).rev().take_while(|&i| flags[i]).last() else { return Ok(None) };
+    if first_stable == 0 {
+        return Ok(Some(lo));
+    }
+    let (mut a, mut b) = (speeds[first_stable - 1], speeds[first_stable]);
+    while (b - a) > 1e-4 * b {
+        let mid = 0.5 * (a + b);
+        if stable(mid)? {
+            b = mid;
+        } else {
+            a = mid;
+        }
+    }
+    Ok(Some(b))
+}
