@@ -364,7 +364,7 @@ that lowers every peak. That is what the optimiser is for.
 
 Peak front-edge amplitude over 20–1200 rpm: careless {c["careless"].max() * 1e3:.1f} mm, audited
 {c["audited"].max() * 1e3:.1f} mm, optimised {c["optimised"].max() * 1e3:.1f} mm
-({opt.evaluations} machines × {len(opt.speeds)} speeds evaluated in {opt.seconds:.2f} s). The paper
+({opt.evaluations} machines evaluated, {len(opt.speeds)} speeds each). The paper
 reports a 45–50 % cut from its own layout change.
 
 !!! warning "Give the optimiser a fine speed grid"
