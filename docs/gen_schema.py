@@ -138,6 +138,7 @@ def scenario_md(keys, docs) -> str:
                 "",
             ]
     ref = (ROOT / "python" / "tubdrum" / "machines" / "reference.toml").read_text(encoding="utf-8")
+    ref = re.sub(r"\s*\((?:\.\./)?shared/[^)]*\)", "", ref)  # a path outside the package and this site
     lines += ["## The reference machine, complete", "", "```toml", ref.rstrip(), "```", ""]
     return "\n".join(lines)
 
