@@ -250,3 +250,28 @@ def test_stability_boundary_matches_the_independent_linearisation(planar_lineari
     rust = tubdrum.balancer.stability_boundary(_axisymmetric_machine(), lo, hi, 12)
     print(f"balanced state stable above {rust:.4f} rad/s (independent model {b:.4f} rad/s)")
     assert abs(rust / b - 1.0) < 1e-3
+
+
+def test_cli_balance(tmp_path, capsys):
+    import json
+
+    from tubdrum import cli
+
+    f = tmp_path / "balls.toml"
+    f.write_text(with_devices(tubdrum.reference_machine(), BALLS).to_toml())
+    assert cli.main(["balance", str(f), "--json", "--ramp", "10:1200", "--plot", str(tmp_path / "png")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "nonlinear" and out["devices"][0]["kind"] == "ball"
+    assert out["efficiency_at_resonance"] > 0 and out["efficiency_mean"] > 0
+    assert (tmp_path / "png" / "balancer_angles.png").exists() and (tmp_path / "png" / "balancer_envelopes.png").exists()
+    # a machine without devices is a usage error naming the file
+    assert cli.main(["balance", "reference"]) == 2
+    assert "no [[balancer]]" in capsys.readouterr().err
+
+
+def test_report_has_a_balancer_section(tmp_path):
+    from tubdrum.report import write_report
+
+    m = with_devices(tubdrum.reference_machine(), BALLS)
+    page = write_report(m, tmp_path / "rep")
+    assert "Self-balancing devices" in page.read_text()

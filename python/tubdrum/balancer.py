@@ -31,7 +31,7 @@ from . import _core
 from .errors import ArgumentError
 from .fmt import short_repr
 
-__all__ = ["BalancerEfficiency", "BalancedState", "balancer_efficiency", "balanced_state", "stability_boundary",
+__all__ = ["BalancerEfficiency", "BalancedState", "plot_angles", "balancer_efficiency", "balanced_state", "stability_boundary",
            "without_balancers", "devices"]
 
 
@@ -209,3 +209,28 @@ def stability_boundary(machine, lo: float, hi: float, n_scan: int = 16):
     """The lowest speed in [lo, hi] (rad/s) above which perfect balancing is stable (scan of
     ``n_scan`` log-spaced speeds, then bisection to 1e-4), or None when it is stable nowhere."""
     return _core.balancer_stability_boundary(machine._native, float(lo), float(hi), int(n_scan))
+
+
+def plot_angles(tr, devices_list=None):
+    """The balls' (liquid segments') angles on the drum (degrees, mod 360) against time, with the
+    drum speed on the top axis; ``tr`` a run of a machine with devices. Returns the Figure."""
+    import matplotlib.pyplot as plt
+
+    from .units import RPM_PER_RAD_S
+
+    devs = devices_list if devices_list is not None else devices(tr._machine)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for dev_i, dev in enumerate(devs):
+        for j in dev["particles"]:
+            ax.plot(tr.t, np.degrees(tr.balancer_angles[:, j]) % 360.0, ",", color=f"C{dev_i}",
+                    label=f"device {dev_i} ({dev['kind']})" if j == dev["particles"][0] else None)
+    ax.set_xlabel("t, s")
+    ax.set_ylabel("angle on the drum, deg")
+    ax.set_ylim(0, 360)
+    if np.ptp(tr.speed) > 0 and np.all(np.diff(tr.speed) >= 0):
+        top = ax.secondary_xaxis("top", functions=(lambda t: np.interp(t, tr.t, tr.speed * RPM_PER_RAD_S),
+                                                   lambda n: np.interp(n, tr.speed * RPM_PER_RAD_S, tr.t)))
+        top.set_xlabel("drum speed, rpm")
+    ax.legend(loc="upper right", markerscale=20)
+    ax.grid(True, alpha=0.3)
+    return fig

@@ -409,6 +409,63 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_balance(args) -> int:
+    from . import balancer
+    from .transient import Profile
+
+    m = _machine(args.file)
+    units = Units(args)
+    devices = balancer.devices(m)
+    if not devices:
+        raise errors.ArgumentError(f"{args.file}: the machine has no [[balancer]] devices")
+    if args.ramp:
+        try:
+            dur, top = (float(v) for v in args.ramp.split(":"))
+        except ValueError:
+            raise errors.ArgumentError(f"--ramp: expected SECONDS:SPEED, got {args.ramp!r}") from None
+        profile = Profile.ramp(dur, check_speeds(top, "--ramp", units.label, units.factor))
+        t_end = dur
+    else:
+        try:
+            profile = Profile.from_machine(m)
+        except errors.ArgumentError:
+            raise errors.ArgumentError("--ramp: the file has no [operation] profile; give --ramp SECONDS:SPEED") from None
+        t_end = profile.duration
+    point = _point_arg(m, args.point) or (next(iter(m.probes)) if m.probes else None)
+    eff = m.balancer_efficiency(profile, t_end=t_end, probe=point)
+    out = {"name": m.name, "model": eff.model, "point": eff.probe, "devices": devices,
+           "efficiency_at_resonance": eff.at_resonance, "efficiency_mean": eff.mean,
+           "peak_with_mm": float(eff.amplitude_with.max() * 1e3), "peak_without_mm": float(eff.amplitude_without.max() * 1e3),
+           "final_angles_deg": [float(a) for a in np.degrees(eff.with_run.balancer_angles[-1]) % 360.0]}
+    if args.steady:
+        sp = [check_speeds(float(v), "--steady", units.label, units.factor) for v in args.steady.split(",")]
+        st = m.balancer_efficiency(speeds=sp, probe=point)
+        out["steady"] = {units.key("speeds"): [float(units.from_rad_s(w)) for w in st.speed],
+                         "amplitude_with_mm": (st.amplitude_with * 1e3).tolist(),
+                         "amplitude_without_mm": (st.amplitude_without * 1e3).tolist(),
+                         "efficiency_at_resonance": st.at_resonance, "efficiency_mean": st.mean}
+    if args.json:
+        _emit_json(out)
+    else:
+        print(f"{m.name}\nSelf-balancing devices along the run-up to t = {t_end:g} s (exact large-motion model)")
+        for i, dev in enumerate(devices):
+            rings = ", ".join(f"R = {r[0] * 1e3:g} mm at y = {r[1] * 1e3:g} mm ({r[4]} x {r[2]:g} kg)" for r in dev["rings"])
+            print(f"  device {i}: {dev['kind']}, {rings}")
+        print(f"  efficiency at {eff.probe} (amplitude without / with): at resonance {fmt.num(eff.at_resonance, 3)}, "
+              f"mean over the run {fmt.num(eff.mean, 3)}")
+        print(f"  peak amplitude {fmt.num(out['peak_without_mm'], 3)} mm without, {fmt.num(out['peak_with_mm'], 3)} mm with")
+        print("  final angles on the drum: " + ", ".join(f"{a:.1f} deg" for a in out["final_angles_deg"]))
+        if args.steady:
+            stt = out["steady"]
+            for w, a1, a0 in zip(stt[units.key("speeds")], stt["amplitude_with_mm"], stt["amplitude_without_mm"]):
+                print(f"  steady {fmt.num(w, 1)} {units.label}: {fmt.num(a0, 3)} mm without, {fmt.num(a1, 3)} mm with")
+            print(f"  steady efficiency: at resonance {fmt.num(stt['efficiency_at_resonance'], 3)}, mean {fmt.num(stt['efficiency_mean'], 3)}")
+    if args.plot:
+        _save_plot(eff.plot(), args.plot, "balancer_envelopes", args.svg)
+        _save_plot(balancer.plot_angles(eff.with_run, devices), args.plot, "balancer_angles", args.svg)
+    return 0
+
+
 def cmd_audit(args) -> int:
     m = _machine(args.file)
     au = m.audit()
@@ -658,6 +715,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="linear (small motion) or nonlinear (exact large-motion model: finite rotations, element "
                         "geometry, gravity); default auto = linear")
     s.add_argument("--point", help="a probe name or x,y,z in m")
+    s = add("balance", cmd_balance, "self-balancing devices ([[balancer]]): efficiency along the run-up "
+            "(amplitude without / with), angle history, steady speeds", "tubdrum balance my_machine.toml --plot out/",
+            [common, speed_units, outputs])
+    s.add_argument("--ramp", metavar="SECONDS:SPEED", help="linear ramp from rest (default: the file's profile)")
+    s.add_argument("--steady", metavar="SPEED[,SPEED...]", help="also the efficiency at these steady speeds (chosen unit)")
+    s.add_argument("--point", help="a probe name or x,y,z in m (default: the first probe)")
     s = add("audit", cmd_audit, "check the paper's five layout requirements and what each miss costs",
             "tubdrum audit reference", [common, outputs])
     s.add_argument("--strict", action="store_true", help="exit 1 when a rule fails")

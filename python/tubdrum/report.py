@@ -315,6 +315,26 @@ def _runup_section(m, warnings) -> str:
     return "".join(out)
 
 
+def _balancer_section(m, warnings) -> str:
+    from . import balancer
+    from .transient import Profile
+
+    devs = balancer.devices(m)
+    profile = Profile.from_machine(m)
+    eff = m.balancer_efficiency(profile)
+    rows = [[str(i), d["kind"], ", ".join(f"R {r[0] * 1e3:g} mm, y {r[1] * 1e3:g} mm, {r[4]} x {r[2]:g} kg" for r in d["rings"])]
+            for i, d in enumerate(devs)]
+    out = [_table(["device", "kind", "rings"], rows),
+           f"<p>Along the file's profile ({profile.duration:g} s to {fmt.num(profile.max_speed * 30 / np.pi, 0)} rpm, exact "
+           f"large-motion model, the devices' balls or liquid segments as degrees of freedom), the amplitude at "
+           f"{_esc(eff.probe)} without the devices over the amplitude with them (the paper's efficiency): "
+           f"{fmt.num(eff.at_resonance, 3)} at resonance (largest envelope values), {fmt.num(eff.mean, 3)} over the run "
+           f"(envelope means). The paper measured 1.65 on its initial rig and 1.79 after correcting its layout.</p>",
+           _img(eff.plot(), "amplitude envelopes with and without the devices"),
+           _img(balancer.plot_angles(eff.with_run, devs), "angles of the balls or liquid segments on the drum")]
+    return "".join(out)
+
+
 def _audit_section(m, warnings) -> str:
     au = m.audit()
     warnings += au.warnings
@@ -366,6 +386,8 @@ def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg:
     rep.section("Unbalance response", lambda w: _response_section(m, w))
     rep.section("Run-up through resonance", lambda w: _runup_section(m, w))
     rep.section("Layout audit (the paper's requirements)", lambda w: _audit_section(m, w))
+    if m.to_dict().get("balancer"):
+        rep.section("Self-balancing devices", lambda w: _balancer_section(m, w))
     if rep.bar is not None:
         rep.bar.close()
     import tubdrum
