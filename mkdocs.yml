@@ -55,6 +55,7 @@ nav:
       - Run-up through resonance: examples/runup.md
       - The paper's parameter study: examples/paper.md
       - A quieter layout with the audit: examples/audit.md
+      - Tolerance Monte Carlo on Dask: examples/montecarlo.md
   - Sweeps on a cluster: distributed.md
 exclude_docs: |
   gen_schema.py

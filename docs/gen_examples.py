@@ -150,6 +150,9 @@ The 1× critical speeds of the hanging machine (about its static equilibrium):
 {", ".join(f"{c:.1f}" for c in tubdrum.to_rpm(r["critical"]))} rpm. How the two models are derived, and
 how they are checked against MuJoCo and Exudyn: [gravity and large motion](../theory.md#gravity-and-large-motion).
 
+As a notebook: [runup.ipynb](../notebooks/runup.ipynb) (unexecuted) or its jupytext script
+[runup.py](../notebooks/runup.py).
+
 On the command line:
 
 ```sh
@@ -385,13 +388,131 @@ and `tubdrum optimize reference --vary ... -o quiet.toml` does the same from the
     (PAGES / "audit.md").write_text(text, encoding="utf-8")
 
 
+# ----------------------------------------------------------------------------- Monte Carlo
+def montecarlo():
+    """Production tolerances and laundry unbalance, 20 000 machines, on a local Dask cluster."""
+    from dask.distributed import Client, LocalCluster
+
+    m = tubdrum.reference_machine()
+    speeds = np.linspace(tubdrum.rpm(20), tubdrum.rpm(1200), 600)
+    tolerances = {
+        "unbalance[0].amount": ("uniform", 0.0, 0.3),       # laundry: 0 to 0.3 kg m
+        "unbalance[0].phase_deg": ("uniform", 0.0, 360.0),
+        "spring[*].stiffness": ("normal_relative", 0.10),   # each spring drawn on its own, 10 %
+        "damper[*].damping": ("normal_relative", 0.15),     # each damper, 15 %
+    }
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        mc = m.monte_carlo(20000, tolerances, speeds, output="front edge top", seed=0,
+                           client=client, progress=False)
+    local = m.monte_carlo(20000, tolerances, speeds, output="front edge top", seed=0, progress=False)
+    same = np.array_equal(mc.values, local.values)      # bit for bit, whatever ran it
+    p95 = mc.percentile(95)                             # (3,) m, per direction x, y, z
+    p_exceed = mc.exceed_probability(0.020)             # share of machines above 20 mm
+    return dict(mc=mc, same=same, p95=p95, p_exceed=p_exceed)
+
+
+def page_montecarlo():
+    r = montecarlo()
+    mc = r["mc"]
+    v = mc.values * 1e3
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    for j, (name, col) in enumerate(zip("xyz", ("C0", "C1", "C2"))):
+        if v[:, j].max() > 1.0:
+            axes[0].hist(v[:, j], bins=80, histtype="step", color=col, lw=1.3, label=f"{name}: 95 % below {r['p95'][j] * 1e3:.1f} mm")
+    axes[0].set_xlabel("peak 0-peak amplitude over 20–1200 rpm, mm")
+    axes[0].set_ylabel("machines")
+    axes[0].set_title("front edge top: 20 000 machines")
+    axes[0].legend(fontsize=8)
+    axes[0].grid(alpha=0.3)
+    worst = v.max(axis=1)
+    u = mc.variants if isinstance(mc.variants, np.ndarray) else None
+    amount = np.array([d["unbalance[0].amount"] for d in mc.variants]) if u is None else u
+    axes[1].scatter(amount, worst, s=1, alpha=0.25, color="C3", rasterized=True)
+    axes[1].axhline(20.0, color="0.4", ls="--", lw=1)
+    axes[1].text(0.005, 20.5, "20 mm clearance", fontsize=8, color="0.3")
+    axes[1].set_xlabel("laundry unbalance U, kg·m")
+    axes[1].set_ylabel("largest direction, mm")
+    axes[1].set_title("the unbalance drives it; the tolerances spread it")
+    axes[1].grid(alpha=0.3)
+    f1 = _save(fig, "montecarlo.png")
+    text = HEADER + f"""# Tolerance Monte Carlo on a Dask cluster
+
+How many machines off the line will hit the cabinet? Every spring and damper of the reference
+machine gets its own production tolerance, the laundry unbalance is drawn over its range, and the
+peak front-edge amplitude over the speed range is computed for 20 000 machines. The work is split
+into chunks that run on a `dask.distributed` cluster (here a local one with two worker processes;
+on real hardware pass the `Client` of your cluster, see [sweeps on a cluster](../distributed.md)).
+
+{_code(montecarlo)}
+![Monte Carlo]({f1})
+
+| | x | y | z |
+|---|---|---|---|
+| 95th percentile of the peak, mm | {r["p95"][0] * 1e3:.1f} | {r["p95"][1] * 1e3:.1f} | {r["p95"][2] * 1e3:.1f} |
+| share of machines above 20 mm | {r["p_exceed"][0] * 100:.1f} % | {r["p_exceed"][1] * 100:.1f} % | {r["p_exceed"][2] * 100:.1f} % |
+
+The cluster's values equal the in-process ones bit for bit: {"yes" if r["same"] else "NO"} (the same seed
+gives the same samples whatever the client, the number of workers or the chunking).
+
+The command line does the same:
+
+```sh
+tubdrum montecarlo reference --samples 20000 --vary 'unbalance[0].amount=uniform(0,0.3)' \\
+    --vary 'spring[*].stiffness=normal_relative(0.1)' --limit-mm 20 --scheduler tcp://host:8786
+```
+"""
+    (PAGES / "montecarlo.md").write_text(text, encoding="utf-8")
+
+
+# ----------------------------------------------------------------------------- notebook
+def notebook_runup():
+    """The run-up example as a notebook, for people who work in notebooks: a jupytext percent-format
+    script (``jupytext --to notebook runup.py``, or open it in JupyterLab with jupytext) and the same
+    cells as an unexecuted ``.ipynb``. Neither is run by the docs build."""
+    import json
+
+    code = _code(runup).split("\n", 1)[1].rsplit("```", 1)[0].strip()
+    cells = [
+        ("markdown", "# A run-up through resonance\n\nThe hanging machine runs up from rest to 1200 rpm in 20 s, "
+                     "in the linear and in the exact large-motion model (see the documentation's examples gallery)."),
+        ("code", code),
+        ("code", "for env, name in ((env_lin, \"linear\"), (env_exact, \"exact\")):\n"
+                 "    print(f\"{name}: peak {env.peak * 1e3:.2f} mm ({env.peak_direction}) at {tubdrum.to_rpm(env.peak_speed):.0f} rpm\")\n"
+                 "print(lin.linear_validity)"),
+        ("code", "fig = env_lin.plot()\nfig = lin.plot(\"front edge top\")"),
+    ]
+    out = ROOT / "docs" / "notebooks"
+    out.mkdir(parents=True, exist_ok=True)
+    py = ["# ---", "# jupyter:", "#   jupytext:", "#     formats: ipynb,py:percent", "#   kernelspec:",
+          "#     display_name: Python 3", "#     language: python", "#     name: python3", "# ---", ""]
+    for kind, src in cells:
+        if kind == "markdown":
+            py += ["# %% [markdown]"] + ["# " + l if l else "#" for l in src.split("\n")] + [""]
+        else:
+            py += ["# %%", src, ""]
+    (out / "runup.py").write_text("\n".join(py), encoding="utf-8")
+    nb = {"nbformat": 4, "nbformat_minor": 5,
+          "metadata": {"kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"},
+                       "language_info": {"name": "python"}},
+          "cells": []}
+    for i, (kind, src) in enumerate(cells):
+        cell = {"cell_type": kind, "id": f"cell-{i}", "metadata": {}, "source": src.splitlines(keepends=True)}
+        if kind == "code":
+            cell.update(execution_count=None, outputs=[])
+        nb["cells"].append(cell)
+    (out / "runup.ipynb").write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+
+
 def main() -> int:
     PAGES.mkdir(parents=True, exist_ok=True)
     plt.rcParams.update({"figure.autolayout": False, "font.size": 9})
     page_runup()
     page_paper()
     page_audit()
-    print("docs/examples: runup.md, paper.md, audit.md and their figures in docs/img/")
+    page_montecarlo()
+    notebook_runup()
+    print("docs/examples: runup.md, paper.md, audit.md, montecarlo.md and their figures in docs/img/")
     return 0
 
 
