@@ -18,6 +18,10 @@ import numpy as np
 import tubdrum
 from tubdrum.transient import Profile
 
+# Python's own Ctrl-C handler, even when the test runner was started with SIGINT ignored (a shell
+# starts background jobs that way, and Python then installs no handler of its own)
+signal.signal(signal.SIGINT, signal.default_int_handler)
+
 m = tubdrum.reference_machine()
 speeds = np.linspace(1.0, tubdrum.rpm(1200.0), 1000)
 CASES = {
