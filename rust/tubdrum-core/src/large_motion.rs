@@ -499,15 +499,21 @@ fn static_scales<T: Real>(m: &Machine<T>, load: T) -> (T, T) {
 fn newton_at_load<T: Real>(m: &Machine<T>, q: &mut Vec6<T>, load: T, tol_step: T) -> Result<()> {
     let no_conv = ModelError::new(Item::System, "static equilibrium", ErrorKind::NoConvergence, f64::NAN);
     let (f_scale, l_scale) = static_scales(m, load);
-    // converged when every generalized force is below ~1e-11 of the load (rounding of Σ terms)
-    let tol_g = f_scale * l_scale * T::default_epsilon() * c(4.0e4);
+    // converged when every generalized force is at the rounding level of the load's Σ terms
+    // (64 ε of it), or, within 4e4 ε of it, when Newton stops reducing it (rounding noise decides);
+    // in f64 both are ~1e-14..1e-11 of the load, in f32 the tight test keeps iterating past 5e-3
+    let scale = f_scale * l_scale * T::default_epsilon();
+    let (tol_tight, tol_loose) = (scale * c(64.0), scale * c(4.0e4));
+    let mut previous = T::max_value().unwrap_or(f_scale * l_scale);
     // a trust region: no Newton step moves the tub by more than 0.2 m or 0.2 rad
     let max_step: T = c(0.2);
     for _ in 0..80 {
         let s = static_terms(m, q, load);
-        if s.gradient.amax() <= tol_g {
+        let g = s.gradient.amax();
+        if g <= tol_tight || (g <= tol_loose && g > previous * c(0.5)) {
             return Ok(());
         }
+        previous = g;
         let h = s.hessian_elastic + s.hessian_geometric;
         let diag_max = (0..6).filter_map(|i| h.get((i, i))).fold(T::zero(), |a, &v| a.max(v.abs()));
         let scale = if diag_max > T::zero() { diag_max } else { T::one() };

@@ -275,3 +275,20 @@ fn without_damping_and_unbalance_the_jacobi_integral_is_conserved_along_the_flow
     let scale = v.norm() * potential_gradient(&m, &q).norm() + 1.0;
     assert!(rate.abs() < 1e-7 * scale, "dE/dt = {rate} (scale {scale})");
 }
+
+#[test]
+fn f32_static_equilibrium_is_the_f64_one_to_f32_precision() {
+    // f32 firmware: the static pose is converged to the f32 rounding of the load, not stopped at a
+    // tolerance that leaves newtons of unbalanced force (the pose's scale is ~0.05 m, f32 ε ≈ 1.2e-7:
+    // a few 1e-8 m of rounding, bounded here by 1e-6 m / rad)
+    use tubdrum_core::firmware::reference::reference_builder_hanging;
+    let q64 = reference_builder_hanging::<f64>().unwrap().build().unwrap().equilibrium.unwrap().pose;
+    let m32 = reference_builder_hanging::<f32>().unwrap().build().unwrap();
+    let q32 = m32.equilibrium.unwrap().pose;
+    for i in 0..6 {
+        assert!((q32[i] as f64 - q64[i]).abs() < 1e-6, "coordinate {i}: {} vs {}", q32[i], q64[i]);
+    }
+    // and the f32 generalized force there is at the f32 rounding of the weight (≈ 600 N · 1e-7 · Σ terms)
+    let g = potential_gradient(&m32, &q32);
+    assert!(g.amax() < 1e-3, "{g}");
+}
