@@ -121,7 +121,14 @@ def test_the_papers_claim_efficiency_is_higher_on_the_corrected_layout():
     failing rules (4a, 5a) corrected, each with the same 1 kg liquid ring, along the file's run-up
     (0 → 1200 rpm in 20 s). The claim is checked on the efficiency at resonance (the paper's
     measure of the peak); the figures are printed (the rig's geometry is unpublished, so they need
-    not match the paper's)."""
+    not match the paper's).
+
+    Measured (run-up at resonance / run-up mean / steady at resonance / steady mean over 40–1200 rpm):
+    liquid 0.989 / 2.435 / 1.570 / 1.703 on the reference, 1.033 / 2.337 / 1.045 / 1.806 corrected;
+    two balls 1.052 / 1.613 / 1.326 / 1.618 and 1.013 / 1.585 / 0.892 / 1.529. So the claim holds
+    for the liquid device's run-up peak and steady mean only: the correction raises the bare
+    machine's resonance peak (8.8 → 10.6 mm), and a device that slips through resonance (as the
+    drum accelerates) changes the peak little either way."""
     ref = tubdrum.reference_machine()
     cor = corrected_layout(ref)
     assert all(r.passed for r in cor.audit().rules)
