@@ -150,3 +150,24 @@ def test_regression_resonance_hidden_between_grid_points():
     # the grid alone misses it badly: this is what the refinement is for
     grid, _ = _core.response_curves(m._native, pt.tolist(), coarse)
     assert np.max(grid) < 0.7 * truth
+
+
+def test_default_grid_does_not_step_over_a_narrow_resonance():
+    """The optimiser's default 200-speed grid (6 rpm apart) once returned a layout whose true peak
+    was 40 % above the start: a resonance narrower than the spacing fell between grid points. The
+    undamped natural frequencies are now grid points of every candidate's peak search, so the
+    returned layout's peak on a 20 001-speed grid is what the optimiser reported (to 1 %) and below
+    the start."""
+    careless = tubdrum.reference_machine().with_changes(
+        {"drum.center": 0.09, "drum.axis": [0.0, -0.02], "spring[0].rotation_deg": 3.0, "spring[1].rotation_deg": 3.0})
+    audited = careless.with_changes({"drum.center": 0.0, "drum.axis": [0.0, 0.0]})
+    opt = optimize(audited, {"spring[0].attach[2],spring[1].attach[2]": (0.15, 0.30),
+                             "damper[0].attach[2],damper[1].attach[2]": (-0.30, -0.10),
+                             "damper[0].angle_deg,damper[1].angle_deg": (50.0, 88.0)},
+                   objective="peak_amplitude", maxiter=15, seed=0)
+    # the optimiser's measure: the orbit's semi-major axis, on a 20 001-speed grid, refined
+    fine = np.linspace(tubdrum.rpm(20), tubdrum.rpm(1200), 20001)
+    true_after = opt.machine.unbalance_response(fine).orbit_peak("front edge top")[0]
+    true_before = audited.unbalance_response(fine).orbit_peak("front edge top")[0]
+    assert true_after < true_before
+    assert abs(true_after - opt.after["peak_amplitude_m"]) < 0.01 * true_after

@@ -157,11 +157,33 @@ fn refine_local_maxima(speeds: &[f64], values: &[f64], f: &dyn Fn(f64) -> Result
     Ok(best)
 }
 
+/// `speeds` with the system's undamped natural circular frequencies inside their range inserted
+/// (sorted): a lightly damped resonance narrower than the grid spacing then has a grid point on
+/// its flank, so the refinement around local maxima finds it instead of stepping over it.
+fn grid_with_natural_speeds(sys: &HarmonicSystem<f64>, speeds: &[f64]) -> Vec<f64> {
+    let mut out = speeds.to_vec();
+    let (lo, hi) = (speeds.first().copied().unwrap_or(0.0), speeds.last().copied().unwrap_or(0.0));
+    if let Ok(um) = tubdrum_core::modal::undamped_modes(&sys.mass, &sys.stiffness) {
+        out.extend(um.eigenvalues.iter().filter(|&&l| l > 0.0).map(|&l| l.sqrt()).filter(|&w| w > lo && w < hi));
+    }
+    out.sort_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+    out.dedup();
+    out
+}
+
 /// Peak amplitudes at `points` (m, tub axes) and the peak cabinet force of the system `sys` over
-/// `speeds` (rad/s, strictly increasing); `refine_peaks` polishes the first point's peak and the
-/// force peak between grid points around every local maximum of the grid.
+/// `speeds` (rad/s, strictly increasing); `refine_peaks` adds the undamped natural frequencies to
+/// the grid and polishes the first point's peak and the force peak between grid points around
+/// every local maximum.
 pub fn metrics(sys: &HarmonicSystem<f64>, points: &[Vec3<f64>], speeds: &[f64], refine_peaks: bool) -> Result<Metrics> {
     check_speeds(speeds)?;
+    let with_resonances;
+    let speeds = if refine_peaks {
+        with_resonances = grid_with_natural_speeds(sys, speeds);
+        &with_resonances[..]
+    } else {
+        speeds
+    };
     let np = points.len();
     let mut peak = vec![0.0f64; np];
     let mut at = vec![speeds[0]; np];
