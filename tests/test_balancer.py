@@ -282,3 +282,23 @@ def test_report_has_a_balancer_section(tmp_path):
     m = with_devices(tubdrum.reference_machine(), BALLS)
     page = write_report(m, tmp_path / "rep")
     assert "Self-balancing devices" in page.read_text()
+
+
+def test_hanging_machine_balls_reach_the_balanced_orbit_with_gravity():
+    """With gravity (the shipped hanging machine) the balls start gathered at the bottom; with
+    enough drag (0.05 N·m·s/rad: drag·ω = 6.3 N·m ≫ m_b·g·R_b = 0.98 N·m) the run-up carries them
+    to the balanced periodic orbit that the shooting finds directly (stable, ρ < 1); with 0.01
+    (drag·ω = 1.26 N·m) they are never picked up and lie at the bottom (ψ̇ = −ω)."""
+    p = tubdrum.Profile.table([(0.0, 0.0), (10.0, tubdrum.rpm(1200.0)), (60.0, tubdrum.rpm(1200.0))])
+    m = with_devices(tubdrum.shipped_machine("hanging"), {**BALLS, "drag": 0.05})
+    tr = m.simulate(p, 60.0, t_eval=np.linspace(59.0, 60.0, 201))
+    s = tubdrum.balancer.balanced_state(m, tubdrum.rpm(1200.0))
+    assert s.stable and s.residual < 1e-8
+    # the orbit's angles at θ = 0 against the run's mean over its last second (gravity makes ψ
+    # oscillate by g/(R_b·ω²) = 3e-3 rad at 1×)
+    got = np.sort(np.degrees(tr.balancer_angles.mean(axis=0)) % 360.0)
+    want = np.sort(np.degrees(s.angles) % 360.0)
+    np.testing.assert_allclose(got, want, atol=0.3)
+    slow = with_devices(tubdrum.shipped_machine("hanging"), BALLS)
+    tr = slow.simulate(p, 60.0, t_eval=np.linspace(59.0, 60.0, 11))
+    np.testing.assert_allclose(tr.balancer_angles[-1] - tr.balancer_angles[0], -tubdrum.rpm(1200.0) * 1.0, rtol=0.05)

@@ -16,6 +16,12 @@ It shows the balls' sign change across the critical speeds and redistributes con
 no free surface, sloshing waves, radial depth or baffles. ``chambers = 2`` is the paper's
 two-chamber device: two rings, at ``chamber_axial`` = [y₁, y₂] (default both at ``axial``).
 
+With gravity a particle feels its drag only while it presses on the race's outer wall (ramped
+over 5 % of its weight): so a ball below √(g/R_b) does not circulate, and a ball lying at the
+bottom is picked up only when the drag can carry it through the quarter turn where it loses its
+grip, drag·ω well above m_b·g·R_b (on the hanging machine at 1200 rpm: 0.05 N·m·s/rad per 0.5 kg
+ball does, 0.01 does not: those balls stay at the bottom).
+
 Efficiency (:func:`balancer_efficiency`): the front-edge amplitude without the devices over the
 amplitude with them, along the same profile (or at the same steady speeds): ``at_resonance`` is
 the ratio of the largest envelope values, ``mean`` the ratio of the envelopes' means.

@@ -633,7 +633,15 @@ pub fn stability_boundary(machine: &Machine, lo: f64, hi: f64, n_scan: usize) ->
     if !(lo > 0.0 && hi > lo && n_scan >= 2) {
         return Err(Error::argument("speeds", format!("need 0 < lo < hi and at least 2 scan speeds (got {lo}, {hi}, {n_scan})")));
     }
-    let stable = |w: f64| -> Result<bool> { Ok(balanced_state(machine, w)?.spectral_radius < 1.0) };
+    // a speed where no balanced orbit is found (shooting fails: with gravity at low speed the balls
+    // cannot hold it) counts as unstable; argument errors still propagate
+    let stable = |w: f64| -> Result<bool> {
+        match balanced_state(machine, w) {
+            Ok(s) => Ok(s.spectral_radius < 1.0),
+            Err(Error::Numerical(_)) => Ok(false),
+            Err(e) => Err(e),
+        }
+    };
     let speeds: Vec<f64> = (0..n_scan).map(|i| lo * (hi / lo).powf(i as f64 / (n_scan - 1) as f64)).collect();
     let flags: Vec<bool> = speeds.iter().map(|&w| stable(w)).collect::<Result<_>>()?;
     // the last unstable → stable transition from which every higher scan speed is stable
