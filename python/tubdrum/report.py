@@ -297,9 +297,11 @@ def _runup_section(m, warnings) -> str:
     env = tr.envelope(p)
     out.append(f"<p>Largest single-direction amplitude during the run-up {fmt.mm(env.peak)} ({_esc(env.peak_direction)}) at "
                f"{fmt.num(env.peak_speed * 30 / np.pi, 0)} rpm; largest excursion from rest {fmt.mm(np.max(env.excursion))} "
-               f"(linear model).</p>")
+               f"({'exact large-motion model' if tr.model == 'nonlinear' else 'linear model'}).</p>")
     if tr.linear_validity is not None:
         out.append(f"<p>Validity: {_esc(str(tr.linear_validity))}</p>")
+    if tr.model == "nonlinear":
+        return "".join(out)
     try:
         trn = m.simulate(profile, profile.duration, t_eval=tr.t, model="nonlinear", rtol=1e-7)
     except TubdrumError as e:
