@@ -552,6 +552,18 @@ def work_precision_plot(wp):
         if own:
             ax.loglog([r["self_error"] for r in own], [r["time_s"] for r in own], mk + "--", color=col, mfc="white",
                       ms=6, lw=0.9, label=lab + " — own error vs its finest step")
+    # the large-motion model's run-up (gravity, 0.22 m springs): errors against tubdrum nonlinear at
+    # rtol 1e-10 (its own reference), so hollow like the multibody tools' own errors
+    nl = [r for r in RESULTS.get("rows", []) if r.get("section") == "nonlinear" and (r.get("agreement") or 0) > 0]
+    own_nl = sorted((r for r in nl if r["name"].startswith("tubdrum nonlinear")), key=lambda r: r["agreement"])
+    if own_nl:
+        ax.loglog([r["agreement"] for r in own_nl], [r["time_s"] for r in own_nl], "h-", color="#6c3483", mfc="white",
+                  ms=7, lw=1.2, label="tubdrum nonlinear dopri5 (large-motion model, gravity) — vs its rtol 1e-10")
+    for tool, col, mk in (("MuJoCo", "#c0392b", "^"), ("Exudyn", "#1e8449", "P")):
+        rr = sorted((r for r in nl if r["name"].startswith(tool) and "Richardson" not in r["name"]), key=lambda r: r["agreement"])
+        if rr:
+            ax.loglog([r["agreement"] for r in rr], [r["time_s"] for r in rr], mk + "-.", color=col, mfc="white", ms=7,
+                      lw=0.9, label=f"{tool} large-motion model — vs tubdrum nonlinear")
     ax.set_xlim(1e-11, 1.0)
     ax.axvline(1e-6, color="0.45", ls=":", lw=1)
     ax.text(1.15e-6, 0.97, "1e-6 of the peak", transform=ax.get_xaxis_transform(), va="top", fontsize=8, color="0.35")
@@ -560,7 +572,8 @@ def work_precision_plot(wp):
     ax.set_xlabel("error of the front-edge displacement history, max |u − u_ref| / max |u_ref|\n"
                   "(u_ref: tubdrum dopri5 rtol 1e-12, sampled every 1 ms)", fontsize=9)
     ax.set_ylabel("wall time per 20 s run-up [s]", fontsize=9)
-    ax.set_title("Work–precision, reference machine run-up 0 → 1200 rpm in 20 s", fontsize=10)
+    ax.set_title("Work–precision, reference machine run-up 0 → 1200 rpm in 20 s\n"
+                 "(linear model; hollow hexagons and dash-dots: the large-motion model with gravity)", fontsize=10)
     fig.legend(fontsize=7.5, loc="outside lower center", ncol=2, frameon=False)
     fig.savefig(out / "transient_work_precision.png", dpi=130)
     plt.close(fig)
@@ -907,6 +920,8 @@ def main():
     repeat = args.repeat or (3 if args.quick else 7)
     if args.from_json:
         RESULTS.update(json.loads(Path(args.from_json).read_text()))
+        if RESULTS.get("runup_wp"):
+            work_precision_plot(RESULTS["runup_wp"])
         write_markdown(args.markdown or "BENCHMARKS.md", args.criterion_log, RESULTS.get("wall_s", 0.0))
         return
     only = set(args.only.split(",")) if args.only else None
@@ -947,6 +962,8 @@ def main():
     check_exudyn()
     if want("nonlinear"):
         bench_nonlinear(repeat, args.quick)
+    if want("nonlinear") and RESULTS.get("runup_wp"):
+        work_precision_plot(RESULTS["runup_wp"])  # again, now with the large-motion series
     if want("scaling"):
         bench_scaling(m, 3, args.quick)
     RESULTS["uptime_after"] = sh("uptime")
