@@ -3,8 +3,8 @@
 
 use crate::machine::PyMachine;
 use crate::run_cancellable;
-use crate::transient::{profile, rows, six};
-use numpy::ndarray::{Array1, Array3};
+use crate::transient::{profile, six};
+use numpy::ndarray::Array1;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -74,28 +74,8 @@ fn balancer_simulate<'py>(
         tubdrum::balancer::simulate(&m, &p, t_end, &opts, angles0.as_deref(), cancel)
     })?;
     let n = r.n_particles;
-    let tr = r.transient;
-    let d = PyDict::new(py);
-    let k = tr.t.len();
-    d.set_item("method", tr.method.name())?;
-    d.set_item("model", tr.model.name())?;
-    d.set_item("pose", rows(py, tr.pose, 6)?)?;
-    d.set_item("t", Array1::from_vec(tr.t).into_pyarray(py))?;
-    d.set_item("q", rows(py, tr.q, 6)?)?;
-    d.set_item("qdot", rows(py, tr.qdot, 6)?)?;
-    if let Some(a) = tr.qddot {
-        d.set_item("qddot", rows(py, a, 6)?)?;
-    }
-    d.set_item("theta", Array1::from_vec(tr.theta).into_pyarray(py))?;
-    d.set_item("speed", Array1::from_vec(tr.speed).into_pyarray(py))?;
-    d.set_item("accel", Array1::from_vec(tr.accel).into_pyarray(py))?;
-    let sf = Array3::from_shape_vec((k, tr.n_supports, 3), tr.support_forces)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    d.set_item("support_forces", sf.into_pyarray(py))?;
-    d.set_item("step", tr.step)?;
-    d.set_item("n_steps", tr.stats.n_steps)?;
-    d.set_item("n_rejected", tr.stats.n_rejected)?;
-    d.set_item("n_rhs", tr.stats.n_rhs)?;
+    let k = r.transient.t.len();
+    let d = crate::transient::transient_dict(py, r.transient)?;
     let shape = |v: Vec<f64>| numpy::ndarray::Array2::from_shape_vec((k, n), v).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()));
     d.set_item("balancer_angles", shape(r.angles)?.into_pyarray(py))?;
     d.set_item("balancer_rates", shape(r.rates)?.into_pyarray(py))?;

@@ -133,6 +133,12 @@ fn transient_simulate<'py>(
         };
         transient::simulate_with(&m, &p, t_end, &opts, cancel)
     })?;
+    transient_dict(py, r)
+}
+
+/// A time history as the dict `tubdrum.transient` reads: t, q, qdot, [qddot], pose, theta, speed,
+/// accel, support_forces (k, n, 3), the model and method used, step and work counters.
+pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     let k = r.t.len();
     d.set_item("method", r.method.name())?;
