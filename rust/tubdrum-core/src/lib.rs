@@ -27,6 +27,7 @@
 
 pub mod assembly;
 pub mod balancer;
+pub mod describing;
 pub mod eigen12;
 pub mod element;
 pub mod error;
