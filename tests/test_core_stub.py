@@ -13,15 +13,16 @@ STUB = Path(tubdrum.__file__).with_name("_core.pyi")
 
 def _stub_signatures():
     tree = ast.parse(STUB.read_text())
-    funcs, methods = {}, {}
+    funcs, classes = {}, {}
     for node in tree.body:
         if isinstance(node, ast.FunctionDef):
             funcs[node.name] = [a.arg for a in node.args.args]
-        if isinstance(node, ast.ClassDef) and node.name == "Machine":
+        if isinstance(node, ast.ClassDef):
+            methods = classes.setdefault(node.name, {})
             for f in node.body:
                 if isinstance(f, ast.FunctionDef):
                     methods[f.name] = [a.arg for a in f.args.args if a.arg != "self"]
-    return funcs, methods
+    return funcs, classes
 
 
 def _params(obj):
@@ -29,15 +30,24 @@ def _params(obj):
 
 
 def test_every_function_and_method_is_stubbed_with_its_parameters():
-    funcs, methods = _stub_signatures()
-    real_funcs = {n: o for n, o in vars(_core).items() if callable(o) and not n.startswith("_") and n != "Machine"}
+    funcs, classes = _stub_signatures()
+    real_classes = {n: o for n, o in vars(_core).items() if isinstance(o, type) and not n.startswith("_")}
+    real_funcs = {n: o for n, o in vars(_core).items() if callable(o) and not n.startswith("_") and n not in real_classes}
     assert set(funcs) == set(real_funcs), (set(funcs) ^ set(real_funcs))
     for name, obj in real_funcs.items():
         assert funcs[name] == _params(obj), name
-    real_methods = {n: getattr(_core.Machine, n) for n in dir(_core.Machine) if not n.startswith("_")}
-    assert set(methods) == set(real_methods), (set(methods) ^ set(real_methods))
-    for name, obj in real_methods.items():
-        assert methods[name] == _params(obj), name
+    assert set(classes) == set(real_classes), (set(classes) ^ set(real_classes))
+    for cname, cls in real_classes.items():
+        methods = classes[cname]
+        # a class's constructor is stubbed as __init__ (the extension's signature is the class's)
+        if "__init__" in methods:
+            assert methods["__init__"] == _params(cls), cname
+        real_methods = {n: getattr(cls, n) for n in dir(cls) if not n.startswith("_")}
+        stubbed = {n for n in methods if not n.startswith("_")}
+        assert stubbed == set(real_methods), (cname, stubbed ^ set(real_methods))
+        for name, obj in real_methods.items():
+            if callable(obj):
+                assert methods[name] == _params(obj), (cname, name)
 
 
 def test_machine_methods_show_the_analysis_parameters():

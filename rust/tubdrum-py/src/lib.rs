@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 pub mod audit;
 pub mod balancer;
 pub mod convert;
+pub mod firmware;
 pub mod harmonic;
 pub mod machine;
 pub mod modal;
@@ -157,5 +158,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     transient::register(m)?;
     audit::register(m)?;
     balancer::register(m)?;
+    firmware::register(m)?;
     Ok(())
 }
