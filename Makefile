@@ -47,8 +47,10 @@ nostd:
 	    env -u CARGO_PROFILE_RELEASE_LTO cargo build --manifest-path rust/firmware-example/Cargo.toml --release --target $$t --quiet || exit 1;; esac; \
 	done
 
+# The tests, then the `>>>` examples in the package's docstrings (run, and compared with their shown output).
 pytest: build
 	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -p no:cacheprovider --doctest-modules python/tubdrum
 
 # The lints the crates deny (unwrap/expect/panic/indexing in the core and the bindings) hold only where
 # clippy runs: here, as part of `make test`.
