@@ -37,6 +37,7 @@ TABLES = {
     "OPERATION": ("[operation]", "operation."),
     "ENVIRONMENT": ("[environment]", "environment."),
     "BALANCER": ("[[balancer]]", "balancer[i]."),
+    "STOP": ("[[stop]]", "stop[i]."),
 }
 COLUMNS = ("type", "units", "default", "range", "example", "meaning")
 

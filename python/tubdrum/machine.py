@@ -151,6 +151,31 @@ class Machine:
         return list(self._info["spring_names"]) + list(self._info["damper_names"])
 
     @property
+    def damper_friction(self) -> list:
+        """Each damper's friction slider, file order: ``(F_f N, k_m N/m or None)``, or ``None`` for a
+        viscous damper (``k_m`` None: rigidly mounted)."""
+        return [None if f is None else (float(f[0]), None if f[1] is None else float(f[1]))
+                for f in self._info["damper_friction"]]
+
+    @property
+    def has_friction(self) -> bool:
+        """True when any damper has a friction slider (``friction``)."""
+        return any(f is not None for f in self._info["damper_friction"])
+
+    @property
+    def stop_names(self) -> list[str]:
+        """Names of the ``[[stop]]`` entries, file order (``stop[i]`` when unnamed)."""
+        return [s[0] for s in self._info["stops"]]
+
+    @property
+    def stops(self) -> list[dict]:
+        """The end stops: name, attach (3,) m, clearance m, direction (unit (3,), or None for
+        radial), stiffness N/m, damping N s/m."""
+        return [{"name": n, "attach": np.array(a, dtype=float), "clearance": float(c),
+                 "direction": None if d is None else np.array(d, dtype=float),
+                 "stiffness": float(k), "damping": float(h)} for n, a, c, d, k, h in self._info["stops"]]
+
+    @property
     def n_springs(self) -> int:
         """Number of ``[[spring]]`` entries."""
         return len(self._info["spring_names"])

@@ -293,3 +293,52 @@ pub fn element_geometry(spec: &ElementSpec, kind: ElementKind, index: u16) -> Re
         preload,
     })
 }
+
+/// A damper's friction fields as written in a scenario (`friction`, `mount_stiffness`).
+///
+/// MODEL.md, "Friction dampers": a Jenkins element along the damper's axis, a Coulomb slider of
+/// friction force F_f (N) in series with the mount's stiffness k_m (N/m; absent: a rigid mount),
+/// with the damper's dashpot h (then optional, default 0) in parallel with that chain.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct FrictionSpec {
+    /// F_f ≥ 0, N.
+    pub friction: f64,
+    /// k_m > 0, N/m; `None`: the slider is rigidly mounted (k_m → ∞).
+    pub mount_stiffness: Option<f64>,
+}
+
+/// A validated friction damper's slider: F_f (N) and k_m (N/m, `None` = rigid mount).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Friction<T> {
+    /// F_f ≥ 0, N.
+    pub force: T,
+    /// k_m > 0, N/m; `None`: rigid mount.
+    pub mount_stiffness: Option<T>,
+}
+
+/// Validates a friction damper: `friction` ≥ 0 and `mount_stiffness` > 0 (N, N/m), an axial
+/// element of the tensor projection (the slider acts along the damper's axis; `components` and the
+/// paper projection have none) with a known drawn length (an anchor, or `length`): the slider's
+/// elongation is measured along it in the large-motion model.
+///
+/// Returns the spec with `damping` defaulted to 0 when absent (the dashpot beside the chain).
+pub fn friction_damper(spec: &ElementSpec, fr: &FrictionSpec, index: u16) -> Result<(ElementSpec, Friction<f64>)> {
+    let item = Item::Damper(index);
+    let force = non_negative(item, "friction", fr.friction)?;
+    let mount = match fr.mount_stiffness {
+        Some(k) => Some(crate::error::positive(item, "mount_stiffness", k)?),
+        None => None,
+    };
+    if spec.components.is_some() {
+        return Err(ModelError::new(item, "components", ErrorKind::FrictionNeedsAxis, f64::NAN));
+    }
+    if spec.projection == Projection::Paper {
+        return Err(ModelError::new(item, "projection", ErrorKind::PaperProjection, f64::NAN));
+    }
+    let spec = ElementSpec { axial: Some(spec.axial.unwrap_or(0.0)), ..*spec };
+    let g = element_geometry(&spec, ElementKind::Damper, index)?;
+    if g.length.is_none() {
+        return Err(ModelError::new(item, "length", ErrorKind::MissingForLargeMotion, f64::NAN));
+    }
+    Ok((spec, Friction { force, mount_stiffness: mount }))
+}

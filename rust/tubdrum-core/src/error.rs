@@ -28,6 +28,8 @@ pub enum Item {
     Environment,
     /// `[[balancer]]` entry.
     Balancer(u16),
+    /// `[[stop]]` entry.
+    Stop(u16),
 }
 
 impl fmt::Display for Item {
@@ -43,6 +45,7 @@ impl fmt::Display for Item {
             Item::Environment => write!(f, "environment"),
             Item::System => write!(f, "machine"),
             Item::Balancer(i) => write!(f, "balancer[{i}]"),
+            Item::Stop(i) => write!(f, "stop[{i}]"),
         }
     }
 }
@@ -96,6 +99,12 @@ pub enum ErrorKind {
     NoStableEquilibrium,
     /// Cardan angle β at ±90°: the angular-velocity map is singular.
     GimbalLock,
+    /// A friction damper given by `components` (the slider acts along an axis).
+    FrictionNeedsAxis,
+    /// A field that only a friction damper has (`mount_stiffness` without `friction`).
+    OnlyWithFriction,
+    /// A stop's `direction` vector of zero length.
+    ZeroDirection,
 }
 
 impl ErrorKind {
@@ -137,6 +146,11 @@ impl ErrorKind {
                 "leaves the tub with no stable static equilibrium under its weight and preloads (too soft, or buckling)"
             }
             ErrorKind::GimbalLock => "reached beta = +-90 deg, where the Cardan angles are singular",
+            ErrorKind::FrictionNeedsAxis => {
+                "is not allowed on a friction damper: the slider acts along the damper's axis (give `anchor`, or `angle_deg` and `length`)"
+            }
+            ErrorKind::OnlyWithFriction => "is allowed only on a friction damper (give `friction`, N, too)",
+            ErrorKind::ZeroDirection => "must be \"radial\" or a non-zero vector [dx, dy, dz] from the stop point towards the wall",
         }
     }
 }

@@ -4,7 +4,7 @@
 //! Validation works on the `f64` input specs and then converts to the computing type `T`, so an
 //! `f32` firmware model is validated exactly like the host's `f64` one.
 
-use crate::element::{element_geometry, ElementKind, ElementSpec, Form};
+use crate::element::{element_geometry, ElementKind, ElementSpec, Form, Friction, FrictionSpec};
 use crate::large_motion::Equilibrium;
 use crate::error::{finite, finite3, length, non_negative, positive, ErrorKind, Item, ModelError, Result, MAX_CONSTANT};
 use crate::{c, Mat3, Real, Vec3};
@@ -18,6 +18,42 @@ pub const MAX_DAMPERS: usize = 16;
 pub const MAX_UNBALANCES: usize = 8;
 /// Most `[[probe]]` entries the core holds.
 pub const MAX_PROBES: usize = 16;
+/// Most `[[stop]]` entries the core holds.
+pub const MAX_STOPS: usize = 8;
+
+/// `[[stop]]`: a tub point with a clearance to the cabinet in the drawn configuration
+/// (MODEL.md, "End stops and clearance").
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct StopSpec {
+    /// The tub point a, m.
+    pub attach: [f64; 3],
+    /// c > 0, the gap in the drawn configuration, m.
+    pub clearance: f64,
+    /// A vector from the stop point towards the wall (normalised); `None`: radial, the point's
+    /// displacement in the world XZ plane (the tub's front ring against the cabinet opening).
+    pub direction: Option<[f64; 3]>,
+    /// k_c > 0, N/m.
+    pub stiffness: f64,
+    /// c_c ≥ 0, N·s/m.
+    pub damping: f64,
+}
+
+/// A validated end stop. With u = p(a) − a the stop point's displacement, the penetration is
+/// δ = |(u_x, u_z)| − c (radial) or δ = u·n − c (along the unit normal n towards the wall); the
+/// wall pushes back with k_c·δ + c_c·δ̇ while that is > 0 and δ > 0, along −(the direction of δ).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stop<T: Real> {
+    /// a, m (tub axes).
+    pub attach: Vec3<T>,
+    /// c > 0, m.
+    pub clearance: T,
+    /// n, unit, towards the wall; `None`: radial in the world XZ plane.
+    pub normal: Option<Vec3<T>>,
+    /// k_c, N/m.
+    pub stiffness: T,
+    /// c_c, N·s/m.
+    pub damping: T,
+}
 
 /// `[tub]`: mass m₁ (kg) and inertia tensor J₁ about the tub's centre of mass (kg·m²).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -103,6 +139,13 @@ pub struct Element<T: Real> {
     pub length: Option<T>,
     /// f₀, the tension in the drawn configuration, N (springs).
     pub preload: T,
+    /// A friction damper's slider (F_f, k_m), in series with the mount and in parallel with the
+    /// dashpot `axial` (MODEL.md, "Friction dampers"); `None` for a plain viscous damper.
+    ///
+    /// The linear model's default treats the slider as *slipping*: the slider is absent and
+    /// only the dashpot enters D (the chain transmits no incremental force). An analysis that
+    /// wants the *stuck* slider adds k_m·n̂·n̂ᵀ at the attachment to A itself.
+    pub friction: Option<Friction<T>>,
 }
 
 impl<T: Real> Element<T> {
@@ -135,6 +178,8 @@ pub struct Machine<T: Real> {
     n_dampers: usize,
     probes: [Vec3<T>; MAX_PROBES],
     n_probes: usize,
+    stops: [Stop<T>; MAX_STOPS],
+    n_stops: usize,
     /// g, m/s² along −Z of the world (0: the paper's model).
     pub gravity: T,
     /// The static equilibrium and the linearisation about it, when gravity or preload is present
@@ -166,6 +211,24 @@ impl<T: Real> Machine<T> {
     /// The probe points, m, in file order.
     pub fn probes(&self) -> &[Vec3<T>] {
         self.probes.get(..self.n_probes).unwrap_or(&[])
+    }
+    /// The end stops, in file order.
+    pub fn stops(&self) -> &[Stop<T>] {
+        self.stops.get(..self.n_stops).unwrap_or(&[])
+    }
+    /// `true` when any damper has a friction slider.
+    pub fn has_friction(&self) -> bool {
+        self.dampers().iter().any(|e| e.friction.is_some())
+    }
+    /// `true` when the machine has end stops.
+    pub fn has_stops(&self) -> bool {
+        self.n_stops > 0
+    }
+    /// The same machine with no end stops (they change nothing in a linear response).
+    pub fn without_stops(&self) -> Self {
+        let mut m = *self;
+        m.n_stops = 0;
+        m
     }
     /// The support elements in the order results use: springs first, then dampers, file order.
     pub fn supports(&self) -> impl Iterator<Item = (ElementKind, &Element<T>)> {
@@ -299,7 +362,10 @@ impl<T: Real> MachineBuilder<T> {
             components: Vec3::zeros(),
             length: None,
             preload: T::zero(),
+            friction: None,
         };
+        let zero_stop =
+            Stop { attach: Vec3::zeros(), clearance: T::one(), normal: None, stiffness: T::zero(), damping: T::zero() };
         let zero_unb = Unbalance { amount: T::zero(), axial: T::zero(), phase: T::zero(), mass: None };
         let machine = Machine {
             tub_mass: c(tub.mass),
@@ -316,6 +382,8 @@ impl<T: Real> MachineBuilder<T> {
             n_dampers: 0,
             probes: [Vec3::zeros(); MAX_PROBES],
             n_probes: 0,
+            stops: [zero_stop; MAX_STOPS],
+            n_stops: 0,
             gravity: T::zero(),
             equilibrium: None,
         };
@@ -370,6 +438,18 @@ impl<T: Real> MachineBuilder<T> {
 
     /// Adds a spring (`kind = Spring`) or a damper (`kind = Damper`).
     pub fn add_element(&mut self, spec: &ElementSpec, kind: ElementKind) -> Result<&mut Self> {
+        self.add_element_with(spec, kind, None)
+    }
+
+    /// Adds a friction damper (MODEL.md, "Friction dampers"): `damping` is then optional (the
+    /// dashpot beside the slider-and-mount chain, default 0), and the damper needs an axis and a
+    /// drawn length (`anchor`, or `angle_deg` with `length`).
+    pub fn add_friction_damper(&mut self, spec: &ElementSpec, friction: &FrictionSpec) -> Result<&mut Self> {
+        let (spec, fr) = crate::element::friction_damper(spec, friction, self.machine.n_dampers as u16)?;
+        self.add_element_with(&spec, ElementKind::Damper, Some(fr))
+    }
+
+    fn add_element_with(&mut self, spec: &ElementSpec, kind: ElementKind, fr: Option<Friction<f64>>) -> Result<&mut Self> {
         let (list, n, cap) = match kind {
             ElementKind::Spring => (&mut self.machine.springs[..], &mut self.machine.n_springs, MAX_SPRINGS),
             ElementKind::Damper => (&mut self.machine.dampers[..], &mut self.machine.n_dampers, MAX_DAMPERS),
@@ -393,6 +473,7 @@ impl<T: Real> MachineBuilder<T> {
                 components: to_vec3(g.components),
                 length: g.length.map(c),
                 preload: c(g.preload),
+                friction: fr.map(|f| Friction { force: c(f.force), mount_stiffness: f.mount_stiffness.map(c) }),
             };
         }
         *n += 1;
@@ -421,6 +502,47 @@ impl<T: Real> MachineBuilder<T> {
             *slot = to_vec3(point);
         }
         self.machine.n_probes += 1;
+        Ok(self)
+    }
+
+    /// Adds an end stop: `attach` finite, `clearance` > 0 (m), `direction` a non-zero vector
+    /// (normalised here) or `None` for radial, `stiffness` > 0 (N/m), `damping` ≥ 0 (N·s/m).
+    pub fn add_stop(&mut self, s: &StopSpec) -> Result<&mut Self> {
+        let i = self.machine.n_stops;
+        let item = Item::Stop(i as u16);
+        if i >= MAX_STOPS {
+            return Err(ModelError::new(item, "attach", ErrorKind::TooMany(MAX_STOPS), f64::NAN));
+        }
+        finite3(item, "attach", s.attach)?;
+        length(item, "clearance", s.clearance)?;
+        if !(s.clearance > 0.0) {
+            return Err(ModelError::new(item, "clearance", ErrorKind::NonPositive, s.clearance));
+        }
+        positive(item, "stiffness", s.stiffness)?;
+        non_negative(item, "damping", s.damping)?;
+        let normal = match s.direction {
+            None => None,
+            Some(d) => {
+                for v in d {
+                    finite(item, "direction", v)?;
+                }
+                let n = libm::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+                if !(n > 1e-12) || !n.is_finite() {
+                    return Err(ModelError::new(item, "direction", ErrorKind::ZeroDirection, n));
+                }
+                Some(to_vec3([d[0] / n, d[1] / n, d[2] / n]))
+            }
+        };
+        if let Some(slot) = self.machine.stops.get_mut(i) {
+            *slot = Stop {
+                attach: to_vec3(s.attach),
+                clearance: c(s.clearance),
+                normal,
+                stiffness: c(s.stiffness),
+                damping: c(s.damping),
+            };
+        }
+        self.machine.n_stops += 1;
         Ok(self)
     }
 

@@ -220,6 +220,16 @@ impl PyMachine {
             unb.append((u.amount, u.axial, u.phase))?;
         }
         d.set_item("unbalances", unb)?;
+        // each damper's friction slider: (F_f N, k_m N/m or None), or None for a viscous damper
+        let fr: Vec<Option<(f64, Option<f64>)>> =
+            m.model.dampers().iter().map(|e| e.friction.map(|f| (f.force, f.mount_stiffness))).collect();
+        d.set_item("damper_friction", fr)?;
+        let stops = PyList::empty(py);
+        for (s, st) in s.stops.iter().zip(m.model.stops()) {
+            let dir: Option<Vec<f64>> = st.normal.map(|n| vec![n.x, n.y, n.z]);
+            stops.append((s.name.clone(), s.spec.attach.to_vec(), st.clearance, dir, st.stiffness, st.damping))?;
+        }
+        d.set_item("stops", stops)?;
         Ok(d)
     }
 }

@@ -66,7 +66,8 @@ impl Error {
                 _ => Error::scenario("", format!("the machine's {}: {}", e.field, message)),
             },
             item => {
-                let path = if e.field == "direction" { item.to_string() } else { format!("{item}.{}", e.field) };
+                // an element's "direction" is the way it is given, not a key; a stop's is a key
+                let path = if e.field == "direction" && !matches!(item, Item::Stop(_)) { item.to_string() } else { format!("{item}.{}", e.field) };
                 Error::scenario(path, message)
             }
         }

@@ -12,11 +12,11 @@ pub use path::{applies, parse_path, set_path, PathSeg};
 use crate::error::{Error, Result};
 use reader::{number, type_name, Tbl};
 use toml::{Table, Value};
-use tubdrum_core::element::{ElementKind, ElementSpec, Projection};
-use tubdrum_core::model::{DrumSpec, TubSpec, UnbalanceSpec};
+use tubdrum_core::element::{ElementKind, ElementSpec, FrictionSpec, Projection};
+use tubdrum_core::model::{DrumSpec, StopSpec, TubSpec, UnbalanceSpec};
 
 const TOP_KEYS: &[&str] =
-    &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation", "environment", "balancer"];
+    &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation", "environment", "balancer", "stop"];
 const ENVIRONMENT_KEYS: &[&str] = &["gravity"];
 const TUB_KEYS: &[&str] = &["mass", "inertia"];
 const DRUM_KEYS: &[&str] = &["mass", "inertia", "axis", "center", "length", "radius"];
@@ -28,8 +28,9 @@ const SPRING_KEYS: &[&str] = &[
 ];
 const DAMPER_KEYS: &[&str] = &[
     "name", "attach", "damping", "lateral_damping", "anchor", "angle_deg", "splay", "rotation_deg", "components",
-    "projection", "length",
+    "projection", "length", "friction", "mount_stiffness",
 ];
+const STOP_KEYS: &[&str] = &["name", "attach", "clearance", "direction", "stiffness", "damping"];
 const PROBE_KEYS: &[&str] = &["name", "point"];
 const OPERATION_KEYS: &[&str] = &["speed_rpm", "profile"];
 
@@ -43,6 +44,17 @@ pub struct NamedElement {
     pub name: String,
     /// The element's spec (validated by the core).
     pub spec: ElementSpec,
+    /// A damper's friction slider (`friction`, `mount_stiffness`); `None` for a viscous one.
+    pub friction: Option<FrictionSpec>,
+}
+
+/// A named end stop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedStop {
+    /// `name`, or `stop[i]` when absent.
+    pub name: String,
+    /// The stop's spec (validated by the core).
+    pub spec: StopSpec,
 }
 
 /// A named probe point.
@@ -90,6 +102,8 @@ pub struct Scenario {
     pub gravity: f64,
     /// `[[balancer]]`: self-balancing devices on the drum ([`crate::balancer`]).
     pub balancers: Vec<tubdrum_core::balancer::BalancerSpec>,
+    /// `[[stop]]`: end stops between the tub and the cabinet.
+    pub stops: Vec<NamedStop>,
 }
 
 fn inertia(v: &Value, path: &str) -> Result<[[f64; 3]; 3]> {
@@ -155,9 +169,64 @@ fn element(t: &Table, kind: ElementKind, index: usize) -> Result<NamedElement> {
         check_angle(&r.at(key), v)?;
     }
     let name = r.string_opt("name")?.map(str::to_string).unwrap_or_else(|| format!("{list}[{index}]"));
+    let friction = match (kind, r.number_opt("friction")?, r.number_opt("mount_stiffness")?) {
+        (ElementKind::Damper, Some(f), k_m) => Some(FrictionSpec { friction: f, mount_stiffness: k_m }),
+        (_, None, Some(k)) => {
+            return Err(tubdrum_core::ModelError::new(
+                kind.item(index as u16),
+                "mount_stiffness",
+                tubdrum_core::ErrorKind::OnlyWithFriction,
+                k,
+            )
+            .into())
+        }
+        _ => None,
+    };
     // Validate now so that the error carries this entry's path.
-    tubdrum_core::element::element_geometry(&spec, kind, index as u16)?;
-    Ok(NamedElement { name, spec })
+    match &friction {
+        Some(fr) => {
+            tubdrum_core::element::friction_damper(&spec, fr, index as u16)?;
+        }
+        None => {
+            tubdrum_core::element::element_geometry(&spec, kind, index as u16)?;
+        }
+    }
+    Ok(NamedElement { name, spec, friction })
+}
+
+fn stop(t: &Table, index: usize) -> Result<NamedStop> {
+    let r = Tbl::open(t, format!("stop[{index}]"), STOP_KEYS)?;
+    let name = r.string_opt("name")?.map(str::to_string).unwrap_or_else(|| format!("stop[{index}]"));
+    let direction = match r.get("direction") {
+        None => {
+            return Err(Error::scenario(
+                r.at("direction"),
+                "missing; required: \"radial\" (the stop point's displacement in the world XZ plane) or [dx, dy, dz], a vector from the stop point towards the wall",
+            ))
+        }
+        Some(Value::String(s)) if s == "radial" => None,
+        Some(Value::String(s)) => {
+            return Err(Error::scenario(
+                r.at("direction"),
+                format!("unknown direction {s:?}; allowed: \"radial\" or a vector [dx, dy, dz] towards the wall"),
+            ))
+        }
+        Some(v @ Value::Array(_)) => Some(reader::numbers::<3>(v, &r.at("direction"))?),
+        Some(v) => {
+            return Err(Error::scenario(
+                r.at("direction"),
+                format!("expected \"radial\" or a vector [dx, dy, dz] towards the wall, got {}", type_name(v)),
+            ))
+        }
+    };
+    let spec = StopSpec {
+        attach: r.numbers::<3>("attach", "the stop point [x, y, z] on the tub, m")?,
+        clearance: r.number("clearance", "the gap to the cabinet in the drawn configuration, m (> 0)")?,
+        direction,
+        stiffness: r.number("stiffness", "the contact stiffness k_c > 0, N/m")?,
+        damping: r.number_opt("damping")?.unwrap_or(0.0),
+    };
+    Ok(NamedStop { name, spec })
 }
 
 /// Largest angle magnitude a file may give, degrees: beyond one turn an angle is a typing error,
@@ -291,6 +360,12 @@ impl Scenario {
             .enumerate()
             .map(|(i, t)| element(t, ElementKind::Damper, i))
             .collect::<Result<Vec<_>>>()?;
+        let stops = top
+            .tables("stop")?
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| stop(t, i))
+            .collect::<Result<Vec<_>>>()?;
         let mut probes = Vec::new();
         for (i, t) in top.tables("probe")?.into_iter().enumerate() {
             let r = Tbl::open(t, format!("probe[{i}]"), PROBE_KEYS)?;
@@ -382,6 +457,7 @@ impl Scenario {
             operation,
             gravity,
             balancers,
+            stops,
         };
         // Full validation through the core, so that every error surfaces at load time; with
         // lengths and constants bounded the matrices cannot overflow, checked here as a safety net.
@@ -403,7 +479,13 @@ impl Scenario {
             b.add_spring(&s.spec)?;
         }
         for d in &self.dampers {
-            b.add_damper(&d.spec)?;
+            match &d.friction {
+                Some(fr) => b.add_friction_damper(&d.spec, fr)?,
+                None => b.add_damper(&d.spec)?,
+            };
+        }
+        for s in &self.stops {
+            b.add_stop(&s.spec)?;
         }
         for p in &self.probes {
             b.add_probe(p.point)?;

@@ -110,7 +110,8 @@ pub fn applies(t: &Table, key: &str) -> bool {
         "angle_deg" | "splay" | "rotation_deg" => by_angles || !(by_anchor || by_components),
         "anchor" => by_anchor || !(by_angles || by_components),
         "components" => by_components || !(by_angles || by_anchor),
-        "stiffness" | "damping" | "lateral_stiffness" | "lateral_damping" | "projection" | "preload" => !by_components,
+        "stiffness" | "damping" | "lateral_stiffness" | "lateral_damping" | "projection" | "preload" | "friction"
+        | "mount_stiffness" => !by_components,
         // a drawn length belongs to an element given by angles (an anchor implies it)
         "length" => by_angles || !(by_anchor || by_components),
         _ => true,
