@@ -14,6 +14,10 @@ import numpy.typing as npt
 
 __version__: str
 REFERENCE_TOML: str
+WHIRL_TOLERANCE: float
+STABILITY_TOLERANCE: float
+MAX_SPEED: float
+MAX_LENGTH: float
 
 FloatArray = npt.NDArray[np.float64]
 ComplexArray = npt.NDArray[np.complex128]

@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from .errors import TubdrumError
-from .units import RPM_PER_RAD_S
+from .units import MAX_SPEED, RPM_PER_RAD_S
 
 #: Damping ratio below which a mode crossed in the speed range is warned about.
 LOW_DAMPING = 0.005
@@ -102,7 +102,7 @@ def low_damping_warnings(machine, top_speed: float | None = None) -> list[str]:
         return list(c[key])
     out = []
     try:
-        cb = machine.campbell(np.linspace(0.0, min(NEAR_RANGE * hi, 1e4), 201), progress=False)
+        cb = machine.campbell(np.linspace(0.0, min(NEAR_RANGE * hi, MAX_SPEED), 201), progress=False)
         rows = [(c_.speed, c_.mode, c_.damping_ratio, c_.frequency_hz) for c_ in cb.critical]
     except TubdrumError:
         rows = []

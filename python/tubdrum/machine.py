@@ -401,8 +401,8 @@ def _scalar(name: str, v) -> float:
     return x
 
 
-#: Largest length accepted anywhere, m (the core's MAX_LENGTH: no drum machine is 10 km across).
-MAX_LENGTH = 1.0e4
+#: Largest length accepted anywhere, m (read from the core: no drum machine is 10 km across).
+MAX_LENGTH: float = _core.MAX_LENGTH
 
 #: Largest scenario accepted, bytes (file or TOML text). The reference machine is ≈3 kB and the
 #: longest field, ``[operation] profile``, holds at most 64 pairs; a file far larger is not a

@@ -33,12 +33,11 @@ from .progress import Reporter
 from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S
 
 TWO_PI = 2.0 * np.pi
-#: |whirl index| below which an orbit is a straight line ("none"); the same value as the Rust
-#: ``tubdrum::modal::WHIRL_TOLERANCE``.
-WHIRL_TOLERANCE = 1e-2
+#: |whirl index| below which an orbit is a straight line ("none"); read from the core.
+WHIRL_TOLERANCE: float = _core.WHIRL_TOLERANCE
 #: Re λ > STABILITY_TOLERANCE·|λ| is unstable; below it Re λ is rounding noise (an undamped
-#: gyroscopic system has Re λ = 0 exactly). The same value as the Rust constant.
-STABILITY_TOLERANCE = 1e-10
+#: gyroscopic system has Re λ = 0 exactly); read from the core.
+STABILITY_TOLERANCE: float = _core.STABILITY_TOLERANCE
 _SOLVERS = ("schur", "faer")
 
 

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from . import _core
+
 RPM_PER_RAD_S = 30.0 / math.pi
 
 
@@ -55,7 +57,7 @@ COORDINATE_UNITS = ("m", "m", "m", "rad", "rad", "rad")
 #: Highest drum speed tubdrum accepts, rad/s (≈ 95 500 rpm, far above any drum machine). Above it
 #: ω²·M dwarfs the supports by more than 1e12 on any plausible machine and the 6×6 and 12×12
 #: problems lose every significant digit of the suspension; refused rather than computed.
-MAX_SPEED = 1.0e4
+MAX_SPEED: float = _core.MAX_SPEED
 
 
 def check_speeds(speeds, name: str = "speeds", unit: str = "rad/s", factor: float = 1.0):

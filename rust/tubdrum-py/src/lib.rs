@@ -152,6 +152,11 @@ where
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("REFERENCE_TOML", tubdrum::REFERENCE_TOML)?;
+    // Shared constants: Python reads these, never a copy.
+    m.add("WHIRL_TOLERANCE", tubdrum::modal::WHIRL_TOLERANCE)?;
+    m.add("STABILITY_TOLERANCE", tubdrum::modal::STABILITY_TOLERANCE)?;
+    m.add("MAX_SPEED", tubdrum_core::error::MAX_SPEED)?;
+    m.add("MAX_LENGTH", tubdrum_core::error::MAX_LENGTH)?;
     machine::register(m)?;
     modal::register(m)?;
     harmonic::register(m)?;
