@@ -26,11 +26,11 @@
 //! in f32 loses ≈ ε·t per step, which becomes a phase error ω·δt over a long run.
 
 use super::{arg, finite_arg, positive_arg, to_f64};
-use crate::error::{ErrorKind, Item, ModelError, Result};
+use crate::error::{ErrorKind, Result};
 use crate::profile::{Profile, SpeedState};
-use crate::stepper::{Scheme, State};
-use crate::{c, CVec6, Mat6, Machine, Real, Vec3, Vec6};
-use nalgebra::{Matrix3x6, LU, U6};
+use crate::stepper::{GenAlphaKernel, Scheme, State};
+use crate::{c, CVec6, Machine, Real, Vec3, Vec6};
+use nalgebra::Matrix3x6;
 
 /// Most steps [`ramp_peak`] takes (a guard against a run that would not end in firmware).
 pub const MAX_STEPS: u64 = 100_000_000;
@@ -38,23 +38,15 @@ pub const MAX_STEPS: u64 = 100_000_000;
 /// A digital twin of one machine and one unbalance (forcing shape). Allocates nothing.
 #[derive(Clone, Debug)]
 pub struct Twin<T: Real> {
-    mass: Mat6<T>,
-    stiffness: Mat6<T>,
-    damping: Mat6<T>,
+    /// The core stepper's generalized-α step (the same code as [`crate::stepper::Stepper`]).
+    kernel: GenAlphaKernel<T>,
     polar_inertia: T,
     shape: CVec6<T>,
-    scheme: Scheme<T>,
-    h: T,
     /// The speed state at the start of the current step.
     last: SpeedState<T>,
-    cache: Option<(T, T, LU<T, U6, U6>)>,
-    /// About a static equilibrium (gravity, preload): G(ω)/ω, K_ω̇ and the drive reaction per unit
-    /// ω̇ as full matrices / vector (the linearisation's; `None`: the paper model's two entries).
-    general: Option<(Mat6<T>, Mat6<T>, Vec6<T>)>,
-}
-
-fn singular(field: &'static str) -> ModelError {
-    ModelError::new(Item::System, field, ErrorKind::Singular, f64::NAN)
+    /// About a static equilibrium (gravity, preload): the drive reaction per unit ω̇,
+    /// W·[0, 0, 0, 0, −J_p, 0] (`None`: the paper model's −J_p on β).
+    drive: Option<Vec6<T>>,
 }
 
 fn check_speed<T: Real>(s: &SpeedState<T>) -> Result<()> {
@@ -62,6 +54,26 @@ fn check_speed<T: Real>(s: &SpeedState<T>) -> Result<()> {
     finite_arg("speed.omega", s.omega)?;
     finite_arg("speed.omegadot", s.omegadot)?;
     Ok(())
+}
+
+/// The twin's forcing (see [`Twin::forcing`]) from its parts, so a step can evaluate the start's
+/// forcing lazily while the kernel is borrowed.
+// constant index 4 (β) on a 6-vector; user data never chooses an index
+#[allow(clippy::indexing_slicing)]
+fn forcing_of<T: Real>(shape: &CVec6<T>, drive: Option<&Vec6<T>>, polar_inertia: T, s: &SpeedState<T>) -> Vec6<T> {
+    let (sn, cs) = (s.theta.sin(), s.theta.cos());
+    let w2 = s.omega * s.omega;
+    // e^{iθ}·(ω² − iω̇) = (cosθ·ω² + sinθ·ω̇) + i(sinθ·ω² − cosθ·ω̇)
+    let (pr, pi) = (cs * w2 + sn * s.omegadot, sn * w2 - cs * s.omegadot);
+    let mut q = Vec6::zeros();
+    for (qk, fk) in q.iter_mut().zip(shape.iter()) {
+        *qk = fk.re * pr - fk.im * pi;
+    }
+    if let Some(drive) = drive {
+        return q + drive * s.omegadot;
+    }
+    q[4] -= polar_inertia * s.omegadot;
+    q
 }
 
 impl<T: Real> Twin<T> {
@@ -76,28 +88,23 @@ impl<T: Real> Twin<T> {
         }
         let z = T::zero();
         Ok(Twin {
-            mass: machine.mass_matrix(),
-            stiffness: machine.stiffness_matrix(),
-            damping: machine.damping_matrix(),
+            kernel: GenAlphaKernel::new(machine, scheme, h)?,
             polar_inertia: machine.drum_polar_inertia,
             shape: *shape,
-            scheme,
-            h,
             last: SpeedState { theta: z, omega: z, omegadot: z },
-            cache: None,
-            general: machine.equilibrium.as_ref().map(|eq| {
+            drive: machine.equilibrium.as_ref().map(|eq| {
                 let mut drive = Vec6::zeros();
                 if let Some(v) = drive.get_mut(4) {
                     *v = -machine.drum_polar_inertia;
                 }
-                (eq.gyroscopic_per_speed, eq.k_omegadot, eq.wrench_map * drive)
+                eq.wrench_map * drive
             }),
         })
     }
 
     /// The step, s.
     pub fn step_size(&self) -> T {
-        self.h
+        self.kernel.step_size()
     }
 
     /// Replaces the forcing shape (e.g. after a new unbalance estimate).
@@ -113,43 +120,8 @@ impl<T: Real> Twin<T> {
     /// Q(θ, ω, ω̇) = Re(F₁·e^{iθ}·(ω² − iω̇)) + [0, 0, 0, 0, −J_p·ω̇, 0] (N, N·m); about a static
     /// equilibrium the drive reaction is W·[0, 0, 0, 0, −J_p, 0]·ω̇. The unbalances' weight moment
     /// U·g is not part of the twin's forcing: the shape F₁ comes from an estimate of U·e^{iφ} alone.
-    // constant index 4 (β) on a 6-vector; user data never chooses an index
-    #[allow(clippy::indexing_slicing)]
     pub fn forcing(&self, s: &SpeedState<T>) -> Vec6<T> {
-        let (sn, cs) = (s.theta.sin(), s.theta.cos());
-        let w2 = s.omega * s.omega;
-        // e^{iθ}·(ω² − iω̇) = (cosθ·ω² + sinθ·ω̇) + i(sinθ·ω² − cosθ·ω̇)
-        let (pr, pi) = (cs * w2 + sn * s.omegadot, sn * w2 - cs * s.omegadot);
-        let mut q = Vec6::zeros();
-        for (qk, fk) in q.iter_mut().zip(self.shape.iter()) {
-            *qk = fk.re * pr - fk.im * pi;
-        }
-        if let Some((_, _, drive)) = &self.general {
-            return q + drive * s.omegadot;
-        }
-        q[4] -= self.polar_inertia * s.omegadot;
-        q
-    }
-
-    /// C = G(ω) + D and K = A + ω̇·K_ω̇.
-    // constant indices 3, 5 (α, γ) on 6×6 matrices; user data never chooses an index
-    #[allow(clippy::indexing_slicing)]
-    fn c_k(&self, s: &SpeedState<T>) -> (Mat6<T>, Mat6<T>) {
-        if let Some((g1, kod, _)) = &self.general {
-            return (self.damping + g1 * s.omega, self.stiffness + kod * s.omegadot);
-        }
-        let mut cm = self.damping;
-        let jw = self.polar_inertia * s.omega;
-        cm[(3, 5)] -= jw;
-        cm[(5, 3)] += jw;
-        let mut km = self.stiffness;
-        km[(3, 5)] -= self.polar_inertia * s.omegadot;
-        (cm, km)
-    }
-
-    fn residual(&self, s: &SpeedState<T>, q: &Vec6<T>, qdot: &Vec6<T>) -> Vec6<T> {
-        let (cm, km) = self.c_k(s);
-        cm * qdot + km * q - self.forcing(s)
+        forcing_of(&self.shape, self.drive.as_ref(), self.polar_inertia, s)
     }
 
     /// Starts at time t₀ (s) with q, q̇ and the speed state there; q̈ from the equations of motion.
@@ -165,9 +137,8 @@ impl<T: Real> Twin<T> {
             finite_arg("qdot", *v)?;
         }
         self.last = speed;
-        let r = self.residual(&speed, &q, &qdot);
-        let a = LU::new(self.mass).solve(&(-r)).ok_or(singular("mass_matrix"))?;
-        Ok(State { t: t0, q, qdot, qddot: a })
+        let f = self.forcing(&speed);
+        self.kernel.initial_state(t0, &speed, &f, q, qdot)
     }
 
     /// Advances `s` by one step h to t + h, where the drum is at `speed` (θ, ω, ω̇ measured or
@@ -176,36 +147,11 @@ impl<T: Real> Twin<T> {
     /// Errors: `speed.*` NonFinite; `effective_matrix` Singular; `state` NonFinite (diverged).
     pub fn step(&mut self, s: &mut State<T>, speed: SpeedState<T>) -> Result<()> {
         check_speed(&speed)?;
-        let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
-        let h = self.h;
-        let one = T::one();
-        let (c1, k1) = self.c_k(&speed);
-        let q1 = self.forcing(&speed);
-        let dt = s.q + s.qdot * h + s.qddot * (h * h * (c::<T>(0.5) - beta));
-        let vt = s.qdot + s.qddot * (h * (one - gamma));
-        let mut b = -(self.mass * s.qddot) * am - (c1 * vt + k1 * dt - q1) * (one - af);
-        if af != T::zero() {
-            b -= self.residual(&self.last, &s.q, &s.qdot) * af;
-        }
-        let reuse = matches!(&self.cache, Some((w, wd, _)) if *w == speed.omega && *wd == speed.omegadot);
-        if !reuse {
-            let sm = self.mass * (one - am) + (c1 * (gamma * h) + k1 * (beta * h * h)) * (one - af);
-            self.cache = Some((speed.omega, speed.omegadot, LU::new(sm)));
-        }
-        let a1 = match &self.cache {
-            Some((_, _, lu)) => lu.solve(&b).ok_or(singular("effective_matrix"))?,
-            None => return Err(singular("effective_matrix")),
-        };
-        s.q = dt + a1 * (beta * h * h);
-        s.qdot = vt + a1 * (gamma * h);
-        s.qddot = a1;
-        s.t += h;
+        let f1 = self.forcing(&speed);
+        let (last, shape, drive, polar) = (self.last, self.shape, self.drive, self.polar_inertia);
+        let t1 = s.t + self.kernel.step_size();
+        self.kernel.step_with(s, t1, &speed, &f1, || (last, forcing_of(&shape, drive.as_ref(), polar, &last)))?;
         self.last = speed;
-        for v in s.q.iter().chain(s.qdot.iter()) {
-            if !v.is_finite() {
-                return Err(ModelError::new(Item::System, "state", ErrorKind::NonFinite, f64::NAN));
-            }
-        }
         Ok(())
     }
 }
