@@ -416,10 +416,12 @@ struct LimitArgs {
 }
 
 fn limit_t<T: Real>(machine: &Machine<T>, a: &LimitArgs) -> tubdrum::Result<SpeedLimit<T>> {
-    let mut shape = CVec6::<T>::zeros();
-    for (&u, &y) in a.plane_amounts.iter().zip(&a.planes) {
-        shape += plane_forcing_shape(machine, down::<T>(y)) * Complex::new(down::<T>(u.re), down::<T>(u.im));
-    }
+    // Σ_p U_p·f_p in the order of UnbalanceEstimate::forcing_shape (the same rounding)
+    let part = |p: usize| -> CVec6<T> {
+        let (u, y) = (a.plane_amounts.get(p).copied().unwrap_or_default(), a.planes.get(p).copied().unwrap_or(0.0));
+        plane_forcing_shape(machine, down::<T>(y)) * Complex::new(down::<T>(u.re), down::<T>(u.im))
+    };
+    let shape = part(0) + part(1);
     let spec = LimitSpec {
         point: Vec3::new(down(a.point[0]), down(a.point[1]), down(a.point[2])),
         clearance: down(a.clearance),
