@@ -309,6 +309,18 @@ class TransientResult:
     warnings : list of str — e.g. when ``linearity_ratio`` exceeds 0.1
     balancer_angles : (k, n) float, rad — every ball's (liquid segment's) angle on the drum,
         measured like an unbalance's phase (n = 0 without ``[[balancer]]``; :mod:`tubdrum.balancer`)
+    damper_forces : (k, n_dampers) float, N — each damper's axial force, positive in tension: the
+        friction chain's (Jenkins slider and mount) plus the dashpot's; viscous dampers the
+        dashpot's; NaN for a ``components`` damper (no axis). In the linear model the dashpot's
+        along the drawn axis, friction sliders slipping (``model`` then says so)
+    stop_forces : (k, n_stops) float, N — each ``[[stop]]``'s contact force (0 in the linear model)
+    stop_impacts : (n_stops,) int — contacts begun (counted at the fixed-step method's steps, on
+        the output samples with "dopri5")
+    stop_peak_forces : (n_stops,) float, N — the largest contact force per stop
+    stop_min_gaps : (n_stops,) float, m — the smallest gap per stop over the samples: clearance
+        minus the stop point's displacement towards the wall (< 0: it went into the wall, which a
+        linear run does not see)
+    stop_names : list of str
     """
 
     __repr__ = short_repr
@@ -335,6 +347,12 @@ class TransientResult:
     model: str = "linear"
     pose: np.ndarray = None
     balancer_angles: np.ndarray = None
+    damper_forces: np.ndarray = None
+    stop_forces: np.ndarray = None
+    stop_impacts: np.ndarray = None
+    stop_peak_forces: np.ndarray = None
+    stop_min_gaps: np.ndarray = None
+    stop_names: list = field(default_factory=list)
 
     @property
     def speed_rpm(self) -> np.ndarray:
@@ -525,8 +543,12 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         (finite rotations, element geometry, gravity, the unbalance as point masses, the drive
         reaction; needs every element's ``length`` and, unless there is one unbalance in the drum's
         plane, each unbalance's ``mass``) with "dopri5"; "auto" is "nonlinear" for a machine with
-        ``[[balancer]]`` devices (their balls are degrees of freedom of the exact model only) and
-        "linear" otherwise.
+        ``[[balancer]]`` devices (their balls are degrees of freedom of the exact model only), friction
+        dampers or ``[[stop]]`` entries (their laws exist in the exact model only) and "linear"
+        otherwise. With friction dampers the nonlinear model runs generalized-α (method "auto"
+        takes it, ρ∞ = 0.9; "dopri5" is refused): each slider is an internal state return-mapped
+        at every step. A linear run of such a machine takes the sliders slipping (only the
+        dashpots) and sees no stop (``model`` says "linear (friction slipping)").
 
     Returns
     -------
@@ -595,7 +617,25 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         _machine=machine,
         **_linearity(machine, d["accel"], d, profile, d["model"]),
         balancer_angles=d.get("balancer_angles", np.zeros((len(d["t"]), 0))),
+        **_contact_outputs(machine, d),
     )
+
+
+def _contact_outputs(machine, d) -> dict:
+    """The friction dampers' and stops' arrays of a run's dict, shaped (k, n)."""
+    k = len(d["t"])
+    nd, ns = int(d.get("n_dampers", 0)), int(d.get("n_stops", 0))
+    empty = np.zeros((k, 0))
+    df = np.asarray(d["damper_forces"]).reshape(k, nd) if "damper_forces" in d else empty
+    sf = np.asarray(d["stop_forces"]).reshape(k, ns) if "stop_forces" in d else empty
+    return {
+        "damper_forces": df,
+        "stop_forces": sf,
+        "stop_impacts": np.asarray(d.get("stop_impacts", []), dtype=np.int64),
+        "stop_peak_forces": np.asarray(d.get("stop_peak_forces", []), dtype=float),
+        "stop_min_gaps": np.asarray(d.get("stop_min_gaps", []), dtype=float),
+        "stop_names": machine.stop_names,
+    }
 
 
 #: ``linearity_ratio`` above which a run-up result carries a warning.

@@ -764,6 +764,19 @@ pub(crate) fn element_wrench<T: Real>(m: &Machine<T>, rot: &Mat3<T>, r: &Vec3<T>
 /// The drum's angle is prescribed; the drive torque keeping it there acts back on the tub, and is
 /// part of the equations (J_p·ω̇·e_y and the unbalances' c×c̈ in Ḣ).
 pub fn acceleration<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, drive: &Drive<T>) -> Result<Vec6<T>> {
+    acceleration_with(m, q, qdot, drive, &(Vec3::zeros(), Vec3::zeros()))
+}
+
+/// [`acceleration`] with an extra applied body wrench [F_b; M_b] about O in tub axes (N, N·m):
+/// the friction sliders' and end stops' forces of [`crate::friction`], whose state lives outside
+/// the pose.
+pub fn acceleration_with<T: Real>(
+    m: &Machine<T>,
+    q: &Vec6<T>,
+    qdot: &Vec6<T>,
+    drive: &Drive<T>,
+    extra: &(Vec3<T>, Vec3<T>),
+) -> Result<Vec6<T>> {
     let (r, ang) = split(q);
     let (rdot, angdot) = split(qdot);
     let rot = rotation_matrix(&ang);
@@ -810,6 +823,8 @@ pub fn acceleration<T: Real>(m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, drive:
 
     // applied wrench in tub axes
     let (mut f_b, mut m_b) = element_wrench(m, &rot, &r, &rdot, &w);
+    f_b += extra.0;
+    m_b += extra.1;
     if m.gravity > T::zero() {
         let gb = rt * Vec3::new(T::zero(), T::zero(), -m.gravity);
         f_b += gb * mass;

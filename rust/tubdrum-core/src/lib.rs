@@ -19,6 +19,8 @@
 //!   equilibrium and the linearisation about it (which every linear analysis then uses);
 //! - [`stepper`] and [`nonlinear_stepper`]: fixed-step generalized-α of the linear model and of
 //!   the exact one (modified Newton on finite-difference Jacobians, no heap: a firmware twin);
+//! - [`friction`]: Jenkins friction dampers (return mapping of the slider) and end stops, the
+//!   forces the exact model adds to the tub;
 //! - [`balancer`]: ball and liquid self-balancing devices as extra degrees of freedom of the exact
 //!   model (particles on rings on the drum, the coupled (6 + n) equations).
 //!
@@ -32,6 +34,7 @@ pub mod eigen12;
 pub mod element;
 pub mod error;
 pub mod firmware;
+pub mod friction;
 pub mod harmonic;
 pub mod large_motion;
 pub mod modal;

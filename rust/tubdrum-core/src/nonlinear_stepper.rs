@@ -44,6 +44,13 @@
 //! ((1 − α_m)·a₁ + α_m·a₀ − α_f·f₀)/(1 − α_f), which is f(t₁, q₁, q̇₁) to the tolerance (the
 //! Newton-linearised value at the final a₁, without one more evaluation).
 //!
+//! **Friction sliders and stops** ([`crate::friction`]). A friction damper's slider is an internal
+//! state carried in [`NonlinearState::sliders`]. Every evaluation of f at the step's end
+//! return-maps each slider from its value at the step's start to the end's elongation, so the
+//! residual is the backward-Euler return mapping inside generalized-α and the finite-difference
+//! iteration matrix is the consistent tangent (k_m sticking, 0 slipping); once the step converges
+//! the sliders are committed at the end state. End stops enter f as forces of the state.
+//!
 //! **Profile knots.** As for the linear stepper: the step's end is evaluated with
 //! [`Profile::state_left`], a step that ends within rounding of a knot ends on it, the time is
 //! t₀ + k·h from a step count (no drift in f32), and a caller lands a step on each knot where ω̇
@@ -51,7 +58,9 @@
 //! straddling step is first order locally).
 
 use crate::error::{ErrorKind, Item, ModelError, Result};
-use crate::large_motion::{acceleration, Drive};
+use crate::friction::{ContactForces, Contacts, Sliders};
+use crate::large_motion::{acceleration_with, Drive};
+use crate::model::MAX_DAMPERS;
 use crate::model::Machine;
 use crate::profile::{Profile, SpeedState};
 use crate::stepper::Scheme;
@@ -76,6 +85,8 @@ pub struct NonlinearState<T: Real> {
     pub a: Vec6<T>,
     /// q̈ = f(t, q, q̇) of the exact model (to the Newton tolerance), m/s² and rad/s².
     pub qddot: Vec6<T>,
+    /// Each damper's friction slider s, m (0 for viscous dampers; relaxed at the static equilibrium).
+    pub sliders: Sliders<T>,
 }
 
 /// A fixed-step generalized-α integrator of the exact model of one machine under one profile.
@@ -84,6 +95,7 @@ pub struct NonlinearState<T: Real> {
 pub struct NonlinearStepper<'a, T: Real> {
     machine: &'a Machine<T>,
     profile: &'a Profile<T>,
+    contacts: Contacts<T>,
     scheme: Scheme<T>,
     h: T,
     tol: T,
@@ -133,9 +145,11 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         let scale = Vec6::new(size, size, size, one, one, one);
         let accel_scale = machine.gravity + preload / machine.total_mass();
         let tol = c::<T>(1e-10).max(T::default_epsilon() * c(100.0));
+        let q_s = machine.equilibrium.map(|e| e.pose).unwrap_or_else(Vec6::zeros);
         Ok(NonlinearStepper {
             machine,
             profile,
+            contacts: Contacts::new(machine, &q_s),
             scheme,
             h,
             tol,
@@ -182,9 +196,24 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         self.iterations
     }
 
-    fn f(&mut self, s: &SpeedState<T>, q: &Vec6<T>, v: &Vec6<T>) -> Result<Vec6<T>> {
+    /// The friction dampers' laws and reference lengths, and the stops.
+    pub fn contacts(&self) -> &Contacts<T> {
+        &self.contacts
+    }
+
+    /// The sliders', stops' and dampers' forces at a state, sliders return-mapped from `sliders`.
+    pub fn contact_forces(&self, q: &Vec6<T>, v: &Vec6<T>, sliders: &Sliders<T>) -> ContactForces<T> {
+        self.contacts.evaluate(self.machine, q, v, sliders)
+    }
+
+    fn f(&mut self, s: &SpeedState<T>, q: &Vec6<T>, v: &Vec6<T>, sliders: &Sliders<T>) -> Result<Vec6<T>> {
         self.evaluations += 1;
-        let a = acceleration(self.machine, q, v, &drive(s))?;
+        let extra = if self.contacts.any() {
+            self.contacts.evaluate(self.machine, q, v, sliders).wrench
+        } else {
+            (crate::Vec3::zeros(), crate::Vec3::zeros())
+        };
+        let a = acceleration_with(self.machine, q, v, &drive(s), &extra)?;
         if a.iter().all(|x| x.is_finite()) {
             Ok(a)
         } else {
@@ -192,16 +221,24 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         }
     }
 
-    /// The state at t₀ with pose q and rate q̇ given and a = q̈ = f(t₀⁺, q, q̇).
+    /// The state at t₀ with pose q and rate q̇ given, every slider relaxed at the static
+    /// equilibrium (s = 0, then return-mapped to q), and a = q̈ = f(t₀⁺, q, q̇).
     pub fn initial_state(&mut self, t0: T, q: Vec6<T>, qdot: Vec6<T>) -> Result<NonlinearState<T>> {
+        self.initial_state_with(t0, q, qdot, &[T::zero(); MAX_DAMPERS])
+    }
+
+    /// [`initial_state`](Self::initial_state) with the sliders given (m), return-mapped to q.
+    pub fn initial_state_with(&mut self, t0: T, q: Vec6<T>, qdot: Vec6<T>, sliders: &Sliders<T>) -> Result<NonlinearState<T>> {
         let s = self.profile.state(t0);
-        let a = self.f(&s, &q, &qdot)?;
-        Ok(NonlinearState { t: t0, q, qdot, a, qddot: a })
+        let sliders = self.contacts.evaluate(self.machine, &q, &qdot, sliders).sliders;
+        let a = self.f(&s, &q, &qdot, &sliders)?;
+        Ok(NonlinearState { t: t0, q, qdot, a, qddot: a, sliders })
     }
 
     /// Restarts at a knot of the profile where ω̇ jumps: a = q̈ = f(t⁺, q, q̇), the right limit.
     pub fn restart(&mut self, s: &mut NonlinearState<T>) -> Result<()> {
-        *s = self.initial_state(s.t, s.q, s.qdot)?;
+        let sliders = s.sliders;
+        *s = self.initial_state_with(s.t, s.q, s.qdot, &sliders)?;
         Ok(())
     }
 
@@ -217,7 +254,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
 
     /// J = (1 − α_m)·I − (1 − α_f)·∂f/∂a₁ at the end state (q₁, q̇₁) of acceleration a₁, by
     /// central differences along each a₁,j (module docs).
-    fn iteration_matrix(&mut self, sp: &SpeedState<T>, q1: &Vec6<T>, v1: &Vec6<T>) -> Result<Mat6<T>> {
+    fn iteration_matrix(&mut self, sp: &SpeedState<T>, q1: &Vec6<T>, v1: &Vec6<T>, sl: &Sliders<T>) -> Result<Mat6<T>> {
         let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
         let h = self.h;
         let one = T::one();
@@ -240,8 +277,8 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
                 continue;
             };
             let e = Vec6::ith(j, one);
-            let fp = self.f(sp, &(q1 + e * (bh2 * da)), &(v1 + e * (gh * da)))?;
-            let fm = self.f(sp, &(q1 - e * (bh2 * da)), &(v1 - e * (gh * da)))?;
+            let fp = self.f(sp, &(q1 + e * (bh2 * da)), &(v1 + e * (gh * da)), sl)?;
+            let fm = self.f(sp, &(q1 - e * (bh2 * da)), &(v1 - e * (gh * da)), sl)?;
             let col = (fp - fm) / (da * c::<T>(2.0));
             jac.column_mut(j).axpy(-(one - af), &col, one);
         }
@@ -264,7 +301,8 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         let vt = s.qdot + s.a * (h * (one - gamma));
         let known = s.a * am - s.qddot * af;
         let mut a1 = s.a;
-        let jac = self.iteration_matrix(&sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)))?;
+        let sl = s.sliders;
+        let jac = self.iteration_matrix(&sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)), &sl)?;
         let mut lu: LU<T, U6, U6> = LU::new(jac);
         let mut last = T::max_value().unwrap_or(one);
         let mut converged = false;
@@ -274,7 +312,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
             self.iterations += 1;
             let q1 = qt + a1 * (beta * h * h);
             let v1 = vt + a1 * (gamma * h);
-            let f1 = self.f(&sp, &q1, &v1)?;
+            let f1 = self.f(&sp, &q1, &v1, &sl)?;
             let r = a1 * (one - am) + known - f1 * (one - af);
             let da = lu.solve(&(-r)).ok_or(ModelError::new(Item::System, "iteration_matrix", ErrorKind::Singular, f64::NAN))?;
             a1 += da;
@@ -292,7 +330,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
                 if refreshes < MAX_REFRESHES {
                     refreshes += 1;
                     self.refreshes += 1;
-                    let jac = self.iteration_matrix(&sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)))?;
+                    let jac = self.iteration_matrix(&sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)), &sl)?;
                     lu = LU::new(jac);
                 } else if size >= last {
                     return Err(no_convergence());
@@ -308,6 +346,9 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         s.qddot = (a1 * (one - am) + s.a * am - s.qddot * af) / (one - af);
         s.a = a1;
         s.t = t1;
+        if self.contacts.any() {
+            s.sliders = self.contacts.evaluate(self.machine, &s.q, &s.qdot, &sl).sliders;
+        }
         self.clock = clock;
         for v in s.q.iter().chain(s.qdot.iter()) {
             if !v.is_finite() {

@@ -121,7 +121,7 @@ fn transient_simulate<'py>(
     let r = run_cancellable(py, long, move |cancel| {
         let p = profile(&kind, &points)?;
         let opts = Options {
-            model: transient::Model::parse(&model)?,
+            model: transient::Model::parse_for(&model, &m)?,
             method: Method::parse(&method, rho_inf)?,
             t_eval: te,
             rtol,
@@ -142,7 +142,7 @@ pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResul
     let d = PyDict::new(py);
     let k = r.t.len();
     d.set_item("method", r.method.name())?;
-    d.set_item("model", r.model.name())?;
+    d.set_item("model", r.model_name())?;
     d.set_item("pose", rows(py, r.pose, 6)?)?;
     d.set_item("t", Array1::from_vec(r.t).into_pyarray(py))?;
     d.set_item("q", rows(py, r.q, 6)?)?;
@@ -156,6 +156,14 @@ pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResul
     let sf = Array3::from_shape_vec((k, r.n_supports, 3), r.support_forces)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     d.set_item("support_forces", sf.into_pyarray(py))?;
+    let c = r.contact;
+    d.set_item("damper_forces", rows(py, c.damper_forces, c.n_dampers.max(1))?)?;
+    d.set_item("stop_forces", rows(py, c.stop_forces, c.n_stops.max(1))?)?;
+    d.set_item("n_dampers", c.n_dampers)?;
+    d.set_item("n_stops", c.n_stops)?;
+    d.set_item("stop_impacts", c.stop_impacts)?;
+    d.set_item("stop_peak_forces", c.stop_peak_forces)?;
+    d.set_item("stop_min_gaps", c.stop_min_gaps)?;
     d.set_item("step", r.step)?;
     d.set_item("n_steps", r.stats.n_steps)?;
     d.set_item("n_rejected", r.stats.n_rejected)?;

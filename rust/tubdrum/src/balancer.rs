@@ -196,6 +196,12 @@ pub fn simulate(
         return Err(Error::argument("rtol", format!("must be in [1e-14, 1) (got {:?})", opts.rtol)));
     }
     tubdrum_core::large_motion::require_large_motion(model)?;
+    if model.has_friction() || model.has_stops() {
+        return Err(Error::argument(
+            "model",
+            "a machine with [[balancer]] devices runs without friction dampers and [[stop]] entries (the balanced run does not model them yet)",
+        ));
+    }
     let n = devices.n_particles();
     let mut psi = [0.0; MAX_PARTICLES];
     match psi0 {
@@ -314,6 +320,7 @@ pub fn simulate(
             n_supports: n_sup,
             step: opts.step,
             stats,
+            contact: Default::default(),
         },
         angles,
         rates,

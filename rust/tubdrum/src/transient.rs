@@ -12,7 +12,15 @@
 //! - `Newmark` / `GeneralizedAlpha`: the core's fixed-step stepper
 //!   ([`tubdrum_core::stepper`]; for [`Model::Nonlinear`] [`tubdrum_core::nonlinear_stepper`]),
 //!   order 2, outputs by cubic Hermite interpolation between steps;
-//! - `Auto`: `Exact` when the profile is constant, else `Dopri5`.
+//! - `Auto`: `Exact` when the profile is constant, else `Dopri5`; for the nonlinear model of a
+//!   machine with friction dampers `GeneralizedAlpha(`[`AUTO_RHO_INF`]`)`: the sliders are internal
+//!   states the fixed step return-maps ([`tubdrum_core::friction`]), which the adaptive explicit
+//!   method does not carry (`Dopri5` is refused for them). End stops run with either.
+//!
+//! Friction dampers and end stops ([`ContactOutputs`]): each damper's axial force, each stop's
+//! contact force, impacts, peak force and smallest gap. The linear model takes friction sliders
+//! slipping (only the dashpot; results say "linear (friction slipping)") and stops as walls that
+//! are not there (zero contact force; the smallest gap says whether the linear motion would hit).
 //!
 //! Outputs: q, q̇ (m, rad; m/s, rad/s), optionally q̈, the drum angle, speed and acceleration, and
 //! the support forces Fᵢ = Kᵢ·T(rᵢ)·q (springs) and Hᵢ·T(rᵢ)·q̇ (dampers), N.
@@ -28,6 +36,8 @@ use nalgebra::SVector;
 use tubdrum_core::profile::{Interpolation, Profile, MAX_KNOTS};
 use tubdrum_core::nonlinear_stepper::{NonlinearState, NonlinearStepper};
 use tubdrum_core::stepper::{Scheme, State, Stepper};
+use tubdrum_core::friction::{Contacts, Sliders};
+use tubdrum_core::model::{MAX_DAMPERS, MAX_STOPS};
 use tubdrum_core::{CVec6, Vec6};
 
 /// Largest output the host builds, bytes (a bigger request is refused up front).
@@ -36,6 +46,9 @@ pub const MAX_OUTPUT_BYTES: f64 = 2.0 * 1024.0 * 1024.0 * 1024.0;
 pub const SAMPLES_PER_PERIOD: f64 = 64.0;
 /// Steps (or output samples) between two checks of the [`Cancel`] flag: about a millisecond.
 pub const CANCEL_EVERY: u64 = 4096;
+
+/// ρ∞ of the generalized-α step `Auto` takes for the nonlinear model with friction dampers.
+pub const AUTO_RHO_INF: f64 = 0.9;
 
 /// Default steps per period of the fastest motion for the fixed-step methods.
 pub const STEPS_PER_PERIOD: f64 = 64.0;
@@ -96,6 +109,16 @@ pub enum Model {
 }
 
 impl Model {
+    /// [`Model::parse`] for `machine`: `auto` is the nonlinear model when the machine has a
+    /// friction damper or an end stop (their laws exist in the exact model only).
+    pub fn parse_for(name: &str, machine: &Machine) -> Result<Self> {
+        let m = Self::parse(name)?;
+        if name.eq_ignore_ascii_case("auto") && (machine.model.has_friction() || machine.model.has_stops()) {
+            return Ok(Model::Nonlinear);
+        }
+        Ok(m)
+    }
+
     /// Parses `"linear" | "nonlinear" | "auto"`; `auto` is the linear model until the machine has
     /// an element only the nonlinear model can represent.
     pub fn parse(name: &str) -> Result<Self> {
@@ -166,6 +189,31 @@ pub struct Stats {
     pub n_rhs: u64,
 }
 
+/// Friction dampers' and end stops' outputs of a run (MODEL.md, "Friction dampers", "End stops and
+/// clearance"). Row-major arrays.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ContactOutputs {
+    /// Each damper's axial force (k, n_dampers), N, positive in tension: the friction chain's plus
+    /// the dashpot's (viscous dampers: the dashpot's; NaN for a `components` damper, which has no
+    /// axis). Linear model: the dashpot's h·ℓ̇ along the drawn axis.
+    pub damper_forces: Vec<f64>,
+    /// Number of dampers.
+    pub n_dampers: usize,
+    /// Each stop's contact force (k, n_stops), N ≥ 0 (zero in the linear model).
+    pub stop_forces: Vec<f64>,
+    /// Number of stops.
+    pub n_stops: usize,
+    /// Contacts begun per stop (at the fixed-step method's steps; on the output samples with `Dopri5`).
+    pub stop_impacts: Vec<u64>,
+    /// The largest contact force per stop, N (sampled as the impacts are).
+    pub stop_peak_forces: Vec<f64>,
+    /// The smallest gap per stop over the output samples, m: clearance − the stop point's
+    /// displacement towards the wall (negative: it went into the wall).
+    pub stop_min_gaps: Vec<f64>,
+    /// `true` when a linear run took friction sliders slipping.
+    pub friction_slipping: bool,
+}
+
 /// A time history. Arrays are row-major: `q[6·k + j]` is coordinate j at sample k.
 #[derive(Clone, Debug)]
 pub struct Transient {
@@ -198,6 +246,19 @@ pub struct Transient {
     pub step: Option<f64>,
     /// Work counters.
     pub stats: Stats,
+    /// Friction dampers' and stops' outputs.
+    pub contact: ContactOutputs,
+}
+
+impl Transient {
+    /// The model's name as results report it: "nonlinear", "linear", or "linear (friction
+    /// slipping)" for a linear run of a machine with friction dampers.
+    pub fn model_name(&self) -> &'static str {
+        match (self.model, self.contact.friction_slipping) {
+            (Model::Linear, true) => "linear (friction slipping)",
+            (m, _) => m.name(),
+        }
+    }
 }
 
 fn finite(name: &str, v: f64) -> Result<f64> {
@@ -433,7 +494,8 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
                 step_used = Some(h0.min(t_end));
                 let stepper = Stepper::new(&machine.model, profile, scheme, h0)?;
                 let s = stepper.initial_state(0.0, q0, v0)?;
-                stats = fixed_step(&mut LinearRun { stepper, s }, profile, h0, t_end, &t_eval, &mut emit, cancel)?;
+                let mut emit_fixed = |i: usize, t: f64, z: &SVector<f64, 12>, _: &Sliders<f64>| emit(i, t, z);
+                stats = fixed_step(&mut LinearRun { stepper, s }, profile, h0, t_end, &t_eval, &mut emit_fixed, cancel)?;
             }
             Method::Auto => return Err(Error::Numerical("internal: method not resolved".into())),
         }
@@ -458,6 +520,7 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
         Some(eq) => out_q.chunks_exact(6).flat_map(|q| (0..6).map(move |j| q[j] + eq.pose[j])).collect(),
         None => out_q.clone(),
     };
+    let contact = linear_contact_outputs(machine, &out_q, &out_v);
     Ok(Transient {
         model: Model::Linear,
         method,
@@ -473,6 +536,7 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
         n_supports: n_sup,
         step: step_used,
         stats,
+        contact,
     })
 }
 
@@ -491,7 +555,16 @@ fn simulate_nonlinear(
 ) -> Result<Transient> {
     let model = &machine.model;
     tubdrum_core::large_motion::require_large_motion(model)?;
+    let friction = model.has_friction();
     let method = match opts.method {
+        Method::Auto if friction => Method::GeneralizedAlpha(AUTO_RHO_INF),
+        Method::Dopri5 if friction => {
+            return Err(Error::argument(
+                "method",
+                "a machine with friction dampers runs with \"generalized-alpha\" (or \"auto\", which takes it) or \"newmark\": \
+                 the sliders are internal states the fixed step return-maps, which \"dopri5\" does not carry",
+            ))
+        }
         Method::Auto | Method::Dopri5 => Method::Dopri5,
         Method::Newmark => Method::Newmark,
         Method::GeneralizedAlpha(r) if r.is_finite() && (0.0..=1.0).contains(&r) => Method::GeneralizedAlpha(r),
@@ -510,25 +583,35 @@ fn simulate_nonlinear(
     let mut z0 = SVector::<f64, 12>::zeros();
     z0.fixed_rows_mut::<6>(0).copy_from(&(q_s + Vec6::from_row_slice(&opts.q0)));
     z0.fixed_rows_mut::<6>(6).copy_from(&Vec6::from_row_slice(&opts.qdot0));
-    let rhs = rhs::NonlinearRhs { model, profile };
+    let contacts = Contacts::new(model, &q_s);
+    let rhs = rhs::NonlinearRhs { model, profile, contacts: model.has_stops().then_some(contacts) };
     let period = 2.0 * std::f64::consts::PI / wc;
     let mut step_used = None;
-    let mut emit = |i: usize, _t: f64, z: &SVector<f64, 12>| {
+    let n_d = model.dampers().len();
+    let n_st = model.stops().len();
+    // each sample's sliders (at the start of the step it lies in: the return mapping from there)
+    let mut out_s = vec![0.0; n_d * k];
+    let mut emit_fixed = |i: usize, _t: f64, z: &SVector<f64, 12>, sl: &Sliders<f64>| {
         out_p[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(0).as_slice());
         out_v[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(6).as_slice());
+        out_s[n_d * i..n_d * i + n_d].copy_from_slice(&sl[..n_d]);
     };
+    let mut impacts = ImpactCounter::new(n_st);
     let stats = match method {
         Method::Newmark | Method::GeneralizedAlpha(_) => {
             let scheme = match method {
                 Method::GeneralizedAlpha(r) => Scheme::generalized_alpha(r)?,
                 _ => Scheme::newmark_average(),
             };
-            let h0 = opts.step.unwrap_or(period / STEPS_PER_PERIOD);
+            // the stuck mounts and closed stops stiffen the machine: resolve their periods too
+            let wf = if model.has_friction() || model.has_stops() { contact_speed(machine).max(wc) } else { wc };
+            let h0 = opts.step.unwrap_or(2.0 * std::f64::consts::PI / wf / STEPS_PER_PERIOD);
             check_steps(t_end, h0)?;
             step_used = Some(h0.min(t_end));
             let mut stepper = NonlinearStepper::new(model, profile, scheme, h0)?;
             let s = stepper.initial_state(0.0, z0.fixed_rows::<6>(0).into_owned(), z0.fixed_rows::<6>(6).into_owned())?;
-            fixed_step(&mut NonlinearRun { stepper, s }, profile, h0, t_end, &t_eval, &mut emit, cancel)?
+            let mut run = NonlinearRun { stepper, s, impacts: &mut impacts };
+            fixed_step(&mut run, profile, h0, t_end, &t_eval, &mut emit_fixed, cancel)?
         }
         _ => {
             let control = match opts.step {
@@ -545,7 +628,10 @@ fn simulate_nonlinear(
                     dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                 }
             };
-            dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
+            let mut emit = |i: usize, t: f64, z: &SVector<f64, 12>| emit_fixed(i, t, z, &[0.0; MAX_DAMPERS]);
+            let st = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
+            impacts.sampled = true;
+            st
         }
     };
     let (theta, speed, accel) = drum_states(profile, &t_eval);
@@ -583,7 +669,34 @@ fn simulate_nonlinear(
     if !out_p.iter().all(|v| v.is_finite()) {
         return Err(Error::Numerical("the nonlinear run became non-finite (gimbal lock or an unstable machine)".into()));
     }
+    // friction dampers' and stops' outputs at the samples
+    let mut contact = ContactOutputs {
+        damper_forces: Vec::with_capacity(k * n_d),
+        n_dampers: n_d,
+        stop_forces: Vec::with_capacity(k * n_st),
+        n_stops: n_st,
+        stop_min_gaps: vec![f64::INFINITY; n_st],
+        ..Default::default()
+    };
+    let mut sl = [0.0; MAX_DAMPERS];
+    for i in 0..k {
+        let p = Vec6::from_row_slice(&out_p[6 * i..6 * i + 6]);
+        let v = Vec6::from_row_slice(&out_v[6 * i..6 * i + 6]);
+        sl[..n_d].copy_from_slice(&out_s[n_d * i..n_d * i + n_d]);
+        let cf = contacts.evaluate(model, &p, &v, &sl);
+        contact.damper_forces.extend_from_slice(&cf.damper_forces[..n_d]);
+        contact.stop_forces.extend_from_slice(&cf.stop_forces[..n_st]);
+        for (g, &gi) in contact.stop_min_gaps.iter_mut().zip(&cf.gaps[..n_st]) {
+            *g = g.min(gi);
+        }
+        if impacts.sampled {
+            impacts.record(&cf.stop_forces);
+        }
+    }
+    contact.stop_impacts = impacts.impacts[..n_st].to_vec();
+    contact.stop_peak_forces = impacts.peak[..n_st].to_vec();
     Ok(Transient {
+        contact,
         model: Model::Nonlinear,
         method,
         pose: out_p,
@@ -654,6 +767,10 @@ trait FixedRun {
     fn set_time(&mut self, t: f64);
     /// Right-hand-side evaluations so far, when the integrator counts them.
     fn evaluations(&self) -> Option<u64>;
+    /// The friction sliders now, m (zero without friction dampers).
+    fn sliders(&self) -> Sliders<f64> {
+        [0.0; MAX_DAMPERS]
+    }
 }
 
 struct LinearRun<'a> {
@@ -682,18 +799,53 @@ impl FixedRun for LinearRun<'_> {
     }
 }
 
-/// The exact model's run: q is the pose, and q̇'s Hermite uses the model's q̈ = f(t, q, q̇).
-struct NonlinearRun<'a> {
-    stepper: NonlinearStepper<'a, f64>,
-    s: NonlinearState<f64>,
+/// Counts contacts begun and the peak force per stop (module docs of [`ContactOutputs`]).
+struct ImpactCounter {
+    n: usize,
+    touching: [bool; MAX_STOPS],
+    impacts: [u64; MAX_STOPS],
+    peak: [f64; MAX_STOPS],
+    /// Counted on the output samples (not at the integrator's steps).
+    sampled: bool,
 }
 
-impl FixedRun for NonlinearRun<'_> {
+impl ImpactCounter {
+    fn new(n: usize) -> Self {
+        ImpactCounter { n, touching: [false; MAX_STOPS], impacts: [0; MAX_STOPS], peak: [0.0; MAX_STOPS], sampled: false }
+    }
+    fn record(&mut self, forces: &[f64; MAX_STOPS]) {
+        for i in 0..self.n.min(MAX_STOPS) {
+            let on = forces[i] > 0.0;
+            if on && !self.touching[i] {
+                self.impacts[i] += 1;
+            }
+            self.touching[i] = on;
+            self.peak[i] = self.peak[i].max(forces[i]);
+        }
+    }
+}
+
+/// The exact model's run: q is the pose, and q̇'s Hermite uses the model's q̈ = f(t, q, q̇).
+struct NonlinearRun<'a, 'b> {
+    stepper: NonlinearStepper<'a, f64>,
+    s: NonlinearState<f64>,
+    impacts: &'b mut ImpactCounter,
+}
+
+impl FixedRun for NonlinearRun<'_, '_> {
     fn set_step(&mut self, h: f64) -> std::result::Result<(), tubdrum_core::ModelError> {
         self.stepper.set_step(h)
     }
     fn step(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
-        self.stepper.step(&mut self.s)
+        self.stepper.step(&mut self.s)?;
+        if self.impacts.n > 0 {
+            let cf = self.stepper.contact_forces(&self.s.q, &self.s.qdot, &self.s.sliders);
+            self.impacts.record(&cf.stop_forces);
+        }
+        Ok(())
+    }
+    fn sliders(&self) -> Sliders<f64> {
+        self.s.sliders
     }
     fn restart(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
         self.stepper.restart(&mut self.s)
@@ -709,6 +861,10 @@ impl FixedRun for NonlinearRun<'_> {
     }
 }
 
+/// What [`fixed_step`] calls at each output sample: (index, t, [q; q̇], the sliders at the start
+/// of the step the sample lies in).
+type FixedEmit<'e> = dyn FnMut(usize, f64, &SVector<f64, 12>, &Sliders<f64>) + 'e;
+
 /// Runs a fixed-step integrator with steps of at most `h_max`, landing a step on every profile
 /// knot inside (0, t_end) and restarting the acceleration where ω̇ jumps (second order across
 /// knots), and interpolates the outputs at `t_eval`: q by the cubic Hermite through (q, q̇) at the
@@ -719,7 +875,7 @@ fn fixed_step(
     h_max: f64,
     t_end: f64,
     t_eval: &[f64],
-    emit: &mut dyn FnMut(usize, f64, &SVector<f64, 12>),
+    emit: &mut FixedEmit<'_>,
     cancel: Cancel<'_>,
 ) -> Result<Stats> {
     let num = |e: tubdrum_core::ModelError| Error::Numerical(format!("fixed-step integration: {e}"));
@@ -733,7 +889,7 @@ fn fixed_step(
     {
         let (_, q, v, _) = run.now();
         while next < t_eval.len() && t_eval[next] <= 0.0 {
-            emit(next, t_eval[next], &pack(&q, &v));
+            emit(next, t_eval[next], &pack(&q, &v), &run.sliders());
             next += 1;
         }
     }
@@ -750,6 +906,7 @@ fn fixed_step(
                 cancel.check()?;
             }
             let (t0, q0, v0, a0) = run.now();
+            let s0 = run.sliders();
             run.step().map_err(num)?;
             if i + 1 == n {
                 run.set_time(tb);
@@ -763,7 +920,7 @@ fn fixed_step(
                 let (h00, h10, h01, h11) = hermite(tau);
                 let q = q0 * h00 + v0 * (hh * h10) + q1 * h01 + v1 * (hh * h11);
                 let v = v0 * h00 + a0 * (hh * h10) + v1 * h01 + a1 * (hh * h11);
-                emit(next, t_eval[next], &pack(&q, &v));
+                emit(next, t_eval[next], &pack(&q, &v), &s0);
                 next += 1;
             }
         }
@@ -781,4 +938,77 @@ fn hermite(tau: f64) -> (f64, f64, f64, f64) {
     let t2 = tau * tau;
     let t3 = t2 * tau;
     (2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + tau, -2.0 * t3 + 3.0 * t2, t3 - t2)
+}
+
+/// The highest undamped natural circular frequency with every finite-mount friction slider stuck
+/// (k_m·n̂n̂ᵀ at its attachment) and every stop closed (k_c along its normal; radial: in the XZ
+/// plane), rad/s: the fixed step's default resolves it (a rigid mount's stated stiffness is left
+/// out; the step damps it, ρ∞ < 1).
+pub fn contact_speed(machine: &Machine) -> f64 {
+    use tubdrum_core::Mat3;
+    let m = &machine.model;
+    let mut a = m.stiffness_matrix();
+    for e in m.dampers() {
+        if let Some(k) = e.friction.and_then(|f| f.mount_stiffness) {
+            let t = e.transfer;
+            a += t.transpose() * (e.direction * e.direction.transpose() * k) * t;
+        }
+    }
+    for s in m.stops() {
+        let t = tubdrum_core::large_motion::point_map(m, &s.attach);
+        let p = match s.normal {
+            Some(n) => n * n.transpose(),
+            None => Mat3::from_diagonal(&tubdrum_core::Vec3::new(1.0, 0.0, 1.0)),
+        };
+        a += t.transpose() * (p * s.stiffness) * t;
+    }
+    match tubdrum_core::modal::undamped_modes(&m.mass_matrix(), &a) {
+        Ok(modes) => modes.eigenvalues.iter().fold(0.0f64, |x, &l| x.max(l.max(0.0).sqrt())),
+        Err(_) => 0.0,
+    }
+}
+
+/// The linear run's friction and stop outputs: dashpot forces along the drawn axes (sliders
+/// slipping), no contact force, and the smallest gap of each stop from its linearised motion
+/// about the static equilibrium.
+fn linear_contact_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> ContactOutputs {
+    use tubdrum_core::element::Form;
+    let m = &machine.model;
+    let k = q.len() / 6;
+    let n_d = m.dampers().len();
+    let n_st = m.stops().len();
+    let q_s = m.equilibrium.map(|e| e.pose).unwrap_or_else(Vec6::zeros);
+    let maps: Vec<_> = m
+        .stops()
+        .iter()
+        .map(|s| {
+            let u0 = tubdrum_core::large_motion::point_position(&q_s, &s.attach) - s.attach;
+            (u0, tubdrum_core::large_motion::point_map(m, &s.attach))
+        })
+        .collect();
+    let mut out = ContactOutputs {
+        damper_forces: Vec::with_capacity(k * n_d),
+        n_dampers: n_d,
+        stop_forces: vec![0.0; k * n_st],
+        n_stops: n_st,
+        stop_impacts: vec![0; n_st],
+        stop_peak_forces: vec![0.0; n_st],
+        stop_min_gaps: vec![f64::INFINITY; n_st],
+        friction_slipping: m.has_friction(),
+    };
+    for i in 0..k {
+        let qi = Vec6::from_row_slice(&q[6 * i..6 * i + 6]);
+        let vi = Vec6::from_row_slice(&qdot[6 * i..6 * i + 6]);
+        for e in m.dampers() {
+            out.damper_forces.push(match e.form {
+                Form::Components => f64::NAN,
+                _ => -e.direction.dot(&tubdrum_core::Machine::element_force(e, &vi)),
+            });
+        }
+        for ((s, (u0, map)), g) in m.stops().iter().zip(&maps).zip(out.stop_min_gaps.iter_mut()) {
+            let (d, _) = tubdrum_core::friction::stop_approach(s, &(u0 + map * qi));
+            *g = g.min(s.clearance - d);
+        }
+    }
+    out
 }

@@ -141,12 +141,22 @@ pub struct NonlinearRhs<'a> {
     pub model: &'a tubdrum_core::Machine<f64>,
     /// The speed profile.
     pub profile: &'a Profile<f64>,
+    /// The end stops' contact forces (a function of the state), when the machine has stops. A
+    /// machine with friction sliders does not run here: their state is not part of q.
+    pub contacts: Option<tubdrum_core::friction::Contacts<f64>>,
 }
 
 impl NonlinearRhs<'_> {
     fn eval(&self, s: &SpeedState<f64>, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         let drive = Drive { theta: s.theta, omega: s.omega, omegadot: s.omegadot };
-        acceleration(self.model, q, v, &drive).unwrap_or_else(|_| Vec6::from_element(f64::NAN))
+        let r = match &self.contacts {
+            Some(c) => {
+                let w = c.evaluate(self.model, q, v, &[0.0; tubdrum_core::model::MAX_DAMPERS]).wrench;
+                tubdrum_core::large_motion::acceleration_with(self.model, q, v, &drive, &w)
+            }
+            None => acceleration(self.model, q, v, &drive),
+        };
+        r.unwrap_or_else(|_| Vec6::from_element(f64::NAN))
     }
 }
 
