@@ -56,6 +56,7 @@ nav:
       - The paper's parameter study: examples/paper.md
       - A quieter layout with the audit: examples/audit.md
       - Tolerance Monte Carlo on Dask: examples/montecarlo.md
+      - "Firmware: estimating the unbalance from a measured signal": examples/firmware.md
   - Sweeps on a cluster: distributed.md
 exclude_docs: |
   gen_schema.py

@@ -465,6 +465,139 @@ tubdrum montecarlo reference --samples 20000 --vary 'unbalance[0].amount=uniform
     (PAGES / "montecarlo.md").write_text(text, encoding="utf-8")
 
 
+# ----------------------------------------------------------------------------- firmware
+def firmware_estimate():
+    """A run-up with two dwells, four noisy accelerometers and an encoder; the controller's estimator."""
+    from tubdrum import firmware
+
+    truth = tubdrum.reference_machine().with_changes(
+        {"unbalance[0].amount": 0.25, "unbalance[0].axial": -0.04, "unbalance[0].phase_deg": 120.0})
+    sensors = [firmware.Sensor((0.0, y, 0.30), d) for y in (0.175, -0.175) for d in ((1, 0, 0), (0, 0, 1))]
+    # distribute at 300 rpm, then 400 rpm, then on towards the spin
+    profile = tubdrum.Profile.from_rpm([(0, 0), (4, 300), (12, 300), (13, 400), (21, 400), (25, 800)])
+    t = np.arange(0.0, 25.0, 1 / 2000)                          # 2 kHz sampling
+    run = truth.simulate(profile, 25.0, t_eval=t, accelerations=True, model="linear")
+    rng = np.random.default_rng(1)
+    acc = np.column_stack([run.qddot @ truth.point_map(s.point).T @ np.asarray(s.direction) for s in sensors])
+    acc += 0.05 * acc[(t > 8) & (t < 12)].std(axis=0) * rng.standard_normal(acc.shape)   # 5 % sensor noise
+    counts = 2 * np.pi / 4096                                   # a 4096-count encoder
+    theta = np.floor(np.mod(run.theta, 2 * np.pi) / counts) * counts
+
+    # the dwells, without the settling after each ramp (the encoder's ±1 count per sample makes the
+    # per-sample speed variation useless as a ramp detector here, so the selection is by time)
+    settled = ((t > 7) & (t < 12)) | ((t > 16) & (t < 21))
+    results = {}
+    for dtype in ("f64", "f32"):
+        est = firmware.Estimator(tubdrum.reference_machine(), dtype=dtype)   # the model, no unbalance
+        results[dtype], blocks = est.estimate_from_signals(acc, theta, sensors, 1 / 2000, revolutions=4,
+                                                           select=settled, max_speed_variation=np.inf)
+    e = results["f32"]
+    limit = est.safe_top_speed(e, (0.0, 0.175, 0.30), clearance=0.02, top_speed=tubdrum.rpm(1200),
+                               force_limit=150.0, useful_speed=tubdrum.rpm(400))   # est: the f32 one
+    return dict(run=run, acc=acc, t=t, settled=settled, blocks=blocks, results=results, limit=limit, truth=truth)
+
+
+def page_firmware():
+    r = firmware_estimate()
+    t, acc, run, blocks = r["t"], r["acc"], r["run"], r["blocks"]
+    e32, e64, lim = r["results"]["f32"], r["results"]["f64"], r["limit"]
+    u_true, y_true, phi_true = 0.25, -0.04, np.radians(120.0)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.9), gridspec_kw={"width_ratios": [2.2, 1.4, 1.2]})
+    ax = axes[0]
+    ax.plot(t, acc[:, 0], color="C0", lw=0.4, label="front edge, x (with noise)")
+    ax.set_xlabel("time, s")
+    ax.set_ylabel("acceleration, m/s²")
+    for a, b in ((7, 12), (16, 21)):
+        ax.axvspan(a, b, color="C2", alpha=0.12, lw=0)
+    ax.text(7.2, ax.get_ylim()[1] * 0.85, "blocks used", fontsize=8, color="C2")
+    ax2 = ax.twinx()
+    ax2.plot(t, run.speed_rpm, color="0.3", lw=1.2)
+    ax2.set_ylabel("drum speed, rpm")
+    ax.set_title("simulated run-up, 2 kHz, 4096-count encoder")
+    ax = axes[1]
+    b0 = blocks[0]
+    ws = np.linspace(tubdrum.rpm(60), tubdrum.rpm(800), 400)
+    xs = r["truth"].unbalance_response(ws).at((0.0, 0.175, 0.30))[:, 0]
+    ax.plot(tubdrum.to_rpm(ws), ws**2 * np.abs(xs), color="0.55", ls="--", lw=1, label="steady state of the unbalance put in")
+    ax.plot(b0.speed_rpm, np.abs(b0.amplitudes[:, 0]), ".", color="C0", ms=4, label="|Y₁| per block (front x)")
+    ax.set_xlabel("block speed, rpm")
+    ax.set_ylabel("|Y₁|, m/s²")
+    ax.set_title("4-revolution blocks of the demodulator")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    s_true = u_true * np.exp(1j * phi_true)
+    s_est = e32.amount * np.exp(1j * e32.phase)
+    ax.plot(s_true.real, s_true.imag, "k+", ms=14, mew=1.5, label="put in")
+    ax.plot(s_est.real, s_est.imag, "o", color="C3", ms=5, mfc="none", label="estimated (f32)")
+    circ = np.exp(1j * np.linspace(0, 2 * np.pi, 100)) * 3 * e32.amount_sigma * np.sqrt(2)
+    ax.plot((s_est + circ).real, (s_est + circ).imag, color="C3", lw=0.8, label="3σ")
+    half = max(4 * e32.amount_sigma, 1.5 * abs(s_est - s_true))
+    ax.set_xlim(s_true.real - half, s_true.real + half)
+    ax.set_ylim(s_true.imag - half, s_true.imag + half)
+    ax.locator_params(nbins=4)
+    ax.set_aspect("equal")
+    ax.set_xlabel("Re S, kg·m")
+    ax.set_ylabel("Im S, kg·m")
+    ax.set_title("static unbalance S")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    fig.tight_layout()
+    f1 = _save(fig, "firmware_estimate.png")
+
+    def row(name, true, fmt, conv, attr, sig):
+        return (f"| {name} | {fmt.format(conv(true))} | {fmt.format(conv(getattr(e32, attr)))} ± "
+                f"{conv(getattr(e32, sig)):.1g} | {fmt.format(conv(getattr(e64, attr)))} |")
+
+    deg = np.degrees
+    text = HEADER + f"""# Firmware: estimating the unbalance from a measured signal
+
+A washing machine's controller measures the laundry unbalance before it spins up: it holds the
+drum at a couple of distribution speeds, reads accelerometers on the tub against the drum angle,
+and fits the two-plane unbalance that the machine's model says would produce those readings.
+`tubdrum.firmware` runs the core's own controller code (the `no_std` crate a controller links) on
+recorded signals, in `f32` as on a single-precision FPU or in `f64`.
+
+Here the "measurement" is a time simulation of the reference machine with an unbalance of
+0.25 kg·m at y = −0.04 m and 120°: four accelerometers on the front and back edges (along x and
+z) sampled at 2 kHz with 5 % noise, and the drum angle from a 4096-count encoder. The estimator
+knows only the machine without its unbalance.
+
+{_code(firmware_estimate)}
+![Firmware estimate]({f1})
+
+The demodulator cuts each channel into blocks of four whole revolutions (the integral runs over
+the drum angle, so the encoder's steps only change the weights). The blocks on the ramps and in
+the settling after each ramp are left out (`select`); the
+{e32.measurements} blocks left (two dwells, four channels) go into the least-squares fit.
+
+| | put in | estimate, f32 (± 1σ) | estimate, f64 |
+|---|---|---|---|
+{row("static unbalance, kg·m", u_true, "{:.5f}", float, "amount", "amount_sigma")}
+{row("phase, °", phi_true, "{:.2f}", deg, "phase", "phase_sigma")}
+{row("axial plane, mm", y_true, "{:.2f}", lambda v: v * 1e3, "axial", "axial_sigma")}
+
+Fit: relative residual {e32.relative_residual:.3f}, fit ratio {e32.fit_ratio:.2f} (≈ 1: the
+residual is the noise), condition {e32.condition:.1f}, stiffness sensitivity
+{e32.sensitivity:.2f}; valid: {e32.valid}. The result names its model: `{e32.model}`. The phase
+comes out {deg(e32.phase - phi_true):.2f}° high, more than its 1σ: the encoder rounds the angle down, so it reads
+on average half a count ({180 / 4096:.3f}°) behind the drum, and the demodulator's phase is measured
+against what it is given.
+
+With that estimate, the safe top speed for a 20 mm clearance at the front edge top and 150 N of
+transmitted force, asking for 1200 rpm, is {lim.top_speed_rpm:.0f} rpm, limited by the
+{lim.limited_by}: the steady-state resonance peak at {tubdrum.to_rpm(lim.violation_speed):.0f} rpm, times the
+passage margin 1.1, exceeds the clearance. That is below the useful 400 rpm, so the advice is **{lim.advice}**: tumble the load and
+measure again. The result names its model: `{lim.model}`.
+
+How the demodulator, the estimator and the limit are derived and checked:
+[firmware algorithms](../theory.md#firmware-algorithms). The f32 path is checked bit for bit against the core
+(`tests/test_firmware_py.py`), and the estimator against the MuJoCo model of the machine in the
+benchmarks.
+"""
+    (PAGES / "firmware.md").write_text(text, encoding="utf-8")
+
+
 # ----------------------------------------------------------------------------- notebook
 def notebook_runup():
     """The run-up example as a notebook, for people who work in notebooks: a jupytext percent-format
@@ -511,8 +644,9 @@ def main() -> int:
     page_paper()
     page_audit()
     page_montecarlo()
+    page_firmware()
     notebook_runup()
-    print("docs/examples: runup.md, paper.md, audit.md, montecarlo.md and their figures in docs/img/")
+    print("docs/examples: runup.md, paper.md, audit.md, montecarlo.md, firmware.md and their figures in docs/img/")
     return 0
 
 

@@ -15,7 +15,7 @@ precision chosen with ``dtype`` (``"f32"``, a controller's single-precision FPU,
 
 In f32 every input is rounded once to the nearest f32 and every result widens to f64 exactly:
 the numbers are bit for bit those of the core in f32. Theory: docs/theory.md, section
-"Firmware".
+"Firmware algorithms".
 
 Examples
 --------
@@ -286,7 +286,7 @@ class Estimator:
     planes : (2,) float, m, optional — correction planes y_a ≠ y_b; default the drum's ends,
         y_D ± L/2 (``drum.length`` of the scenario).
     max_condition, max_sensitivity, min_snr, max_residual : float — validity thresholds
-        (defaults 20, 2, 10, 0.25; docs/theory.md, section "Firmware").
+        (defaults 20, 2, 10, 0.25; docs/theory.md, section "Firmware algorithms").
     tilt_correction : bool — with gravity, include the tilt term g·ψ an accelerometer reads.
 
     Examples
