@@ -653,6 +653,7 @@ def audit(
     damping_center_m: float = DEFAULT_LIMITS["damping_center_m"],
     damping_axes_deg: float = DEFAULT_LIMITS["damping_axes_deg"],
     limits: Optional[dict] = None,
+    friction: Optional[str] = None,
 ) -> AuditResult:
     """Checks the paper's layout requirements on ``machine`` (see the module docstring).
 
@@ -696,8 +697,11 @@ def audit(
         raise ArgumentError(f"meet_tol_m: must be a finite distance >= 0, m (got {meet_tol_m!r})")
     name, point = _probe(machine, probe)
     s = _speed_grid(machine, speeds)
+    machine, state = machine._friction_view(friction)
     raw = _core.audit_run(machine._native, np.asarray([point], dtype=float), s, tol, True)
-    return AuditResult(machine, raw, lim, name, point, s, tol)
+    out = AuditResult(machine, raw, lim, name, point, s, tol)
+    out.friction = state  # the friction dampers' state the audit took ("stuck", "slipping", None)
+    return out
 
 
 

@@ -152,9 +152,15 @@ class UnbalanceResponse:
         self.unbalances = unbalances
         self._warnings = None
 
+    #: The model that produced it.
+    model = "linear"
+    #: How the friction dampers were taken ("stuck" or "slipping"; None without friction dampers).
+    friction = None
+
     def __repr__(self) -> str:
+        fr = f", friction dampers {self.friction}" if self.friction else ""
         return (f"<UnbalanceResponse {self.machine_name!r}: {len(self.speeds)} speeds "
-                f"{self.speeds_rpm.min():.0f}–{self.speeds_rpm.max():.0f} rpm>")
+                f"{self.speeds_rpm.min():.0f}–{self.speeds_rpm.max():.0f} rpm{fr}>")
 
     @property
     def speeds_rpm(self) -> np.ndarray:
@@ -473,8 +479,18 @@ def refined_peaks(machine, speeds, measures, unbalances=None) -> tuple[np.ndarra
     return np.asarray(v), np.asarray(at)
 
 
-def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResponse:
+MODELS = ("linear", "harmonic-balance", "auto")
+
+
+def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "auto",
+                       friction: str | None = None) -> UnbalanceResponse:
     """Steady-state response of ``machine`` at ``speeds`` (rad/s, finite, ≥ 0).
+
+    ``model``: "linear" (the linear steady state; friction dampers taken ``friction`` = "slipping",
+    the default, or "stuck"), "harmonic-balance" (first-harmonic balance with each friction
+    damper's describing function, continued through folds: a :class:`HarmonicBalanceResponse`;
+    needs increasing speeds and a friction damper) or "auto" (harmonic balance when the machine
+    has friction dampers and no ``friction`` state is asked for, else linear).
 
     ``unbalances`` replaces the machine's ``[[unbalance]]`` list: a list of dicts with ``amount``
     (kg·m, or ``mass`` kg and ``radius`` m), ``axial`` (m, default the drum's centre) and
@@ -482,6 +498,22 @@ def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResp
     :func:`dynamic_unbalance`. Raises :class:`ArgumentError` for bad arguments and
     :class:`NumericalError` when a speed hits an undamped resonance exactly.
     """
+    if not isinstance(model, str) or model not in MODELS:
+        import difflib
+
+        near = difflib.get_close_matches(str(model), MODELS, n=1)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        raise ArgumentError(f"model: unknown model {model!r}{hint}; allowed: \"linear\", \"harmonic-balance\", \"auto\"")
+    if model == "auto":
+        model = "harmonic-balance" if (machine.has_friction and friction is None and unbalances is None) else "linear"
+    if model == "harmonic-balance":
+        if friction is not None:
+            raise ArgumentError("friction: the harmonic balance models the friction dampers themselves; "
+                                "friction=\"stuck\"/\"slipping\" is for model=\"linear\"")
+        if unbalances is not None:
+            raise ArgumentError("unbalances: the harmonic balance uses the machine's own unbalances; change them "
+                                "with m.with_changes(...)")
+        return harmonic_balance(machine, speeds)
     # q (k, 6) complex is built twice in Rust and once in numpy, with the speeds: ≈ 300 B per speed
     # (the support forces, ≈ 48 B per support and speed, are checked when first read); checked
     # before the speeds are copied
@@ -489,11 +521,135 @@ def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResp
     check_result_bytes(300.0 * k, "speeds", f"a response at {k} speeds")
     w = as_speeds(speeds)
     tup = None if unbalances is None else _unbalance_tuples(unbalances)
-    d = _core.unbalance_response(machine._native, w, tup, supports=False)
-    return UnbalanceResponse(machine, w, d, unbalances)
+    m, state = machine._friction_view(friction)
+    d = _core.unbalance_response(m._native, w, tup, supports=False)
+    r = UnbalanceResponse(m, w, d, unbalances)
+    r.friction = state
+    return r
+
+
+class HarmonicBalanceResponse(UnbalanceResponse):
+    """Steady state of a machine with friction dampers by first-harmonic balance, continued in
+    speed through folds (docs/theory.md, "Steady state with friction").
+
+    Every output is given at the path's points, in path order:
+
+    Attributes
+    ----------
+    path_speeds : (k,) float, rad/s — may turn back at folds (then a speed appears up to three times)
+    speeds : the same array (so the linear response's methods apply)
+    q : (k, 6) complex, 0-peak first-harmonic amplitudes (m, rad)
+    stable : (k,) bool — first-harmonic Hill stability of each point
+    growth : (k,) float, 1/s — the largest real part of the Hill eigenvalues (< 0 stable)
+    is_fold : (k,) bool — the point is a turning point of the path
+    folds : (n,) float, rad/s — speeds of the turning points (jumps of a slow sweep)
+    elongations : (k, n_f) float, m — amplitude of each friction damper's axial elongation
+    friction_dampers : list of int — the friction dampers' indices among the dampers
+    support_forces, total_force, total_moment : as the linear response; a friction damper's
+        force is its dashpot's iω·H·T·X plus the first harmonic of its slider-and-mount chain
+    model : "harmonic-balance"
+    steps, rejected, newton_iterations : what the continuation cost
+    """
+
+    model = "harmonic-balance"
+    friction = None
+
+    def __init__(self, machine, d: dict):
+        w = np.asarray(d["path_speeds"], dtype=float)
+        super().__init__(machine, w, d, None)
+        self.path_speeds = w
+        self.stable = np.asarray(d["stable"], dtype=bool)
+        self.growth = np.asarray(d["growth"], dtype=float)
+        self.is_fold = np.asarray(d["fold"], dtype=bool)
+        self.folds = w[self.is_fold]
+        self.elongations = np.asarray(d["elongations"], dtype=float)
+        self.friction_dampers = list(d["friction_dampers"])
+        self.steps = int(d["steps"])
+        self.rejected = int(d["rejected"])
+        self.newton_iterations = int(d["newton_iterations"])
+
+    def __repr__(self) -> str:
+        f = ", ".join(f"{x * RPM_PER_RAD_S:.1f}" for x in self.folds) or "none"
+        return (f"<HarmonicBalanceResponse {self.machine_name!r}: {len(self.path_speeds)} path points "
+                f"{self.speeds_rpm.min():.0f}–{self.speeds_rpm.max():.0f} rpm, folds at [{f}] rpm, "
+                f"{int(np.count_nonzero(~self.stable))} unstable points (model harmonic-balance)>")
+
+    def _path_max(self, curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        a = np.abs(curves)
+        i = np.argmax(a, axis=0)
+        return a[i, np.arange(a.shape[1])], self.path_speeds[i]
+
+    def _refined(self, measures, speeds=None):
+        """The path's own largest values (no re-solve between points: the path is the result)."""
+        vals, at = [], []
+        for kind, idx, point in measures:
+            if kind == "coordinate":
+                c = self.q[:, idx]
+            elif kind == "direction":
+                c = (self.q[:, :3] + np.cross(self.q[:, 3:], np.asarray(point)[None, :]))[:, idx]
+            elif kind == "orbit":
+                u = self.q[:, :3] + np.cross(self.q[:, 3:], np.asarray(point)[None, :])
+                c = np.array([np.linalg.svd(np.stack([x.real, x.imag], axis=1), compute_uv=False)[0] for x in u])
+            elif kind == "total_force":
+                c = self.total_force[:, idx]
+            elif kind == "total_moment":
+                c = self.total_moment[:, idx]
+            elif kind == "support_component":
+                c = self.support_forces.reshape(len(self.path_speeds), -1)[:, idx]
+            elif kind == "support":
+                c = np.linalg.norm(self.support_forces[:, idx, :], axis=1)
+            else:
+                raise ArgumentError(f"measure {kind!r} is not available on a harmonic-balance path")
+            a = np.abs(c)
+            j = int(np.argmax(a))
+            vals.append(float(a[j]))
+            at.append(float(self.path_speeds[j]))
+        return np.asarray(vals), np.asarray(at)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Sentences on what a person should not take at face value: unstable path points."""
+        out = []
+        if np.any(~self.stable):
+            w = self.path_speeds[~self.stable] * RPM_PER_RAD_S
+            out.append(f"{int(np.count_nonzero(~self.stable))} path points between {w.min():.0f} and {w.max():.0f} rpm "
+                       "are unstable (first-harmonic Hill method): a slow sweep jumps across them at the folds")
+        return out
+
+    def table(self) -> list[dict]:
+        """The path as rows: speed (rad/s, rpm), front-edge (first probe) amplitude per direction
+        (m, 0-peak), stability and fold flags."""
+        probe = next(iter(self.machine.probes), None)
+        amp = np.abs(self.at(probe)) if probe is not None else np.abs(self.q[:, :3])
+        return [{"speed": float(w), "speed_rpm": float(w * RPM_PER_RAD_S), "amplitude": amp[i].tolist(),
+                 "stable": bool(self.stable[i]), "fold": bool(self.is_fold[i])}
+                for i, w in enumerate(self.path_speeds)]
+
+
+def harmonic_balance(machine, speeds) -> HarmonicBalanceResponse:
+    """The harmonic-balance steady state of a machine with friction dampers over ``speeds``
+    (rad/s, strictly increasing), continued through folds: :class:`HarmonicBalanceResponse`.
+    One Rust call for the whole path (GIL released).
+
+    Examples
+    --------
+    >>> import numpy as np, tubdrum
+    >>> m = tubdrum.shipped_machine("friction")
+    >>> r = m.unbalance_response(tubdrum.rpm(np.linspace(100, 1200, 100)), model="harmonic-balance")
+    >>> r.model, r.q.shape[1], bool(r.stable.all())
+    ('harmonic-balance', 6, True)
+    """
+    w = as_speeds(speeds)
+    if not machine.has_friction:
+        raise ArgumentError("model: \"harmonic-balance\" needs a friction damper (a damper with `friction`); this "
+                            "machine is linear, use model=\"linear\"")
+    k = w.size
+    check_result_bytes(600.0 * k, "speeds", f"a harmonic-balance path over {k} speeds")
+    d = _core.harmonic_balance(machine._native, w)
+    return HarmonicBalanceResponse(machine, d)
 
 
 __all__ = [
-    "UnbalanceResponse", "Peak", "unbalance_response", "compare", "static_unbalance", "couple_unbalance",
+    "UnbalanceResponse", "HarmonicBalanceResponse", "harmonic_balance", "MODELS", "Peak", "unbalance_response", "compare", "static_unbalance", "couple_unbalance",
     "dynamic_unbalance", "as_speeds", "refined_peaks",
 ]

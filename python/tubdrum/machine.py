@@ -228,10 +228,41 @@ class Machine:
         return f"<tubdrum.Machine {self.name!r}: {self.total_mass:.1f} kg, {len(self.support_names)} supports>"
 
     # ----------------------------------------------------------------- matrices
-    def matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
-        """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²)."""
-        d = self._native.matrices(check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
-        return Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"], A_geometric=d["A_geometric"])
+    def matrices(self, speed: float = 0.0, accel: float = 0.0, friction: str | None = None) -> Matrices:
+        """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²); ``friction``:
+        the friction dampers "stuck" or "slipping" (default), see :meth:`with_friction_state`."""
+        m, state = self._friction_view(friction)
+        d = m._native.matrices(check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
+        return _tag(Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"], A_geometric=d["A_geometric"]), state)
+
+    # ----------------------------------------------------------------- friction dampers
+    @property
+    def friction_state(self) -> str | None:
+        """How the linear analyses of this machine take its friction dampers: "slipping" (the
+        default: slider absent, dashpot kept), "stuck" (the mount's k_m in place of the slider), or
+        None for a machine without friction dampers."""
+        if not self.has_friction:
+            return None
+        return self._cache.get("friction_state", "slipping")
+
+    def with_friction_state(self, state: str) -> "Machine":
+        """The same machine with its friction dampers taken ``state`` by every linear analysis
+        (matrices, modes, Campbell, audit, linear response): "stuck" (each slider replaced by its
+        mount's stiffness k_m along the damper's axis; an error names ``damper[i].mount_stiffness``
+        for a rigidly mounted slider) or "slipping" (slider absent, dashpot kept)."""
+        if not isinstance(state, str) or state not in FRICTION_STATES:
+            raise ArgumentError(f"friction: unknown friction state {state!r}; allowed: \"stuck\" (k_m in place of "
+                                f"the slider) or \"slipping\" (slider absent, dashpot kept)")
+        m = Machine(_core.with_friction_state(self._native, state))
+        m._cache["friction_state"] = state
+        return m
+
+    def _friction_view(self, friction):
+        """(the machine to analyse, the friction state its results name) for ``friction=``."""
+        if friction is None:
+            return self, self.friction_state
+        m = self.with_friction_state(friction)
+        return m, (friction if self.has_friction else None)
 
     @property
     def gravity(self) -> float:
@@ -303,27 +334,32 @@ class Machine:
                                        _scalar("accel", accel))
 
     # ----------------------------------------------------------------- analyses
-    def undamped_modes(self):
-        """Undamped modes at rest (A φ = λ M φ): :class:`tubdrum.modal.UndampedModes`."""
+    def undamped_modes(self, friction: str | None = None):
+        """Undamped modes at rest (A φ = λ M φ): :class:`tubdrum.modal.UndampedModes`; ``friction``
+        as in :meth:`matrices`."""
         from .modal import UndampedModes
 
-        return UndampedModes._from_native(self, self._native.undamped_modes())
+        m, state = self._friction_view(friction)
+        return _tag(UndampedModes._from_native(m, m._native.undamped_modes()), state)
 
     # Each analysis lives in its own module (modal, harmonic, sweep, transient, audit); the
     # methods below only delegate, with the module function's parameters spelled out so that
     # help() and editors show them (the defaults are the module function's).
-    def modes(self, speed, solver: str = "schur"):
-        """Damped gyroscopic modes at ``speed`` (rad/s): see :func:`tubdrum.modal.gyroscopic_modes`."""
+    def modes(self, speed, solver: str = "schur", friction: str | None = None):
+        """Damped gyroscopic modes at ``speed`` (rad/s): see :func:`tubdrum.modal.gyroscopic_modes`;
+        ``friction`` as in :meth:`matrices`."""
         from .modal import gyroscopic_modes
 
-        return gyroscopic_modes(self, speed, solver=solver)
+        return gyroscopic_modes(self, speed, solver=solver, friction=friction)
 
     def campbell(self, speeds, harmonics=(1.0,), solver: str = "schur", cross_check: bool = False,
-                 progress: bool | None = None):
-        """Campbell diagram over ``speeds`` (rad/s): see :func:`tubdrum.modal.campbell`."""
+                 progress: bool | None = None, friction: str | None = None):
+        """Campbell diagram over ``speeds`` (rad/s): see :func:`tubdrum.modal.campbell`; ``friction``
+        as in :meth:`matrices`."""
         from .modal import campbell
 
-        return campbell(self, speeds, harmonics=harmonics, solver=solver, cross_check=cross_check, progress=progress)
+        return campbell(self, speeds, harmonics=harmonics, solver=solver, cross_check=cross_check, progress=progress,
+                        friction=friction)
 
     def connectivity(self, threshold: float = 0.05):
         """The paper's connectivity measures: see :func:`tubdrum.modal.connectivity`."""
@@ -331,11 +367,13 @@ class Machine:
 
         return connectivity(self, threshold=threshold)
 
-    def unbalance_response(self, speeds, unbalances=None):
-        """Steady-state unbalance response over ``speeds`` (rad/s): see :func:`tubdrum.harmonic.unbalance_response`."""
+    def unbalance_response(self, speeds, unbalances=None, model: str = "auto", friction: str | None = None):
+        """Steady-state unbalance response over ``speeds`` (rad/s): see
+        :func:`tubdrum.harmonic.unbalance_response` (``model`` "linear", "harmonic-balance" or
+        "auto"; ``friction`` "stuck" or "slipping" for the linear one)."""
         from .harmonic import unbalance_response
 
-        return unbalance_response(self, speeds, unbalances)
+        return unbalance_response(self, speeds, unbalances, model=model, friction=friction)
 
     def sweep(self, changes, speeds, output="front edge top", reduce="max", client=None, *, chunk: int = 0,
               threads: int | None = None, max_bytes: float = 1e9, block: int | None = None,
@@ -377,7 +415,8 @@ class Machine:
               axis_offset_m: float = _LIMITS["axis_offset_m"], principal_axis_deg: float = _LIMITS["principal_axis_deg"],
               drum_offset_m: float = _LIMITS["drum_offset_m"], stiffness_center_m: float = _LIMITS["stiffness_center_m"],
               stiffness_axes_deg: float = _LIMITS["stiffness_axes_deg"], damping_center_m: float = _LIMITS["damping_center_m"],
-              damping_axes_deg: float = _LIMITS["damping_axes_deg"], limits: dict | None = None):
+              damping_axes_deg: float = _LIMITS["damping_axes_deg"], limits: dict | None = None,
+              friction: str | None = None):
         """The paper's layout requirements checked on this machine: see :func:`tubdrum.audit.audit`
         (the limit defaults are :data:`tubdrum.audit.DEFAULT_LIMITS`)."""
         from .audit import audit
@@ -385,7 +424,20 @@ class Machine:
         return audit(self, probe=probe, speeds=speeds, meet_tol_m=meet_tol_m, axis_offset_m=axis_offset_m,
                      principal_axis_deg=principal_axis_deg, drum_offset_m=drum_offset_m,
                      stiffness_center_m=stiffness_center_m, stiffness_axes_deg=stiffness_axes_deg,
-                     damping_center_m=damping_center_m, damping_axes_deg=damping_axes_deg, limits=limits)
+                     damping_center_m=damping_center_m, damping_axes_deg=damping_axes_deg, limits=limits, friction=friction)
+
+
+#: The states a linear analysis can take friction dampers in.
+FRICTION_STATES = ("stuck", "slipping")
+
+
+def _tag(result, state):
+    """Marks a linear result with the friction state it was computed in (``.friction``)."""
+    try:
+        object.__setattr__(result, "friction", state)
+    except (AttributeError, TypeError):
+        pass
+    return result
 
 
 def _scalar(name: str, v) -> float:

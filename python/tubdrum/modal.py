@@ -331,8 +331,11 @@ class GyroscopicModes:
                             f"Damped gyroscopic mode shapes at {self.speed_rpm:.0f} rpm", amplitude, idx)
 
 
-def gyroscopic_modes(machine, speed, solver: str = "schur") -> GyroscopicModes:
+def gyroscopic_modes(machine, speed, solver: str = "schur", friction: str | None = None) -> GyroscopicModes:
     """Damped gyroscopic modes of ``machine`` at drum ``speed`` (rad/s, ≥ 0).
+
+    ``friction``: the friction dampers "stuck" (k_m in place of the slider) or "slipping" (the
+    default); the result's ``.friction`` names the state (None without friction dampers).
 
     ``solver="schur"`` (default): fixed-size real Schur form of the mass-normalised state matrix
     and null vectors of the 6×6 pencil; ``"faer"``: faer's eigendecomposition of the plain state
@@ -345,9 +348,12 @@ def gyroscopic_modes(machine, speed, solver: str = "schur") -> GyroscopicModes:
     >>> bool((cm.damping_ratios > 0).all())
     True
     """
+    machine, state = machine._friction_view(friction)
     d = _core.modes(machine._native, _speed(speed), _solver(solver))
-    return GyroscopicModes(machine.name, d["speed"], d["eigenvalues"], d["shapes"], d["whirl_index"], d["energy"],
-                           d["real_eigenvalues"], int(d["zero_eigenvalues"]), _box(machine))
+    out = GyroscopicModes(machine.name, d["speed"], d["eigenvalues"], d["shapes"], d["whirl_index"], d["energy"],
+                          d["real_eigenvalues"], int(d["zero_eigenvalues"]), _box(machine))
+    object.__setattr__(out, "friction", state)  # the friction dampers' state it was computed in
+    return out
 
 
 # ----------------------------------------------------------------------------- Campbell
@@ -561,8 +567,10 @@ class Campbell:
 
 
 def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str = "schur",
-             cross_check: bool = False, progress: bool | None = None) -> Campbell:
+             cross_check: bool = False, progress: bool | None = None, friction: str | None = None) -> Campbell:
     """Campbell diagram of ``machine`` over ``speeds`` (1-D, rad/s, strictly ascending, ≥ 0).
+
+    ``friction``: the friction dampers "stuck" or "slipping" (default); ``.friction`` names it.
 
     One call into Rust computes every speed in parallel, tracks the branches by the mass-weighted
     MAC between neighbouring speeds and refines each critical speed, a root of
@@ -584,6 +592,7 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
 
     k = np.size(speeds) if isinstance(speeds, np.ndarray) else (len(speeds) if hasattr(speeds, "__len__") else 1)
     check_result_bytes(3500.0 * k, "speeds", f"a Campbell diagram of {k} speeds")
+    machine, state = machine._friction_view(friction)
     w = _speeds(speeds)
     hs = _harmonics(harmonics)
     with Reporter(progress if len(w) >= 4096 else False, len(w), "campbell", "speed") as cb:
@@ -598,8 +607,10 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
         for h in hs:
             ws = undamped_critical_speeds(machine, h)
             und[h] = ws[ws <= w[-1]]
-    return Campbell(machine.name, d["speeds"], d["eigenvalues"], d["whirl_index"], d["energy"], d["tracking_mac"],
-                    crit, tuple(hs), und)
+    out = Campbell(machine.name, d["speeds"], d["eigenvalues"], d["whirl_index"], d["energy"], d["tracking_mac"],
+                   crit, tuple(hs), und)
+    object.__setattr__(out, "friction", state)  # the friction dampers' state it was computed in
+    return out
 
 
 def undamped_critical_speeds(machine, harmonic: float = 1.0) -> np.ndarray:

@@ -110,9 +110,13 @@ impl<T: Real> Machine<T> {
     /// Stiffness matrix A = Σ T(rᵢ)ᵀ·Kᵢ·T(rᵢ) over the springs: N/m, N, N·m; with gravity or
     /// preload the Hessian of the potential at the static equilibrium.
     pub fn stiffness_matrix(&self) -> Mat6<T> {
-        match &self.equilibrium {
+        let a = match &self.equilibrium {
             Some(eq) => eq.stiffness,
             None => element_sum(self.springs()),
+        };
+        match self.friction_state {
+            crate::describing::FrictionState::Slipping => a,
+            crate::describing::FrictionState::Stuck => a + self.stuck_friction_stiffness(),
         }
     }
 

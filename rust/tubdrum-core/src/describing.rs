@@ -106,6 +106,72 @@ impl<T: Real> Jenkins<T> {
     }
 }
 
+/// How a linear analysis takes the friction dampers (their sliders).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FrictionState {
+    /// The slider absent (it slides freely), the dashpot kept: the default linear model.
+    #[default]
+    Slipping,
+    /// The slider stuck: the mount's stiffness k_m·ê·êᵀ acts along the damper's axis.
+    Stuck,
+}
+
+impl FrictionState {
+    /// The name results carry: "slipping" or "stuck".
+    pub const fn name(self) -> &'static str {
+        match self {
+            FrictionState::Slipping => "slipping",
+            FrictionState::Stuck => "stuck",
+        }
+    }
+}
+
+impl<T: Real> crate::Machine<T> {
+    /// ê of damper `e` at the model's pose (the static equilibrium when there is one): the unit
+    /// vector from the tub point to the damper's world end (the drawn direction without a pose).
+    pub fn damper_axis(&self, e: &crate::model::Element<T>) -> crate::Vec3<T> {
+        if let (Some(eq), Some(b)) = (&self.equilibrium, e.world_end()) {
+            let d = b - crate::large_motion::point_position(&eq.pose, &e.attach);
+            let n = d.norm();
+            if n > T::zero() {
+                return d / n;
+            }
+        }
+        e.direction
+    }
+
+    /// J = êᵀ·∂p(r)/∂q of damper `e`: its elongation per unit q (m/m, m/rad).
+    pub fn damper_row(&self, e: &crate::model::Element<T>) -> nalgebra::RowVector6<T> {
+        self.damper_axis(e).transpose() * e.transfer
+    }
+
+    /// Σ k_m·Jᵀ·J over the friction dampers with a mount (N/m, N, N·m): what a stuck slider adds
+    /// to A. A rigidly mounted slider has no finite stuck stiffness and adds nothing here; the
+    /// analyses refuse the stuck state for it ([`Self::rigid_friction_damper`]).
+    pub fn stuck_friction_stiffness(&self) -> crate::Mat6<T> {
+        let mut a = crate::Mat6::zeros();
+        for e in self.dampers() {
+            if let Some(k) = e.friction.and_then(|f| f.mount_stiffness) {
+                let j = self.damper_row(e);
+                a += j.transpose() * j * k;
+            }
+        }
+        a
+    }
+
+    /// The first friction damper with a rigid mount (no `mount_stiffness`), by index.
+    pub fn rigid_friction_damper(&self) -> Option<usize> {
+        self.dampers().iter().position(|e| e.friction.is_some_and(|f| f.mount_stiffness.is_none()))
+    }
+
+    /// The same machine with its friction dampers taken `state` in the linear analyses.
+    pub fn with_friction_state(&self, state: FrictionState) -> Self {
+        let mut m = *self;
+        m.friction_state = state;
+        m
+    }
+}
+
 #[cfg(test)]
 // tests index fixed arrays and compare floats directly
 #[allow(clippy::indexing_slicing, clippy::float_cmp)]

@@ -185,6 +185,9 @@ pub struct Machine<T: Real> {
     /// The static equilibrium and the linearisation about it, when gravity or preload is present
     /// (`None`: the drawn configuration is the equilibrium and the linear model is MODEL.md's).
     pub equilibrium: Option<Equilibrium<T>>,
+    /// How the linear analyses take the friction dampers' sliders: slipping (the default: the
+    /// slider absent, its dashpot kept) or stuck (the mount's k_m·ê·êᵀ added to A).
+    pub friction_state: crate::describing::FrictionState,
 }
 
 impl<T: Real> Machine<T> {
@@ -386,6 +389,7 @@ impl<T: Real> MachineBuilder<T> {
             n_stops: 0,
             gravity: T::zero(),
             equilibrium: None,
+            friction_state: crate::describing::FrictionState::Slipping,
         };
         Ok(MachineBuilder {
             machine,

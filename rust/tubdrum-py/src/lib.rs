@@ -12,6 +12,7 @@ pub mod balancer;
 pub mod convert;
 pub mod firmware;
 pub mod harmonic;
+pub mod harmonic_balance;
 pub mod machine;
 pub mod modal;
 pub mod transient;
@@ -160,6 +161,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     machine::register(m)?;
     modal::register(m)?;
     harmonic::register(m)?;
+    harmonic_balance::register(m)?;
     transient::register(m)?;
     audit::register(m)?;
     balancer::register(m)?;

@@ -188,11 +188,22 @@ impl UnbalanceResponse {
     /// Every support force and the totals in one pass (parallel over speeds), as flat arrays.
     pub fn supports(&self) -> SupportAmplitudes {
         let linearised = self.model.equilibrium.is_some();
-        type Support = (bool, Vec3<f64>, tubdrum_core::Mat3<f64>, nalgebra::Matrix3x6<f64>);
+        type Support = (bool, Vec3<f64>, tubdrum_core::Mat3<f64>, nalgebra::Matrix3x6<f64>, tubdrum_core::Mat3<f64>);
+        let stuck = self.model.friction_state == tubdrum_core::describing::FrictionState::Stuck;
         let elems: Vec<Support> = self
             .model
             .supports()
-            .map(|(kind, e)| (matches!(kind, tubdrum_core::element::ElementKind::Damper), e.attach, e.tensor, e.transfer))
+            .map(|(kind, e)| {
+                // a stuck friction damper's mount also transmits k_m·ê·êᵀ·T·X
+                let km = match (stuck, e.friction.and_then(|f| f.mount_stiffness)) {
+                    (true, Some(k)) => {
+                        let n = self.model.damper_axis(e);
+                        n * n.transpose() * k
+                    }
+                    _ => tubdrum_core::Mat3::zeros(),
+                };
+                (matches!(kind, tubdrum_core::element::ElementKind::Damper), e.attach, e.tensor, e.transfer, km)
+            })
             .collect();
         let n = elems.len();
         let k = self.q.len();
@@ -209,12 +220,13 @@ impl UnbalanceResponse {
             .for_each(|(((q, w), f), (tf, tm))| {
                 for (s, (x, &omega)) in q.iter().zip(w).enumerate() {
                     let (mut sf, mut sm) = ([zero; 3], [zero; 3]);
-                    for (i, (is_damper, r, t, map)) in elems.iter().enumerate() {
+                    for (i, (is_damper, r, t, map, km)) in elems.iter().enumerate() {
                         let u = if linearised { mapped_amplitude(x, map) } else { point_amplitude(x, r) };
                         let factor = if *is_damper { Complex::new(0.0, omega) } else { Complex::new(1.0, 0.0) };
                         let mut fi = [zero; 3];
                         for (a, o) in fi.iter_mut().enumerate() {
-                            *o = (u[0] * t[(a, 0)] + u[1] * t[(a, 1)] + u[2] * t[(a, 2)]) * factor;
+                            *o = (u[0] * t[(a, 0)] + u[1] * t[(a, 1)] + u[2] * t[(a, 2)]) * factor
+                                + (u[0] * km[(a, 0)] + u[1] * km[(a, 1)] + u[2] * km[(a, 2)]);
                         }
                         if let Some(dst) = f.get_mut((s * n + i) * 3..(s * n + i) * 3 + 3) {
                             dst.copy_from_slice(&fi);

@@ -9,6 +9,7 @@ pub mod balancer;
 pub mod cancel;
 pub mod error;
 pub mod harmonic;
+pub mod harmonic_balance;
 pub mod machine;
 pub mod modal;
 pub mod scenario;

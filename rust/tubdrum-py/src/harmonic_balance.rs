@@ -1,0 +1,99 @@
+//! Bindings: the harmonic-balance steady state of machines with friction dampers (one call per
+//! path, GIL released) and the machine copy whose linear analyses take the friction dampers stuck
+//! or slipping.
+
+use crate::machine::PyMachine;
+use crate::run_cancellable;
+use num_complex::Complex64;
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::IntoPyArray;
+use numpy::PyReadonlyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::Arc;
+
+fn shape_err(what: &str) -> tubdrum::Error {
+    tubdrum::Error::Numerical(format!("internal error: could not shape the {what} array"))
+}
+
+/// The machine with its friction dampers taken `state` ("stuck" or "slipping") by every linear
+/// analysis (matrices, modes, Campbell, audit, linear response).
+#[pyfunction]
+fn with_friction_state(py: Python<'_>, machine: &PyMachine, state: String) -> PyResult<PyMachine> {
+    let m = machine.inner.clone();
+    let out = crate::run(py, move || tubdrum::harmonic_balance::with_friction_state(&m, &state))?;
+    Ok(PyMachine { inner: Arc::new(out) })
+}
+
+/// Harmonic balance continued over `speeds` (rad/s, increasing): dict with path_speeds (k,),
+/// q (k, 6) complex, stable (k,) bool, growth (k,) 1/s, fold (k,) bool, elongations (k, n_f) m,
+/// friction_dampers (n_f,) damper indices, support_forces (k, n, 3), total_force (k, 3),
+/// total_moment (k, 3) complex, steps, rejected, newton_iterations.
+#[pyfunction]
+fn harmonic_balance<'py>(py: Python<'py>, machine: &PyMachine, speeds: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
+    let w: Vec<f64> = speeds.as_array().to_vec();
+    let m = machine.inner.clone();
+    let long = w.len() >= 1 << 12;
+    type Out = (
+        Array1<f64>,
+        Array2<Complex64>,
+        Vec<bool>,
+        Array1<f64>,
+        Vec<bool>,
+        Array2<f64>,
+        Vec<usize>,
+        (Array3<Complex64>, Array2<Complex64>, Array2<Complex64>),
+        (usize, usize, usize),
+    );
+    let out: Out = run_cancellable(py, long, move |cancel| {
+        let r = tubdrum::harmonic_balance::machine_response(&m, &w, cancel)?;
+        let k = r.path.points.len();
+        let mut flat = Vec::with_capacity(k * 6);
+        for p in &r.path.points {
+            flat.extend_from_slice(p.q.as_slice());
+        }
+        let q = Array2::from_shape_vec((k, 6), flat).map_err(|_| shape_err("q"))?;
+        let nf = r.friction.len();
+        let el = Array2::from_shape_vec((k, nf), r.elongations()).map_err(|_| shape_err("elongations"))?;
+        let s = r.supports();
+        let n = s.n;
+        let forces = Array3::from_shape_vec((k, n, 3), s.forces).map_err(|_| shape_err("support_forces"))?;
+        let tf = Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?;
+        let tm = Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?;
+        Ok((
+            Array1::from(r.path_speeds()),
+            q,
+            r.path.points.iter().map(|p| p.stable).collect(),
+            Array1::from(r.path.points.iter().map(|p| p.growth).collect::<Vec<_>>()),
+            r.path.points.iter().map(|p| p.fold).collect(),
+            el,
+            r.friction.iter().map(|f| f.damper).collect(),
+            (forces, tf, tm),
+            (r.path.steps, r.path.rejected, r.path.newton_iterations),
+        ))
+    })?;
+    let (ws, q, stable, growth, fold, el, idx, (forces, tf, tm), (steps, rejected, newton)) = out;
+    let d = PyDict::new(py);
+    d.set_item("path_speeds", ws.into_pyarray(py))?;
+    d.set_item("q", q.into_pyarray(py))?;
+    d.set_item("stable", Array1::from(stable).into_pyarray(py))?;
+    d.set_item("growth", growth.into_pyarray(py))?;
+    d.set_item("fold", Array1::from(fold).into_pyarray(py))?;
+    d.set_item("elongations", el.into_pyarray(py))?;
+    d.set_item("friction_dampers", idx)?;
+    d.set_item("support_forces", forces.into_pyarray(py))?;
+    d.set_item("total_force", tf.into_pyarray(py))?;
+    d.set_item("total_moment", tm.into_pyarray(py))?;
+    d.set_item("steps", steps)?;
+    d.set_item("rejected", rejected)?;
+    d.set_item("newton_iterations", newton)?;
+    d.set_item("model", tubdrum::harmonic_balance::MODEL_NAME)?;
+    Ok(d)
+}
+
+/// Registers this module's functions on `tubdrum._core`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(with_friction_state, m)?)?;
+    m.add_function(wrap_pyfunction!(harmonic_balance, m)?)?;
+    Ok(())
+}
