@@ -116,6 +116,7 @@ bench: build $(BENCH_STAMP)
 	for b in core modal harmonic transient audit; do \
 	  $(BENCH_CARGO) --bench $$b -- $(CRITERION_FLAGS) 2>&1 | tee -a $(BENCH_LOG) | grep -E 'time:' ; \
 	done
+	$(BENCH_PY) -W ignore benches/multibody/estimator_check.py --markdown benches/out/estimator_check.md | tee benches/out/estimator_check.log
 	set -o pipefail; $(BENCH_PY) -W ignore benches/compare.py --markdown BENCHMARKS.md --criterion-log $(BENCH_LOG) 2>&1 \
 	  | grep -v -i -E 'refprop|coolprop|librefprop|ALTERNATIVE_REFPROP|Neither found|add location|In case you|to find instructions|_warnings.warn|^$$' \
 	  | tee benches/out/compare.log

@@ -742,6 +742,10 @@ def write_markdown(path, crit_log, wall):
               "error against tubdrum's linear model; hollow markers (MuJoCo, Exudyn): each tool's own integration "
               "error against its finest step. The multibody tools sit at ≈10 % on the filled scale because they "
               "integrate a different (nonlinear) model, not because they integrate badly; see below.", ""]
+    # the firmware estimator fed by MuJoCo (benches/multibody/estimator_check.py, run by `make bench` before this)
+    est = HERE / "out" / "estimator_check.md"
+    if est.exists():
+        L += est.read_text(encoding="utf-8").splitlines() + [""]
     L += _exudyn_text()
     sc = R.get("scaling")
     if sc:
