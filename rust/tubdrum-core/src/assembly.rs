@@ -2,10 +2,10 @@
 //!
 //! M q̈ + (G(ω) + D) q̇ + (A + ω̇·K_ω̇) q = Q(t)
 //!
-//! - M = [[(m₁+m₂)·I₃, m₂·Sᵀ], [m₂·S, J₁ + diag(J_a, J_p, J_a) + m₂·SᵀS]], S = [d]×  (kg, kg·m, kg·m²)
-//! - G(ω) = ω·J_p·(E₅₃ − E₃₅)  (skew-symmetric; G[α,γ] = −J_p·ω, G[γ,α] = +J_p·ω)
-//! - A = Σ T(rᵢ)ᵀ·Kᵢ·T(rᵢ),  D = Σ T(rᵢ)ᵀ·Hᵢ·T(rᵢ),  T(r) = [I₃ | −[r]×]
-//! - K_ω̇[α,γ] = −J_p
+//! - M = [[(m₁+m₂)·I₃, m₂·Sᵀ], [m₂·S, J₁ + diag(J_a, J_p, J_a) + m₂·SᵀS]], S = \[d\]×  (kg, kg·m, kg·m²)
+//! - G(ω) = ω·J_p·(E₅₃ − E₃₅)  (skew-symmetric; G\[α,γ\] = −J_p·ω, G\[γ,α\] = +J_p·ω)
+//! - A = Σ T(rᵢ)ᵀ·Kᵢ·T(rᵢ),  D = Σ T(rᵢ)ᵀ·Hᵢ·T(rᵢ),  T(r) = [I₃ | −\[r\]×]
+//! - K_ω̇\[α,γ\] = −J_p
 //! - Q = Σ [fₖ; pₖ × fₖ] + [0, 0, 0, 0, −J_p·ω̇, 0],
 //!   fₖ = Uₖ·(ω²·cos θₖ + ω̇·sin θₖ, 0, −ω²·sin θₖ + ω̇·cos θₖ), θₖ = θ + φₖ, pₖ = (x_D, yₖ, z_D)
 //! - steady-state forcing amplitude F(ω) = Σ Uₖ·ω²·e^{iφₖ}·[1, 0, i; pₖ × (1, 0, i)]
@@ -23,13 +23,13 @@ pub const BETA: usize = 4;
 /// Index of γ in q.
 pub const GAMMA: usize = 5;
 
-/// The cross-product matrix [r]×, so that [r]×·v = r × v.
+/// The cross-product matrix \[r\]×, so that \[r\]×·v = r × v.
 pub fn skew<T: Real>(r: &Vec3<T>) -> Mat3<T> {
     let z = T::zero();
     Mat3::new(z, -r.z, r.y, r.z, z, -r.x, -r.y, r.x, z)
 }
 
-/// Point transfer T(r) = [I₃ | −[r]×]: the displacement of tub point r is u + ψ × r = T(r)·q (m).
+/// Point transfer T(r) = [I₃ | −\[r\]×]: the displacement of tub point r is u + ψ × r = T(r)·q (m).
 pub fn point_transfer<T: Real>(r: &Vec3<T>) -> Matrix3x6<T> {
     let mut t = Matrix3x6::zeros();
     t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
@@ -95,7 +95,7 @@ impl<T: Real> Machine<T> {
         g
     }
 
-    /// K_ω̇, the run-up stiffness term multiplied by ω̇: K_ω̇[α,γ] = −J_p (kg·m²).
+    /// K_ω̇, the run-up stiffness term multiplied by ω̇: K_ω̇\[α,γ\] = −J_p (kg·m²).
     // indices are the constants ALPHA/BETA/GAMMA < 6 on a fixed 6×6 matrix / 6-vector; user data never chooses one
     #[allow(clippy::indexing_slicing)]
     pub fn k_omegadot(&self) -> Mat6<T> {

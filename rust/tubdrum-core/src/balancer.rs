@@ -32,7 +32,7 @@
 //!
 //! [[M_b, B], [Bᵀ, D]]·[a; ψ̈] = [h; r],  b_p = m_p·R·[t_p; c_p×t_p],  D = diag(m_p·R²),
 //!
-//! M_b = [[m·I, −[s]×], [[s]×, J_O]] (the kinetic-energy metric of tub + drum + particles), h the
+//! M_b = [[m·I, −\[s\]×], [\[s\]×, J_O]] (the kinetic-energy metric of tub + drum + particles), h the
 //! known right-hand side of the tub's six equations and
 //!
 //! r_p = m_p·R·t_p·(g_b − Ω×V − Ω×(Ω×c_p) − 2·Ω×ċ_p) − m_p·R²·ω̇ − c_p·ψ̇_p + τ_p.

@@ -7,7 +7,7 @@
 //! ([`Machine::forcing_shape`]). Only scalar factors and the two gyroscopic entries change with
 //! speed, which the batched kernel [`SteadyStateKernel`] exploits:
 //!
-//! - Z(ω) is complex *symmetric* except for the gyroscopic pair Z[α,γ] = s − g, Z[γ,α] = s + g
+//! - Z(ω) is complex *symmetric* except for the gyroscopic pair Z\[α,γ\] = s − g, Z\[γ,α\] = s + g
 //!   with g = i·ω²·J_p. Ordering the unknowns (x, y, z, β, α, γ), a symmetric LDLᵀ elimination of
 //!   the first four leaves a 2×2 block in (α, γ) whose off-diagonal entries get the *same* Schur
 //!   correction, so the non-symmetry survives only as ±g there; the 2×2 is solved by Cramer's rule.

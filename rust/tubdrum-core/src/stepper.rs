@@ -161,7 +161,7 @@ impl<T: Real> GenAlphaKernel<T> {
     }
 
     /// C·v + K·q = (G(ω) + D)·v + (A + ω̇·K_ω̇)·q, with G and K_ω̇ applied by their entries
-    /// (G[α,γ] = −J_p·ω, G[γ,α] = J_p·ω, K_ω̇[α,γ] = −J_p) or, about a static equilibrium, as
+    /// (G\[α,γ\] = −J_p·ω, G\[γ,α\] = J_p·ω, K_ω̇\[α,γ\] = −J_p) or, about a static equilibrium, as
     /// full matrices.
     // constant indices ALPHA, GAMMA < 6 on 6-vectors; user data never chooses an index
     #[allow(clippy::indexing_slicing)]
