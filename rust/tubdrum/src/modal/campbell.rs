@@ -13,7 +13,7 @@ use tubdrum_core::{CVec6, Mat6, NDOF};
 /// Options of [`campbell`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct CampbellOptions {
-    /// Excitation orders k of the lines f = k·ω/2π whose crossings are critical speeds (default [1]).
+    /// Excitation orders k of the lines f = k·ω/2π whose crossings are critical speeds (default \[1\]).
     pub harmonics: Vec<f64>,
     /// Eigen solver.
     pub solver: Solver,
