@@ -46,10 +46,10 @@ def _machine(path):
 
     if path is None or path == "reference":
         return reference_machine()
-    if path == "hanging" and not os.path.exists(path):
+    if path in ("hanging", "friction") and not os.path.exists(path):
         from .machine import shipped_machine
 
-        return shipped_machine("hanging")
+        return shipped_machine(path)
     return load(path)
 
 

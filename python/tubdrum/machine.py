@@ -377,21 +377,21 @@ class Machine:
 
     def sweep(self, changes, speeds, output="front edge top", reduce="max", client=None, *, chunk: int = 0,
               threads: int | None = None, max_bytes: float = 1e9, block: int | None = None,
-              progress: bool | None = None):
+              progress: bool | None = None, model: str = "auto"):
         """Grid of variants × speeds, reduced on the fly: see :func:`tubdrum.sweep.sweep`."""
         from .sweep import sweep
 
         return sweep(self, changes, speeds, output, reduce, client, chunk=chunk, threads=threads,
-                     max_bytes=max_bytes, block=block, progress=progress)
+                     max_bytes=max_bytes, block=block, progress=progress, model=model)
 
     def monte_carlo(self, samples, distributions, speeds, output="front edge top", reduce="max", seed=0,
                     client=None, *, chunk: int = 0, threads: int | None = None, max_bytes: float = 1e9,
-                    block: int | None = None, progress: bool | None = None):
+                    block: int | None = None, progress: bool | None = None, model: str = "auto"):
         """Sampled variants × speeds, reduced on the fly: see :func:`tubdrum.sweep.monte_carlo`."""
         from .sweep import monte_carlo
 
         return monte_carlo(self, samples, distributions, speeds, output, reduce, seed, client, chunk=chunk,
-                           threads=threads, max_bytes=max_bytes, block=block, progress=progress)
+                           threads=threads, max_bytes=max_bytes, block=block, progress=progress, model=model)
 
     def simulate(self, profile, t_end, t_eval=None, method: str = "auto", rtol: float = 1e-8, atol=None,
                  step=None, rho_inf: float = 0.9, q0=None, qdot0=None, accelerations: bool = False,
@@ -522,13 +522,14 @@ def load(path: str | os.PathLike) -> Machine:
 
 #: The machines shipped inside the package, by name: the reference front loader in the paper's
 #: model (no gravity) and the same machine hanging on its springs under gravity.
-SHIPPED_MACHINES = ("reference", "hanging")
+SHIPPED_MACHINES = ("reference", "hanging", "friction")
 
 
 def shipped_machine(name: str) -> Machine:
     """A machine shipped with the package: ``"reference"`` (paper Table 1 + assumed geometry, the
-    paper's model without gravity) or ``"hanging"`` (the same tub with gravity, its springs' tension
-    giving the pendulum stiffness)."""
+    paper's model without gravity), ``"hanging"`` (the same tub with gravity, its springs' tension
+    giving the pendulum stiffness) or ``"friction"`` (the reference tub on Jenkins friction dampers,
+    with a radial end stop at the front ring)."""
     if name not in SHIPPED_MACHINES:
         raise ArgumentError(f"name: unknown shipped machine {name!r}; allowed: {', '.join(SHIPPED_MACHINES)}")
     text = resources.files("tubdrum").joinpath(f"machines/{name}.toml").read_text(encoding="utf-8")

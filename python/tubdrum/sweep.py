@@ -90,9 +90,15 @@ def _plain(v):
 
 
 def _evaluate(machine, paths, speeds, output, point, mode, at, *, grid=None, rows=None, samples=None,
-              chunk=0, threads=None, max_bytes=1e9, progress=None):
+              chunk=0, threads=None, max_bytes=1e9, progress=None, model="linear"):
     """One Rust call over a block of variants: what each Dask task runs (:mod:`tubdrum.distributed`);
-    ``progress`` is None or a callable given the number of finished variants while it runs."""
+    ``progress`` is None or a callable given the number of finished variants while it runs.
+    ``model="harmonic-balance"``: each variant's harmonic-balance path (:func:`tubdrum.friction.evaluate_hb`)."""
+    if model == "harmonic-balance":
+        from .friction import evaluate_hb
+
+        return evaluate_hb(machine, paths, speeds, output, point, mode, at, grid=grid, rows=rows, samples=samples,
+                           progress=progress)
     return _core.sweep(machine._native, list(paths), speeds, output=output, point=point, reduce=mode, at=at,
                        grid=grid, rows=rows, samples=samples, chunk=int(chunk), threads=threads,
                        max_bytes=float(max_bytes), progress=progress)
@@ -215,9 +221,22 @@ class MonteCarloResult(SweepResult):
 
 
 # ----------------------------------------------------------------------------- sweep
+def _model(machine, model, client):
+    """The sweep's model: "linear" or "harmonic-balance" ("auto": harmonic balance when the
+    machine has friction dampers)."""
+    allowed = ("linear", "harmonic-balance", "auto")
+    if not isinstance(model, str) or model not in allowed:
+        raise ArgumentError(f"model: unknown model {model!r}; allowed: \"linear\", \"harmonic-balance\", \"auto\"")
+    if model == "auto":
+        model = "harmonic-balance" if machine.has_friction else "linear"
+    if model == "harmonic-balance" and client is not None:
+        raise ArgumentError("client: the harmonic-balance sweep runs in-process (parallel over variants); use client=None")
+    return model
+
+
 def sweep(machine, changes, speeds, output="front edge top", reduce="max", client=None, *,
           chunk: int = 0, threads: int | None = None, max_bytes: float = 1e9, block: int | None = None,
-          progress: bool | None = None) -> SweepResult:
+          progress: bool | None = None, model: str = "auto") -> SweepResult:
     """Evaluates variants of ``machine`` at ``speeds`` (rad/s), reduced on the fly.
 
     Parameters
@@ -236,8 +255,12 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
         all cores, or ``RAYON_NUM_THREADS``; on a cluster, the worker's). None changes the results.
     block : variants per Dask task (None: at least four tasks per worker thread); progress : a progress
         bar of the finished variants (of the tasks on a cluster); None: only when stderr is a terminal.
+    model : "linear" (the linear steady state), "harmonic-balance" (each variant's harmonic-balance
+        path through folds, for friction dampers: the path's largest amplitude, or the amplitude at a
+        speed; in-process only) or "auto" (harmonic balance when the machine has friction dampers).
     """
     _check_engine(client, chunk, threads, block)
+    model = _model(machine, model, client)
     out, point, directions, label = _output_args(machine, output)
     mode, at = _reduce_args(reduce)
     w = as_speeds([at] if mode == "at" and speeds is None else speeds)
@@ -268,7 +291,7 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
         if client is None:
             with Reporter(progress, len(variants), "sweep", "variant") as cb:
                 d = _evaluate(machine, paths, w, out, point, mode, at, grid=grid, chunk=chunk, threads=threads,
-                              max_bytes=max_bytes, progress=cb)
+                              max_bytes=max_bytes, progress=cb, model=model)
         else:
             rows = [[v[p] for p in paths] for v in variants]
     elif isinstance(changes, Sequence) and not isinstance(changes, str):
@@ -283,7 +306,7 @@ def sweep(machine, changes, speeds, output="front edge top", reduce="max", clien
         if client is None:
             with Reporter(progress, len(rows), "sweep", "variant") as cb:
                 d = _evaluate(machine, paths, w, out, point, mode, at, rows=rows, chunk=chunk, threads=threads,
-                              max_bytes=max_bytes, progress=cb)
+                              max_bytes=max_bytes, progress=cb, model=model)
     else:
         raise ArgumentError(f"changes: expected a dict path -> values or a list of dicts, got {type(changes).__name__}")
     if client is not None:
@@ -424,7 +447,8 @@ def _block_matrix(cols, entropy, n, start, stop, values=None):
 
 def monte_carlo(machine, samples, distributions, speeds, output="front edge top", reduce="max", seed=0,
                 client=None, *, chunk: int = 0, threads: int | None = None,
-                max_bytes: float = 1e9, block: int | None = None, progress: bool | None = None) -> MonteCarloResult:
+                max_bytes: float = 1e9, block: int | None = None, progress: bool | None = None,
+                model: str = "auto") -> MonteCarloResult:
     """Random variants of ``machine``: each path drawn from its distribution, evaluated at
     ``speeds`` (rad/s) and reduced as in :func:`sweep`.
 
@@ -437,8 +461,10 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
     ``dask.distributed.Client``, each task redraws its own samples from those streams (a task is a
     few kB); ``block`` is samples per task and ``progress`` as in :func:`sweep`. An invalid
     machine drawn by a sample fails the call with an error naming the sample's index and values.
+    ``model`` as in :func:`sweep` (harmonic balance for machines with friction dampers by default).
     """
     _check_engine(client, chunk, threads, block)
+    model = _model(machine, model, client)
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
         raise ArgumentError(f"samples: expected an integer >= 1, got {samples!r}")
     if not isinstance(distributions, Mapping) or not distributions:
@@ -476,7 +502,7 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
         try:
             with Reporter(progress, n, "monte-carlo", "sample") as cb:
                 d = _evaluate(machine, paths, w, out, point, mode, at, chunk=chunk, threads=threads,
-                              max_bytes=max_bytes, progress=cb, **{kind: block_args})
+                              max_bytes=max_bytes, progress=cb, model=model, **{kind: block_args})
         except TubdrumError as e:
             from .distributed import renumber
 

@@ -91,9 +91,49 @@ fn harmonic_balance<'py>(py: Python<'py>, machine: &PyMachine, speeds: PyReadonl
     Ok(d)
 }
 
+/// Harmonic-balance paths of many machines (variants) over the same `speeds`, in parallel, one
+/// call with the GIL released: dict with peak (n, dim) 0-peak maximum over each path, peak_speed
+/// (n, dim) rad/s, end (n, dim) at the last speed, end_force (n,) N (0-peak total support force
+/// at the last speed), folds (n,), unstable (n,). `point` [x, y, z] (m) or None for q.
+#[pyfunction]
+#[pyo3(signature = (machines, speeds, point=None, progress=None))]
+fn harmonic_balance_batch<'py>(
+    py: Python<'py>,
+    machines: Vec<PyRef<'py, PyMachine>>,
+    speeds: PyReadonlyArray1<'py, f64>,
+    point: Option<[f64; 3]>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let w: Vec<f64> = speeds.as_array().to_vec();
+    let ms: Vec<tubdrum::Machine> = machines.iter().map(|m| (*m.inner).clone()).collect();
+    let out = match point {
+        Some(p) => tubdrum::harmonic_balance::BatchOutput::Point(p),
+        None => tubdrum::harmonic_balance::BatchOutput::Q,
+    };
+    let n = ms.len();
+    let dim = if point.is_some() { 3 } else { 6 };
+    let long = n.saturating_mul(w.len()) >= 20_000;
+    let res = crate::run_with_progress(py, long, progress.as_ref(), move |cancel| {
+        tubdrum::harmonic_balance::batch(&ms, &w, out, cancel)
+    })?;
+    let flat = |f: &dyn Fn(&tubdrum::harmonic_balance::BatchSummary) -> Vec<f64>| -> PyResult<Array2<f64>> {
+        let v: Vec<f64> = res.iter().flat_map(f).collect();
+        Array2::from_shape_vec((n, dim), v).map_err(|_| crate::to_py_err(py, shape_err("batch")))
+    };
+    let d = PyDict::new(py);
+    d.set_item("peak", flat(&|s| s.peak.clone())?.into_pyarray(py))?;
+    d.set_item("peak_speed", flat(&|s| s.peak_speed.clone())?.into_pyarray(py))?;
+    d.set_item("end", flat(&|s| s.end.clone())?.into_pyarray(py))?;
+    d.set_item("end_force", Array1::from(res.iter().map(|s| s.end_force).collect::<Vec<_>>()).into_pyarray(py))?;
+    d.set_item("folds", res.iter().map(|s| s.folds).collect::<Vec<_>>())?;
+    d.set_item("unstable", res.iter().map(|s| s.unstable).collect::<Vec<_>>())?;
+    Ok(d)
+}
+
 /// Registers this module's functions on `tubdrum._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(with_friction_state, m)?)?;
     m.add_function(wrap_pyfunction!(harmonic_balance, m)?)?;
+    m.add_function(wrap_pyfunction!(harmonic_balance_batch, m)?)?;
     Ok(())
 }

@@ -805,3 +805,92 @@ pub fn machine_response(machine: &crate::Machine, speeds: &[f64], cancel: Cancel
     let model = machine.model.with_friction_state(tubdrum_core::describing::FrictionState::Slipping);
     response(&model, None, speeds, cancel)
 }
+
+/// What a batch of harmonic-balance paths reports per path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BatchOutput {
+    /// The six coordinates q (m, rad).
+    Q,
+    /// A tub point (m).
+    Point([f64; 3]),
+}
+
+/// One path of a batch, reduced.
+#[derive(Clone, Debug, Default)]
+pub struct BatchSummary {
+    /// Largest 0-peak amplitude over the path per direction (m or rad).
+    pub peak: Vec<f64>,
+    /// The speed of each largest amplitude (rad/s).
+    pub peak_speed: Vec<f64>,
+    /// 0-peak amplitude per direction at the path's last point (the last speed).
+    pub end: Vec<f64>,
+    /// The total force the supports transmit to the cabinet at the last point, 0-peak: the
+    /// semi-major axis of its ellipse over a revolution (N).
+    pub end_force: f64,
+    /// Turning points on the path.
+    pub folds: usize,
+    /// Path points the Hill test finds unstable.
+    pub unstable: usize,
+}
+
+/// The 0-peak magnitude of a rotating complex 3-vector F (Re(F·e^{iωt}) over a revolution): the
+/// largest singular value of [Re F, Im F].
+pub fn ellipse_semi_major(f: &[Complex<f64>]) -> f64 {
+    let (mut aa, mut bb, mut ab) = (0.0, 0.0, 0.0);
+    for z in f {
+        aa += z.re * z.re;
+        bb += z.im * z.im;
+        ab += z.re * z.im;
+    }
+    let tr = aa + bb;
+    let disc = ((aa - bb) * (aa - bb) + 4.0 * ab * ab).sqrt();
+    (0.5 * (tr + disc)).max(0.0).sqrt()
+}
+
+/// Harmonic-balance paths of many machines over the same speeds, in parallel (rayon), reduced
+/// per path ([`BatchSummary`]). The first failing machine (in order) decides the error, which
+/// names it as `variant i`.
+pub fn batch(machines: &[crate::Machine], speeds: &[f64], output: BatchOutput, cancel: Cancel<'_>) -> Result<Vec<BatchSummary>> {
+    use rayon::prelude::*;
+    let res: Vec<Result<BatchSummary>> = machines
+        .par_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            cancel.check()?;
+            let r = machine_response(m, speeds, cancel).map_err(|e| match e {
+                Error::Numerical(s) => Error::Numerical(format!("variant {i}: {s}")),
+                Error::Argument { name, message } => Error::Argument { name, message: format!("variant {i}: {message}") },
+                other => other,
+            })?;
+            let curves: Vec<Vec<Complex<f64>>> = match output {
+                BatchOutput::Q => r.path.points.iter().map(|p| p.q.iter().copied().collect()).collect(),
+                BatchOutput::Point(pt) => r.at(pt).iter().map(|u| u.iter().copied().collect()).collect(),
+            };
+            let dim = match output {
+                BatchOutput::Q => 6,
+                BatchOutput::Point(_) => 3,
+            };
+            let mut s = BatchSummary { peak: vec![0.0; dim], peak_speed: vec![0.0; dim], ..Default::default() };
+            for (c, p) in curves.iter().zip(&r.path.points) {
+                for (d, z) in c.iter().enumerate() {
+                    let a = z.norm();
+                    if a > s.peak[d] {
+                        s.peak[d] = a;
+                        s.peak_speed[d] = p.speed;
+                    }
+                }
+            }
+            s.end = curves.last().map(|c| c.iter().map(|z| z.norm()).collect()).unwrap_or_default();
+            let sup = r.supports();
+            let k = r.path.points.len();
+            if k > 0 {
+                s.end_force = ellipse_semi_major(sup.total_force.get((k - 1) * 3..k * 3).unwrap_or(&[]));
+            }
+            s.folds = r.path.points.iter().filter(|p| p.fold).count();
+            s.unstable = r.path.points.iter().filter(|p| !p.stable).count();
+            cancel.advance(1);
+            Ok(s)
+        })
+        .collect();
+    res.into_iter().collect()
+}
