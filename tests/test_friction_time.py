@@ -80,3 +80,139 @@ def test_friction_on_components_is_refused():
     d["spring"][0]["friction"] = 5.0
     with pytest.raises(tubdrum.ScenarioError, match=r"spring\[0\]"):
         tubdrum.Machine.from_dict(d)
+
+
+# ---------------------------------------------------------------- one-DOF oscillators in time
+#
+# A machine built as two one-DOF oscillators: six springs given by `components` at (±L, 0, 0),
+# (0, ±L, 0), (0, 0, ±L), each diag(k_s, k_s, k_s) (translation stiffness 6 k_s along every axis,
+# no coupling to the rotations by symmetry), one friction damper along x and one along z, both at O
+# with their world ends 1 km away (Δℓ = x and z to 1e-9 at these amplitudes), the drum's centre at O,
+# one unbalance U at O, no gravity. The exact model then gives m ẍ + k x + f_x = U ω² cos ωt and
+# m z̈ + k z + f_z = −U ω² sin ωt with m = m₁ + m₂ (the unbalance's reaction, as a point mass of the
+# drum), each an independent one-DOF Jenkins oscillator.
+
+M1, M2, KS, L = 50.0, 10.0, 4000.0, 1.0
+MASS, K = M1 + M2, 6 * KS
+WN = np.sqrt(K / MASS)
+
+
+def oscillators(friction, mount, unbalance, damping=0.0):
+    springs = [{"attach": list(p), "components": [KS, KS, KS]}
+               for p in ((L, 0, 0), (-L, 0, 0), (0, L, 0), (0, -L, 0), (0, 0, L), (0, 0, -L))]
+    dampers = []
+    for anchor in ([-1000.0, 0.0, 0.0], [0.0, 0.0, -1000.0]):
+        d = {"attach": [0.0, 0.0, 0.0], "anchor": anchor, "friction": friction, "damping": damping}
+        if mount is not None:
+            d["mount_stiffness"] = mount
+        dampers.append(d)
+    return tubdrum.Machine.from_dict({
+        "name": "two one-DOF Jenkins oscillators",
+        "tub": {"mass": M1, "inertia": [2.0, 2.0, 2.0]},
+        "drum": {"mass": M2, "inertia": {"transverse": 0.1, "polar": 0.2}},
+        "unbalance": [{"amount": unbalance}],
+        "spring": springs,
+        "damper": dampers,
+        "probe": [{"name": "O", "point": [0.0, 0.0, 0.0]}],
+    })
+
+
+def jenkins_1dof(m, k, c, F0, w, Ff, km, t_end, phase=0.0):
+    """An independent one-DOF Jenkins oscillator m x'' + c x' + k x + f = F0 cos(w t + phase) from
+    rest, f the chain's force: the smooth phases integrated by scipy's RK45 (rtol 1e-10) with the
+    switches located as events: stick (f = km (x - s), s fixed) until |f| = Ff; slip (f = +-Ff,
+    s following) until x' = 0. km None: a rigid mount (stick: x' = 0 until |F - k x| > Ff)."""
+    from scipy.integrate import solve_ivp
+
+    t, y, s, mode = 0.0, np.array([0.0, 0.0]), 0.0, 0
+    ts, xs = [], []
+    force = lambda t: F0 * np.cos(w * t + phase)  # noqa: E731
+    while t < t_end:
+        if mode == 0 and km is None:
+            x0 = y[0]
+            rhs = lambda t, y: [0.0, 0.0]  # noqa: E731
+            ev = lambda t, y, x0=x0: abs(force(t) - k * x0) - Ff  # noqa: E731
+            if abs(force(t) - k * x0) > Ff:
+                mode = int(np.sign(force(t) - k * x0))
+                continue
+        elif mode == 0:
+            rhs = lambda t, y, s=s: [y[1], (force(t) - c * y[1] - k * y[0] - km * (y[0] - s)) / m]  # noqa: E731
+            ev = lambda t, y, s=s: abs(km * (y[0] - s)) - Ff  # noqa: E731
+        else:
+            rhs = lambda t, y, g=mode: [y[1], (force(t) - c * y[1] - k * y[0] - g * Ff) / m]  # noqa: E731
+            ev = lambda t, y, g=mode: y[1] * g  # noqa: E731
+        ev.terminal = True
+        ev.direction = 1 if mode == 0 else -1
+        sol = solve_ivp(rhs, (t, t_end), y, events=ev, rtol=1e-10, atol=1e-13, max_step=2 * np.pi / w / 50)
+        ts.append(sol.t)
+        xs.append(sol.y[0])
+        t, y = sol.t[-1], sol.y[:, -1].copy()
+        if sol.status == 1:
+            if mode == 0:
+                mode = int(np.sign(force(t) - k * y[0])) if km is None else int(np.sign(y[0] - s))
+            else:
+                y[1] = 0.0
+                if km is not None:
+                    s = y[0] - mode * Ff / km
+                mode = 0
+                t += 1e-12
+    return np.concatenate(ts), np.concatenate(xs)
+
+
+def den_hartog(F0, k, m, Ff, w):
+    """Den Hartog's exact steady amplitude of m x'' + k x + Ff sgn(x') = F0 cos(w t) in continuous
+    motion (two stops per cycle): J. P. Den Hartog, "Forced vibrations with combined Coulomb and
+    viscous friction", Trans. ASME 53 (APM-53-9), 107-115 (1931):
+    X = (F0/k) sqrt(V^2 - (Ff/F0)^2 U^2), V = 1/(1 - b^2), U = sin(pi/b) / (b (1 + cos(pi/b))),
+    b = w/wn. (Checked in the writing of this test against jenkins_1dof with a rigid mount: the
+    formula and that integrator agree to 6e-11.)"""
+    b = w / np.sqrt(k / m)
+    V = 1.0 / (1.0 - b * b)
+    U = np.sin(np.pi / b) / (b * (1.0 + np.cos(np.pi / b)))
+    return F0 / k * np.sqrt(V * V - (Ff / F0) ** 2 * U * U)
+
+
+def steady_amplitude(t, x, t_from):
+    sel = t >= t_from
+    return 0.5 * (np.max(x[sel]) - np.min(x[sel]))
+
+
+@pytest.mark.parametrize("beta, mount, damping", [(0.6, 5.0e4, 0.0), (1.4, 2.0e4, 30.0)])
+def test_two_oscillators_match_an_independent_jenkins_integrator(beta, mount, damping):
+    w = beta * WN
+    F0, Ff = 100.0, 30.0
+    m = oscillators(Ff, mount, F0 / w**2, damping)
+    period = 2 * np.pi / w
+    t_end = 60 * period
+    r = m.simulate(tubdrum.Profile.constant(w), t_end, t_eval=np.linspace(0.0, t_end, 24001))
+    assert r.model == "nonlinear" and r.method == "generalized-alpha"
+    u = r.at("O")
+    x_ref = jenkins_1dof(MASS, K, damping, F0, w, Ff, mount, t_end)
+    z_ref = jenkins_1dof(MASS, K, damping, F0, w, Ff, mount, t_end, phase=np.pi / 2)
+    for j, (t_ref, ref) in ((0, x_ref), (2, z_ref)):
+        a = steady_amplitude(r.t, u[:, j], t_end - 10 * period)
+        a_ref = steady_amplitude(t_ref, ref, t_end - 10 * period)
+        # measured: 4e-5 (beta 0.6) and 1.5e-5 (beta 1.4) at the default step; the brief's bound is 1 %
+        assert abs(a / a_ref - 1) < 2e-3, (j, a, a_ref)
+    # the dampers' axial forces: without a dashpot the chain's, |f| <= F_f, reached while slipping
+    if damping == 0.0:
+        assert np.max(np.abs(r.damper_forces)) <= Ff * (1 + 1e-9)
+        assert np.max(np.abs(r.damper_forces)) >= 0.999 * Ff
+
+
+def test_rigid_mount_matches_den_hartog():
+    """k_m -> infinity: a rigidly mounted slider (taken as k_m = F_f / 0.1 um) against Den Hartog's
+    exact continuous-motion amplitude; measured at the default step: -0.13 % (beta 0.6), +0.47 %
+    (beta 1.5; the stiff mount's bounce at each reversal costs amplitude as sqrt(F_f/k_m))."""
+    F0, Ff = 100.0, 30.0
+    for beta in (0.6, 1.5):
+        w = beta * WN
+        m = oscillators(Ff, None, F0 / w**2)
+        period = 2 * np.pi / w
+        t_end = 60 * period
+        r = m.simulate(tubdrum.Profile.constant(w), t_end, t_eval=np.linspace(0.0, t_end, 24001))
+        u = r.at("O")
+        x_dh = den_hartog(F0, K, MASS, Ff, w)
+        for j in (0, 2):
+            a = steady_amplitude(r.t, u[:, j], t_end - 10 * period)
+            assert abs(a / x_dh - 1) < 0.01, (beta, j, a, x_dh)

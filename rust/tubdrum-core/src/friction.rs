@@ -19,9 +19,12 @@
 //!
 //! **Rigid mount.** Without `mount_stiffness` the slider is rigidly mounted (k_m → ∞). Time
 //! integration takes it as a stiff mount whose pre-sliding elongation F_f/k_m is
-//! [`RIGID_MOUNT_PRESLIDE`] (1 µm): k_m = F_f / 1 µm. Sliding then starts within 1 µm of motion, far
-//! below a tub's millimetre amplitudes, and the implicit step (generalized-α with ρ∞ < 1) stays
-//! stable with it; a one-DOF run matches Den Hartog's rigid-mount solution (tests).
+//! [`RIGID_MOUNT_PRESLIDE`] (0.1 µm): k_m = F_f / 0.1 µm. Sliding then starts within 0.1 µm of
+//! motion, far below a tub's millimetre amplitudes, and the implicit step (generalized-α) stays
+//! stable with it. The stiff mount's bounce at each reversal costs amplitude ∝ √(F_f/k_m) (a
+//! one-DOF oscillator above resonance: 6.8 % off Den Hartog's rigid-mount solution at
+//! k_m = 1e6 N/m, 1.3 % at 3e7, 0.4 % at 3e8, with both tubdrum and an independent event-located
+//! integrator); at 0.1 µm a one-DOF run matches Den Hartog to 0.5 % (tests/test_friction_time.py).
 //!
 //! **End stops** (MODEL.md, "End stops and clearance"). With u = p(a) − a the stop point's
 //! displacement from the drawn configuration, the gap closes by d = |(u_x, u_z)| (radial, the
@@ -35,7 +38,7 @@ use crate::model::{Element, Machine, Stop, MAX_DAMPERS, MAX_STOPS};
 use crate::{c, Real, Vec3, Vec6};
 
 /// The pre-sliding elongation F_f/k_m of a rigidly mounted slider in time integration, m.
-pub const RIGID_MOUNT_PRESLIDE: f64 = 1.0e-6;
+pub const RIGID_MOUNT_PRESLIDE: f64 = 1.0e-7;
 
 /// The Jenkins law of one friction damper: mount stiffness k_m (N/m) and friction force F_f (N).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,6 +82,35 @@ impl<T: Real> Jenkins<T> {
             JenkinsResponse { force, slider: elongation - force / self.stiffness, tangent: T::zero(), slipping: true }
         }
     }
+
+    /// The law on a given branch: `mode` 0 sticks (f = k_m·(Δℓ − s), whatever |f|), ±1 slips
+    /// (f = ±F_f). The implicit step solves with the branches frozen and then checks them
+    /// against [`map`](Self::map) (an active-set iteration: each frozen problem is smooth).
+    #[inline]
+    pub fn on_branch(&self, elongation: T, slider: T, mode: i8) -> JenkinsResponse<T> {
+        match mode {
+            0 => JenkinsResponse {
+                force: self.stiffness * (elongation - slider),
+                slider,
+                tangent: self.stiffness,
+                slipping: false,
+            },
+            _ => {
+                let force = if mode > 0 { self.friction } else { -self.friction };
+                let slider = if self.stiffness > T::zero() { elongation - force / self.stiffness } else { slider };
+                JenkinsResponse { force, slider, tangent: T::zero(), slipping: true }
+            }
+        }
+    }
+}
+
+/// The branch of every slider (0 stick, ±1 slipping with f = ±F_f) and whether each stop pushes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Modes {
+    /// Each damper's branch (0 for viscous dampers).
+    pub sliders: [i8; MAX_DAMPERS],
+    /// Each stop: `true` while it pushes.
+    pub stops: [bool; MAX_STOPS],
 }
 
 /// Every friction damper's slider position, m, in damper order (0 for viscous dampers).
@@ -98,14 +130,18 @@ pub struct ContactForces<T> {
     pub stop_forces: [T; MAX_STOPS],
     /// Each stop's gap c − d, m (negative: penetration).
     pub gaps: [T; MAX_STOPS],
+    /// The branches the forces were taken on.
+    pub modes: Modes,
 }
 
 /// The friction dampers' laws and reference lengths of one machine, and its stops.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contacts<T: Real> {
     laws: [Option<Jenkins<T>>; MAX_DAMPERS],
-    /// ℓ(q_s), each damper's length at the static equilibrium (m): Δℓ = ℓ(q) − ℓ(q_s).
-    reference: [T; MAX_DAMPERS],
+    /// p_s, each damper's tub point at the static equilibrium (m, world axes), and its length
+    /// ℓ_s there: Δℓ = ℓ(q) − ℓ_s, formed as (p_s − p)·(d + d_s)/(ℓ + ℓ_s) with d = b − p, d_s =
+    /// b − p_s (no cancellation of two long lengths: a stiff mount multiplies that rounding).
+    reference: [(Vec3<T>, T); MAX_DAMPERS],
     any: bool,
 }
 
@@ -149,13 +185,14 @@ impl<T: Real> Contacts<T> {
     /// relaxed at).
     pub fn new(m: &Machine<T>, q_s: &Vec6<T>) -> Self {
         let mut laws = [None; MAX_DAMPERS];
-        let mut reference = [T::zero(); MAX_DAMPERS];
+        let mut reference = [(Vec3::zeros(), T::zero()); MAX_DAMPERS];
         let r = q_s.fixed_rows::<3>(0).into_owned();
         let rot = rotation_matrix(&q_s.fixed_rows::<3>(3).into_owned());
         for ((e, law), l0) in m.dampers().iter().zip(laws.iter_mut()).zip(reference.iter_mut()) {
             if let (Some(fr), Form::Axial) = (e.friction, e.form) {
                 *law = Some(Jenkins::new(&fr));
-                *l0 = axis(e, &(r + rot * e.attach)).0;
+                let p_s = r + rot * e.attach;
+                *l0 = (p_s, axis(e, &p_s).0);
             }
         }
         let any = laws.iter().any(Option::is_some) || m.has_stops();
@@ -175,7 +212,23 @@ impl<T: Real> Contacts<T> {
     /// The sliders, stops and damper forces at pose q (m, rad) and rate q̇, with each slider
     /// return-mapped from `sliders` (its state at the step's start).
     pub fn evaluate(&self, m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, sliders: &Sliders<T>) -> ContactForces<T> {
+        self.evaluate_on(m, q, qdot, sliders, None)
+    }
+
+    /// [`evaluate`](Self::evaluate) with every slider and stop held on a given branch
+    /// ([`Jenkins::on_branch`]; a pushing stop's force k_c·δ + c_c·δ̇ is then not clamped, a
+    /// released one is 0): the smooth problem the implicit step solves before it checks the
+    /// branches against the return mapping.
+    pub fn evaluate_on(
+        &self,
+        m: &Machine<T>,
+        q: &Vec6<T>,
+        qdot: &Vec6<T>,
+        sliders: &Sliders<T>,
+        frozen: Option<&Modes>,
+    ) -> ContactForces<T> {
         let mut out = ContactForces {
+            modes: Modes { sliders: [0; MAX_DAMPERS], stops: [false; MAX_STOPS] },
             wrench: (Vec3::zeros(), Vec3::zeros()),
             sliders: *sliders,
             damper_forces: [T::zero(); MAX_DAMPERS],
@@ -195,10 +248,24 @@ impl<T: Real> Contacts<T> {
             let (l, ehat) = axis(e, &p);
             let dashpot = if e.form == Form::Axial { -(ehat.dot(&pdot)) * e.axial } else { nan };
             let mut tension = dashpot;
-            if let (Some(law), Some(&l0), Some(&s0)) = (self.laws.get(i).copied().flatten(), self.reference.get(i), sliders.get(i)) {
-                let resp = law.map(l - l0, s0);
+            if let (Some(law), Some(&(p_s, l_s)), Some(&s0), Some(b)) =
+                (self.laws.get(i).copied().flatten(), self.reference.get(i), sliders.get(i), e.world_end())
+            {
+                let den = l + l_s;
+                let dl = if den > T::zero() { (p_s - p).dot(&((b - p) + (b - p_s))) / den } else { T::zero() };
+                let resp = match frozen.and_then(|f| f.sliders.get(i)) {
+                    Some(&mode) => law.on_branch(dl, s0, mode),
+                    None => law.map(dl, s0),
+                };
                 if let Some(s) = out.sliders.get_mut(i) {
                     *s = resp.slider;
+                }
+                if let Some(md) = out.modes.sliders.get_mut(i) {
+                    *md = match (resp.slipping, resp.force > T::zero()) {
+                        (false, _) => 0,
+                        (true, true) => 1,
+                        (true, false) => -1,
+                    };
                 }
                 let fb = rt * (ehat * resp.force);
                 out.wrench.0 += fb;
@@ -214,12 +281,17 @@ impl<T: Real> Contacts<T> {
             let pdot = rdot + rot * w.cross(&s.attach);
             let (d, n) = stop_approach(s, &(p - s.attach));
             let delta = d - s.clearance;
-            let force = if delta > T::zero() {
-                (s.stiffness * delta + s.damping * n.dot(&pdot)).max(T::zero())
-            } else {
-                T::zero()
+            let push = s.stiffness * delta + s.damping * n.dot(&pdot);
+            let (force, on) = match frozen.and_then(|f| f.stops.get(i)) {
+                Some(&true) => (push, true),
+                Some(&false) => (T::zero(), false),
+                None if delta > T::zero() && push > T::zero() => (push, true),
+                None => (T::zero(), false),
             };
-            if force > T::zero() {
+            if let Some(o) = out.modes.stops.get_mut(i) {
+                *o = on;
+            }
+            if force != T::zero() {
                 let fb = rt * (n * (-force));
                 out.wrench.0 += fb;
                 out.wrench.1 += s.attach.cross(&fb);

@@ -38,7 +38,9 @@
 //! far longer than the motion's periods, where the predictor's J is far from the end's) is J
 //! re-formed at the current iterate, at most [`MAX_REFRESHES`] times a step. The iteration stops when the correction is small,
 //! |Δa|∞ ≤ tol·(|a₁|∞ + |f₁|∞ + a_s), with tol = max(1e-10, 100·ε) (1e-10 in f64, 1.2e-5 in f32)
-//! and a_s = g + Σ|f₀ᵢ|/m the acceleration scale of the static loads that cancel inside f; after
+//! and a_s = g + Σ|f₀ᵢ|/m the acceleration scale of the static loads that cancel inside f (plus,
+//! with friction dampers and stops, Σ(F_f + k_m·0.1 mm)/m and Σk_c·0.1 mm/m: a stiff mount's or
+//! contact's force on the rounding of positions is a noise floor of f); after
 //! [`MAX_ITERATIONS`] iterations, or a growing correction, it is [`ErrorKind::NoConvergence`].
 //! After the last correction the stored q̈₁ is the one the residual equation gives,
 //! ((1 − α_m)·a₁ + α_m·a₀ − α_f·f₀)/(1 − α_f), which is f(t₁, q₁, q̇₁) to the tolerance (the
@@ -47,9 +49,13 @@
 //! **Friction sliders and stops** ([`crate::friction`]). A friction damper's slider is an internal
 //! state carried in [`NonlinearState::sliders`]. Every evaluation of f at the step's end
 //! return-maps each slider from its value at the step's start to the end's elongation, so the
-//! residual is the backward-Euler return mapping inside generalized-α and the finite-difference
-//! iteration matrix is the consistent tangent (k_m sticking, 0 slipping); once the step converges
-//! the sliders are committed at the end state. End stops enter f as forces of the state.
+//! residual is the backward-Euler return mapping inside generalized-α; once the step converges
+//! the sliders are committed at the end state. End stops enter f as forces of the state. Newton
+//! works on a smooth problem: the branches (stick or slip ±, a stop pushing or not) are frozen at
+//! the predictor's return mapping and checked at the converged end state, and the step is solved
+//! again on the end state's branches until they agree (an active-set iteration, see
+//! [`NonlinearStepper::step`]); the finite-difference iteration matrix is then the branch's
+//! consistent tangent (k_m sticking, 0 slipping).
 //!
 //! **Profile knots.** As for the linear stepper: the step's end is evaluated with
 //! [`Profile::state_left`], a step that ends within rounding of a knot ends on it, the time is
@@ -58,7 +64,7 @@
 //! straddling step is first order locally).
 
 use crate::error::{ErrorKind, Item, ModelError, Result};
-use crate::friction::{ContactForces, Contacts, Sliders};
+use crate::friction::{ContactForces, Contacts, Modes, Sliders};
 use crate::large_motion::{acceleration_with, Drive};
 use crate::model::MAX_DAMPERS;
 use crate::model::Machine;
@@ -71,6 +77,8 @@ use nalgebra::{LU, U6};
 pub const MAX_ITERATIONS: u32 = 25;
 /// Most re-formations of the iteration matrix within one step (module docs).
 pub const MAX_REFRESHES: u32 = 3;
+/// Most solves of one step on successive contact branches ([`NonlinearStepper::step`]).
+pub const MAX_BRANCH_PASSES: u32 = 8;
 
 /// The state at one instant of a nonlinear run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -143,7 +151,20 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         }
         let one = T::one();
         let scale = Vec6::new(size, size, size, one, one, one);
-        let accel_scale = machine.gravity + preload / machine.total_mass();
+        // the friction mounts and stops: their stiffness times the rounding of positions is a
+        // noise floor of f, so each counts with its force at 0.1 mm (and each slider with F_f)
+        let mut contact_force = T::zero();
+        let tenth_mm: T = c(1.0e-4);
+        for e in machine.dampers() {
+            if let Some(fr) = e.friction {
+                let law = crate::friction::Jenkins::new(&fr);
+                contact_force += fr.force + law.stiffness * tenth_mm;
+            }
+        }
+        for st in machine.stops() {
+            contact_force += st.stiffness * tenth_mm;
+        }
+        let accel_scale = machine.gravity + (preload + contact_force) / machine.total_mass();
         let tol = c::<T>(1e-10).max(T::default_epsilon() * c(100.0));
         let q_s = machine.equilibrium.map(|e| e.pose).unwrap_or_else(Vec6::zeros);
         Ok(NonlinearStepper {
@@ -206,10 +227,10 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         self.contacts.evaluate(self.machine, q, v, sliders)
     }
 
-    fn f(&mut self, s: &SpeedState<T>, q: &Vec6<T>, v: &Vec6<T>, sliders: &Sliders<T>) -> Result<Vec6<T>> {
+    fn f(&mut self, s: &SpeedState<T>, q: &Vec6<T>, v: &Vec6<T>, sliders: &Sliders<T>, modes: Option<&Modes>) -> Result<Vec6<T>> {
         self.evaluations += 1;
         let extra = if self.contacts.any() {
-            self.contacts.evaluate(self.machine, q, v, sliders).wrench
+            self.contacts.evaluate_on(self.machine, q, v, sliders, modes).wrench
         } else {
             (crate::Vec3::zeros(), crate::Vec3::zeros())
         };
@@ -231,7 +252,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
     pub fn initial_state_with(&mut self, t0: T, q: Vec6<T>, qdot: Vec6<T>, sliders: &Sliders<T>) -> Result<NonlinearState<T>> {
         let s = self.profile.state(t0);
         let sliders = self.contacts.evaluate(self.machine, &q, &qdot, sliders).sliders;
-        let a = self.f(&s, &q, &qdot, &sliders)?;
+        let a = self.f(&s, &q, &qdot, &sliders, None)?;
         Ok(NonlinearState { t: t0, q, qdot, a, qddot: a, sliders })
     }
 
@@ -254,7 +275,14 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
 
     /// J = (1 − α_m)·I − (1 − α_f)·∂f/∂a₁ at the end state (q₁, q̇₁) of acceleration a₁, by
     /// central differences along each a₁,j (module docs).
-    fn iteration_matrix(&mut self, sp: &SpeedState<T>, q1: &Vec6<T>, v1: &Vec6<T>, sl: &Sliders<T>) -> Result<Mat6<T>> {
+    fn iteration_matrix(
+        &mut self,
+        sp: &SpeedState<T>,
+        q1: &Vec6<T>,
+        v1: &Vec6<T>,
+        sl: &Sliders<T>,
+        modes: Option<&Modes>,
+    ) -> Result<Mat6<T>> {
         let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
         let h = self.h;
         let one = T::one();
@@ -277,8 +305,8 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
                 continue;
             };
             let e = Vec6::ith(j, one);
-            let fp = self.f(sp, &(q1 + e * (bh2 * da)), &(v1 + e * (gh * da)), sl)?;
-            let fm = self.f(sp, &(q1 - e * (bh2 * da)), &(v1 - e * (gh * da)), sl)?;
+            let fp = self.f(sp, &(q1 + e * (bh2 * da)), &(v1 + e * (gh * da)), sl, modes)?;
+            let fm = self.f(sp, &(q1 - e * (bh2 * da)), &(v1 - e * (gh * da)), sl, modes)?;
             let col = (fp - fm) / (da * c::<T>(2.0));
             jac.column_mut(j).axpy(-(one - af), &col, one);
         }
@@ -286,8 +314,15 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
     }
 
     /// Advances `s` by one step h.
+    ///
+    /// With friction sliders or stops the branches (stick/slip, pushing/released) are frozen at
+    /// the predictor's return mapping, the smooth problem is solved by Newton, and the branches
+    /// are checked against the return mapping at the end state; on a mismatch the step is solved
+    /// again on the end state's branches, at most [`MAX_BRANCH_PASSES`] times (then the last
+    /// branches stand: the mapped force is continuous across a switch, so they differ from the
+    /// consistent ones only where the switch falls within the Newton tolerance).
     pub fn step(&mut self, s: &mut NonlinearState<T>) -> Result<()> {
-        let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
+        let Scheme { alpha_m: _, alpha_f: _, beta, gamma } = self.scheme;
         let h = self.h;
         let one = T::one();
         // the clock: as the linear stepper (a step ending a rounding error off a knot ends on it)
@@ -299,48 +334,24 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         // predictors: q₁ = q̃ + βh²·a₁, q̇₁ = ṽ + γh·a₁
         let qt = s.q + s.qdot * h + s.a * (h * h * (c::<T>(0.5) - beta));
         let vt = s.qdot + s.a * (h * (one - gamma));
-        let known = s.a * am - s.qddot * af;
-        let mut a1 = s.a;
         let sl = s.sliders;
-        let jac = self.iteration_matrix(&sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)), &sl)?;
-        let mut lu: LU<T, U6, U6> = LU::new(jac);
-        let mut last = T::max_value().unwrap_or(one);
-        let mut converged = false;
-        let mut refreshes = 0u32;
-        self.iterations = 0;
-        for _ in 0..MAX_ITERATIONS {
-            self.iterations += 1;
-            let q1 = qt + a1 * (beta * h * h);
-            let v1 = vt + a1 * (gamma * h);
-            let f1 = self.f(&sp, &q1, &v1, &sl)?;
-            let r = a1 * (one - am) + known - f1 * (one - af);
-            let da = lu.solve(&(-r)).ok_or(ModelError::new(Item::System, "iteration_matrix", ErrorKind::Singular, f64::NAN))?;
-            a1 += da;
-            let size = da.amax();
-            if !size.is_finite() {
-                return Err(no_convergence());
-            }
-            if size <= self.tol * (a1.amax() + f1.amax() + self.accel_scale) {
-                converged = true;
-                break;
-            }
-            // modified Newton contracts linearly, by the mismatch of J; a slow (or growing)
-            // correction re-forms J at the current iterate, a few times at most
-            if size > last * c::<T>(0.25) {
-                if refreshes < MAX_REFRESHES {
-                    refreshes += 1;
-                    self.refreshes += 1;
-                    let jac = self.iteration_matrix(&sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)), &sl)?;
-                    lu = LU::new(jac);
-                } else if size >= last {
-                    return Err(no_convergence());
+        let mut a1 = s.a;
+        if self.contacts.any() {
+            let (q1, v1) = (qt + a1 * (beta * h * h), vt + a1 * (gamma * h));
+            let mut modes = self.contacts.evaluate(self.machine, &q1, &v1, &sl).modes;
+            for _ in 0..MAX_BRANCH_PASSES {
+                a1 = self.solve(s, &sp, &qt, &vt, s.a, &sl, Some(&modes))?;
+                let (q1, v1) = (qt + a1 * (beta * h * h), vt + a1 * (gamma * h));
+                let now = self.contacts.evaluate(self.machine, &q1, &v1, &sl).modes;
+                if now == modes {
+                    break;
                 }
+                modes = now;
             }
-            last = size;
+        } else {
+            a1 = self.solve(s, &sp, &qt, &vt, a1, &sl, None)?;
         }
-        if !converged {
-            return Err(no_convergence());
-        }
+        let Scheme { alpha_m: am, alpha_f: af, .. } = self.scheme;
         s.q = qt + a1 * (beta * h * h);
         s.qdot = vt + a1 * (gamma * h);
         s.qddot = (a1 * (one - am) + s.a * am - s.qddot * af) / (one - af);
@@ -356,6 +367,61 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
             }
         }
         Ok(())
+    }
+
+    /// Modified Newton on the residual for a₁ (module docs), from `a1` on, with the contact
+    /// branches `modes` frozen (or return-mapped when `None`).
+    #[allow(clippy::too_many_arguments)]
+    fn solve(
+        &mut self,
+        s: &NonlinearState<T>,
+        sp: &SpeedState<T>,
+        qt: &Vec6<T>,
+        vt: &Vec6<T>,
+        a1: Vec6<T>,
+        sl: &Sliders<T>,
+        modes: Option<&Modes>,
+    ) -> Result<Vec6<T>> {
+        let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
+        let h = self.h;
+        let one = T::one();
+        let known = s.a * am - s.qddot * af;
+        let mut a1 = a1;
+        let jac = self.iteration_matrix(sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)), sl, modes)?;
+        let mut lu: LU<T, U6, U6> = LU::new(jac);
+        let mut last = T::max_value().unwrap_or(one);
+        let mut refreshes = 0u32;
+        self.iterations = 0;
+        for _ in 0..MAX_ITERATIONS {
+            self.iterations += 1;
+            let q1 = qt + a1 * (beta * h * h);
+            let v1 = vt + a1 * (gamma * h);
+            let f1 = self.f(sp, &q1, &v1, sl, modes)?;
+            let r = a1 * (one - am) + known - f1 * (one - af);
+            let da = lu.solve(&(-r)).ok_or(ModelError::new(Item::System, "iteration_matrix", ErrorKind::Singular, f64::NAN))?;
+            a1 += da;
+            let size = da.amax();
+            if !size.is_finite() {
+                return Err(no_convergence());
+            }
+            if size <= self.tol * (a1.amax() + f1.amax() + self.accel_scale) {
+                return Ok(a1);
+            }
+            // modified Newton contracts linearly, by the mismatch of J; a slow (or growing)
+            // correction re-forms J at the current iterate, a few times at most
+            if size > last * c::<T>(0.25) {
+                if refreshes < MAX_REFRESHES {
+                    refreshes += 1;
+                    self.refreshes += 1;
+                    let jac = self.iteration_matrix(sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)), sl, modes)?;
+                    lu = LU::new(jac);
+                } else if size >= last {
+                    return Err(no_convergence());
+                }
+            }
+            last = size;
+        }
+        Err(no_convergence())
     }
 
     /// Advances `s` by `out.len()` steps, storing the state after each step in `out` (the caller's buffer).

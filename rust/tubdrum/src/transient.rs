@@ -52,6 +52,10 @@ pub const AUTO_RHO_INF: f64 = 0.9;
 
 /// Default steps per period of the fastest motion for the fixed-step methods.
 pub const STEPS_PER_PERIOD: f64 = 64.0;
+/// Default steps per period of the fastest motion for the nonlinear model with friction dampers:
+/// the return mapping is first order across a stick/slip switch, so the default step is 4 times
+/// finer (a one-DOF friction oscillator's amplitude to about 0.5 %, tests/test_friction_time.py).
+pub const FRICTION_STEPS_PER_PERIOD: f64 = 256.0;
 /// Most steps a run may take (a bigger request is refused).
 pub const MAX_STEPS: u64 = 2_000_000_000;
 
@@ -605,7 +609,8 @@ fn simulate_nonlinear(
             };
             // the stuck mounts and closed stops stiffen the machine: resolve their periods too
             let wf = if model.has_friction() || model.has_stops() { contact_speed(machine).max(wc) } else { wc };
-            let h0 = opts.step.unwrap_or(2.0 * std::f64::consts::PI / wf / STEPS_PER_PERIOD);
+            let per_period = if model.has_friction() { FRICTION_STEPS_PER_PERIOD } else { STEPS_PER_PERIOD };
+            let h0 = opts.step.unwrap_or(2.0 * std::f64::consts::PI / wf / per_period);
             check_steps(t_end, h0)?;
             step_used = Some(h0.min(t_end));
             let mut stepper = NonlinearStepper::new(model, profile, scheme, h0)?;
