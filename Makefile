@@ -10,7 +10,7 @@ BUILD_STAMP := $(VENV)/.build-stamp
 RUST_SOURCES := $(shell find rust -name '*.rs' -o -name Cargo.toml | grep -v /target/) Cargo.toml pyproject.toml
 PY_SOURCES := $(shell find python -name '*.py' -o -name '*.toml' -o -name '*.pyi')
 
-.PHONY: demo test build rust-test nostd lint pytest docs docs-check bench fuzz fuzz-libfuzzer clean
+.PHONY: demo test build rust-test nostd lint rustdoc wheel-check package-check pytest docs docs-check bench fuzz fuzz-libfuzzer clean
 
 # `make` builds the extension and runs the Rust tests in one profile (release without cross-crate
 # LTO), so the dependencies are compiled once, not once per profile: this halves `make test`'s
@@ -48,6 +48,40 @@ nostd:
 	done
 
 # The tests, then the `>>>` examples in the package's docstrings (run, and compared with their shown output).
+# The crates' API documentation (rustdoc) with every warning an error: a broken intra-doc link or an
+# undocumented public item fails. The doc examples themselves run in `cargo test` (rust-test).
+# Open target/doc/tubdrum_core/index.html and target/doc/tubdrum/index.html.
+rustdoc:
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p tubdrum-core -p tubdrum --quiet
+
+# The wheel a user would install: `maturin build --release` (the exported profile reuses the
+# extension's build), a clean venv, `pip install` of the wheel with cargo and rustc off the PATH (so
+# nothing can be compiled from source), then `tubdrum demo` and an import check run from outside the
+# repository against the installed package.
+WHEEL_DIR := target/wheels
+WHEEL_VENV := $(abspath $(VENV))/wheel-check
+wheel-check: $(STAMP)
+	rm -rf $(WHEEL_DIR)/tubdrum-*.whl $(WHEEL_VENV) $(WHEEL_VENV)-run
+	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin build --release --quiet --out $(WHEEL_DIR)
+	$(PYTHON) -m venv $(WHEEL_VENV)
+	set -e; NOCARGO=$$(echo "$$PATH" | tr ':' '\n' | grep -v -E '\.cargo|rustup' | paste -sd: -); \
+	  if env PATH="$$NOCARGO" sh -c 'command -v cargo || command -v rustc'; then echo "cargo/rustc still on PATH"; exit 1; fi; \
+	  env PATH="$$NOCARGO" $(WHEEL_VENV)/bin/python -m pip install --quiet --upgrade pip; \
+	  env PATH="$$NOCARGO" $(WHEEL_VENV)/bin/python -m pip install --quiet --only-binary :all: $(WHEEL_DIR)/tubdrum-*.whl; \
+	  mkdir -p $(WHEEL_VENV)-run; cd $(WHEEL_VENV)-run; \
+	  env PATH="$$NOCARGO" $(WHEEL_VENV)/bin/tubdrum demo > demo.log; tail -n 2 demo.log; \
+	  env PATH="$$NOCARGO" $(WHEEL_VENV)/bin/python -c "import tubdrum, tubdrum.firmware as fw; \
+	    assert 'site-packages' in tubdrum.__file__, tubdrum.__file__; \
+	    m = tubdrum.shipped_machine('hanging'); e = fw.Estimator(m, dtype='f32'); \
+	    print('wheel OK:', tubdrum.__version__, tubdrum.__file__, round(float(m.undamped_modes().frequencies_hz[0]), 3), 'Hz,', e.dtype)"
+
+# Both crates as crates.io would get them: `cargo package` builds each from its packaged sources (the
+# host crate against the packaged core). ~3 min the first time (a dev-profile build of the
+# dependencies), seconds after that; not part of `make test` for that first cost.
+package-check:
+	cargo package -p tubdrum-core -p tubdrum --allow-dirty --quiet
+	@ls -l target/package/*.crate
+
 pytest: build
 	$(PY) -m pytest -q tests
 	$(PY) -m pytest -q -p no:cacheprovider --doctest-modules python/tubdrum
@@ -83,7 +117,7 @@ docs-check: build $(DOCS_STAMP)
 	rm -rf $(VENV)/docs-site
 	$(MKDOCS) build --strict --quiet --site-dir $(abspath $(VENV))/docs-site
 
-test: build rust-test nostd lint pytest docs-check
+test: build rust-test nostd lint rustdoc wheel-check pytest docs-check
 
 # Benchmarks: own environment for the optional comparison tools (never needed by `make test`),
 # brief criterion runs, then benches/compare.py regenerates BENCHMARKS.md. A few minutes on 2 cores.

@@ -1,7 +1,7 @@
 //! Fixed-step generalized-α for the exact large-motion model (no heap, no allocation): what a
 //! firmware's nonlinear twin steps.
 //!
-//! The model is the second-order ODE q̈ = f(t, q, q̇) of [`acceleration`] (q the pose from the
+//! The model is the second-order ODE q̈ = f(t, q, q̇) of [`acceleration`](crate::large_motion::acceleration) (q the pose from the
 //! drawn configuration, m and rad; f in m/s² and rad/s²) under a speed [`Profile`]. The scheme is
 //! the generalized-α method in the form Arnold & Brüls (2007, "Convergence of the generalized-α
 //! scheme for constrained mechanical systems", Multibody Syst. Dyn. 18, eqs. (7)–(8) without
@@ -202,7 +202,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         Ok(())
     }
 
-    /// Evaluations of f = [`acceleration`] so far (Jacobians included).
+    /// Evaluations of f = [`acceleration`](crate::large_motion::acceleration) so far (Jacobians included).
     pub fn evaluations(&self) -> u64 {
         self.evaluations
     }
