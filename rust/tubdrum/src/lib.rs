@@ -90,4 +90,4 @@ pub fn rpm(n: f64) -> f64 {
 }
 
 /// The reference machine's scenario text (`machines/reference.toml`, paper Table 1 + assumed geometry).
-pub const REFERENCE_TOML: &str = include_str!("../../../python/tubdrum/machines/reference.toml");
+pub const REFERENCE_TOML: &str = include_str!("../machines/reference.toml");
