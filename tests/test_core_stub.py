@@ -17,7 +17,7 @@ def _stub_signatures():
     for node in tree.body:
         if isinstance(node, ast.FunctionDef):
             funcs[node.name] = [a.arg for a in node.args.args]
-        if isinstance(node, ast.ClassDef):
+        if isinstance(node, ast.ClassDef) and not node.bases:  # classes with bases are TypedDict result types
             methods = classes.setdefault(node.name, {})
             for f in node.body:
                 if isinstance(f, ast.FunctionDef):

@@ -7,7 +7,7 @@ Every function releases the GIL. Errors are the classes of ``tubdrum.errors``; l
 KeyboardInterrupt on Ctrl-C. Units are SI: rad/s, m, rad, N, kg.
 """
 
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -25,6 +25,286 @@ Progress = Optional[Callable[[int], Any]]
 #: (amount, mass, radius, axial, phase_deg) of one unbalance; None where not given
 UnbalanceTuple = tuple[Optional[float], Optional[float], Optional[float], Optional[float], float]
 
+# ----------------------------------------------------------------------------------------------
+# Result types: what each call returns (plain dicts of numpy arrays). ``tests/test_core_results.py``
+# calls every function and checks that the keys are exactly these, nested ones included.
+# k: speeds (or path points, or samples), n: modes, e: support elements (springs, then dampers).
+
+class MatricesDict(TypedDict):
+    M: FloatArray  # (6, 6) kg, kg·m
+    G: FloatArray  # (6, 6) G(ω)
+    D: FloatArray  # (6, 6) N·s/m
+    A: FloatArray  # (6, 6) N/m, with accel·K_ω̇
+    A_geometric: FloatArray  # (6, 6) the part of A from gravity and tension
+
+class UndampedModesDict(TypedDict):
+    eigenvalues: FloatArray  # (n,) ω², 1/s²
+    frequencies_hz: FloatArray  # (n,)
+    shapes: FloatArray  # (6, n) M-normalised
+    rigid_body: npt.NDArray[np.bool_]  # (n,)
+
+class MachineInfo(TypedDict):
+    name: Optional[str]
+    spring_names: list[str]
+    damper_names: list[str]
+    probes: list[tuple[str, list[float]]]
+    speed_rpm: list[float]
+    profile: list[tuple[float, float]]
+    tub_mass: float
+    drum_mass: float
+    total_mass: float
+    center_of_mass: list[float]
+    drum_center: list[float]
+    paper_projection: bool
+    gravity: float
+    static_load: bool
+    unbalances: list[UnbalanceTuple]
+    damper_friction: list[Optional[tuple[float, Optional[float]]]]  # (F_f N, k_m N/m or None) per damper
+    stops: list[Any]
+
+class StaticEquilibriumDict(TypedDict):
+    q: FloatArray  # (6,) from the drawn configuration, m and rad
+    tensions: FloatArray  # (n_springs,) N
+    weight_shares: FloatArray  # (e,)
+    spring_forces: FloatArray  # (n_springs, 3) N on the tub, world axes
+    A_geometric: FloatArray  # (6, 6)
+
+class ModesDict(TypedDict):
+    speed: float
+    eigenvalues: ComplexArray  # (n,) 1/s
+    shapes: ComplexArray  # (6, n)
+    whirl_index: FloatArray  # (n,)
+    energy: FloatArray  # (n, 6) kinetic-energy shares
+    real_eigenvalues: FloatArray
+    zero_eigenvalues: int
+
+class CriticalSpeedsDict(TypedDict):
+    speed: FloatArray  # rad/s
+    harmonic: FloatArray
+    branch: npt.NDArray[np.int64]
+    eigenvalues: ComplexArray
+    shapes: ComplexArray
+    whirl_index: FloatArray
+    energy: FloatArray
+
+class CampbellDict(TypedDict):
+    eigenvalues: ComplexArray  # (k, n) NaN where a branch is absent
+    whirl_index: FloatArray  # (k, n)
+    energy: FloatArray  # (k, n, 6)
+    tracking_mac: FloatArray  # (k, n)
+    harmonics: list[float]
+    critical: CriticalSpeedsDict
+    speeds: FloatArray  # (k,) rad/s
+
+class ConnectivityDict(TypedDict):
+    frequencies_hz: FloatArray
+    rigid_body: npt.NDArray[np.bool_]
+    spread: float
+    energy: FloatArray
+    purity: FloatArray
+    normalized_stiffness: FloatArray
+    coupling: FloatArray
+    threshold: float
+    significant: list[tuple[int, int, float, list[str]]]  # (i, j, c_ij, causes)
+
+class SupportAmplitudesDict(TypedDict):
+    support_forces: ComplexArray  # (k, e, 3) N
+    total_force: ComplexArray  # (k, 3) N
+    total_moment: ComplexArray  # (k, 3) N·m about O
+    n_supports: int
+
+class UnbalanceResponseDict(SupportAmplitudesDict):
+    q: ComplexArray  # (k, 6)
+
+class HarmonicBalanceDict(TypedDict):
+    path_speeds: FloatArray  # (k,) rad/s, may turn back at folds
+    q: ComplexArray  # (k, 6)
+    stable: npt.NDArray[np.bool_]
+    growth: FloatArray  # largest Floquet growth rate, 1/s
+    fold: npt.NDArray[np.bool_]
+    elongations: FloatArray  # (k, n_friction) m
+    friction_dampers: list[int]
+    support_forces: ComplexArray
+    total_force: ComplexArray
+    total_moment: ComplexArray
+    steps: int
+    rejected: int
+    newton_iterations: int
+    model: str
+
+class HarmonicBalanceBatchDict(TypedDict):
+    peak: FloatArray
+    peak_speed: FloatArray
+    end: FloatArray
+    end_force: FloatArray
+    folds: list[int]
+    unstable: list[int]
+
+class SweepDict(TypedDict, total=False):
+    """reduce "max" / "at": values and at_speed; reduce "full": full."""
+    values: FloatArray  # (variants, dim) m
+    at_speed: FloatArray  # (variants, dim) rad/s
+    full: ComplexArray  # (variants, k, dim)
+
+class TransientDict(TypedDict):
+    method: str
+    model: str
+    pose: FloatArray  # (k, 6) from the drawn configuration
+    t: FloatArray  # (k,) s
+    q: FloatArray  # (k, 6)
+    qdot: FloatArray  # (k, 6)
+    theta: FloatArray
+    speed: FloatArray
+    accel: FloatArray
+    support_forces: FloatArray  # (k, e, 3) N
+    damper_forces: FloatArray  # (k, n_dampers) N
+    stop_forces: FloatArray  # (k, n_stops) N
+    n_dampers: int
+    n_stops: int
+    stop_impacts: list[int]
+    stop_peak_forces: list[float]
+    stop_min_gaps: list[float]
+    step: Optional[float]
+    n_steps: int
+    n_rejected: int
+    n_rhs: int
+
+class BalancerTransientDict(TransientDict):
+    balancer_angles: FloatArray  # (k, n_balls) rad on the drum
+    balancer_rates: FloatArray
+    static_pose: FloatArray
+
+class BalancerDeviceDict(TypedDict):
+    kind: str
+    rings: list[tuple[float, float, float, int, int]]
+    particles: list[int]
+
+class BalancerSteadyStateDict(TypedDict):
+    speed: float
+    state: FloatArray
+    angles: FloatArray
+    multipliers: ComplexArray
+    spectral_radius: float
+    iterations: int
+    residual: float
+
+class PrincipalDict(TypedDict):
+    values: list[float]
+    axes: FloatArray
+    angles_deg: list[float]
+
+class ElementAxesDict(TypedDict):
+    axis_points: FloatArray
+    axis_directions: FloatArray
+    axis_magnitudes: list[float]
+    axis_pitches: list[float]
+    pairwise_distances: list[float]
+    center: list[float]
+    center_distances: list[float]
+    is_main_center: bool
+    principal: PrincipalDict
+
+class AuditElementDict(TypedDict):
+    name: str
+    kind: str
+    attach: list[float]
+    tensor: FloatArray
+
+class AuditGeometryDict(TypedDict):
+    system_center_of_mass: list[float]
+    drum_center: list[float]
+    tub_principal: PrincipalDict
+    system_principal: PrincipalDict
+    stiffness: ElementAxesDict
+    damping: ElementAxesDict
+    axis_offset: float
+    spin_axis_angle_deg: float
+    drum_offset: float
+    tub_inertia: FloatArray
+    elements: list[AuditElementDict]
+
+class AuditMetricsDict(TypedDict):
+    peak_amplitude: list[float]
+    peak_amplitude_speed: list[float]
+    top_speed_amplitude: list[float]
+    peak_force: float
+    peak_force_speed: float
+    top_speed_force: float
+
+class AuditCorrectionDict(TypedDict):
+    rule: str
+    how: str
+    M: FloatArray
+    A: FloatArray
+    D: FloatArray
+    metrics: AuditMetricsDict
+    machine: "Machine"
+
+class AuditRunDict(TypedDict):
+    geometry: AuditGeometryDict
+    base: AuditMetricsDict
+    corrections: list[AuditCorrectionDict]
+
+class LayoutsDict(TypedDict):
+    peak_amplitude: FloatArray  # (layouts, points) m; NaN where a layout failed
+    top_speed_amplitude: FloatArray
+    peak_amplitude_speed: FloatArray
+    peak_force: FloatArray
+    peak_force_speed: FloatArray
+    top_speed_force: FloatArray
+    max_natural_hz: FloatArray
+    ok: npt.NDArray[np.bool_]
+    errors: list[Optional[str]]
+
+class DemodulatedBlocksDict(TypedDict):
+    amplitudes: ComplexArray  # (blocks, harmonics)
+    mean: FloatArray
+    speed: FloatArray
+    duration: FloatArray
+    samples: FloatArray
+    noise: FloatArray
+    sigma: FloatArray
+    speed_variation: FloatArray
+    end: npt.NDArray[np.int64]
+    restarts: npt.NDArray[np.int64]
+    dtype: str
+
+class EstimateFlagsDict(TypedDict):
+    ill_conditioned: bool
+    near_resonance: bool
+    low_signal: bool
+    poor_fit: bool
+    uncertainty_unknown: bool
+
+class EstimateDict(TypedDict):
+    planes: FloatArray
+    plane_amounts: ComplexArray
+    amount: float
+    phase: float
+    axial: float
+    couple: complex
+    amount_sigma: float
+    phase_sigma: float
+    axial_sigma: float
+    relative_residual: float
+    fit_ratio: float
+    condition: float
+    sensitivity: float
+    measurements: int
+    flags: EstimateFlagsDict
+    valid: bool
+
+class SpeedLimitDict(TypedDict):
+    top_speed: float
+    advice: str
+    limited_by: str
+    violation_speed: float
+    passage_peak: tuple[float, float]
+    passage_force: tuple[float, float]
+    excursion_at_top: float
+    force_at_top: float
+
+
 class Machine:
     """A validated machine (immutable): scenario plus the f64 core model."""
 
@@ -35,56 +315,56 @@ class Machine:
     def to_dict(self) -> dict[str, Any]: ...
     def to_toml(self) -> str: ...
     def with_changes(self, changes: Sequence[tuple[str, Any]]) -> "Machine": ...
-    def matrices(self, speed: float = 0.0, accel: float = 0.0) -> dict[str, FloatArray]: ...
+    def matrices(self, speed: float = 0.0, accel: float = 0.0) -> MatricesDict: ...
     def forcing(self, speed: float) -> ComplexArray: ...
     def forcing_at(self, theta: float, speed: float, accel: float) -> FloatArray: ...
-    def undamped_modes(self) -> dict[str, Any]: ...
-    def info(self) -> dict[str, Any]: ...
-    def static_equilibrium(self) -> dict[str, Any]: ...
+    def undamped_modes(self) -> UndampedModesDict: ...
+    def info(self) -> MachineInfo: ...
+    def static_equilibrium(self) -> StaticEquilibriumDict: ...
     def nonlinear_acceleration(self, pose: Sequence[float], pose_rate: Sequence[float], theta: float, speed: float,
                                accel: float) -> FloatArray: ...
     def point_motion(self, poses: FloatArray, point: Sequence[float], rates: Optional[FloatArray] = None) -> FloatArray: ...
     def point_map(self, point: Sequence[float]) -> FloatArray: ...
 
-def modes(machine: Machine, speed: float, solver: str = "schur") -> dict[str, Any]: ...
+def modes(machine: Machine, speed: float, solver: str = "schur") -> ModesDict: ...
 def campbell(machine: Machine, speeds: FloatArray, harmonics: Sequence[float] = ..., solver: str = "schur",
-             progress: Progress = None) -> dict[str, Any]: ...
+             progress: Progress = None) -> CampbellDict: ...
 def undamped_critical_speeds(machine: Machine, harmonic: float = 1.0) -> FloatArray: ...
-def connectivity(machine: Machine, threshold: float = ...) -> dict[str, Any]: ...
+def connectivity(machine: Machine, threshold: float = ...) -> ConnectivityDict: ...
 def unbalance_response(machine: Machine, speeds: FloatArray, unbalances: Optional[Sequence[UnbalanceTuple]] = None,
-                       supports: bool = True) -> dict[str, Any]: ...
-def support_amplitudes(machine: Machine, speeds: FloatArray, q: ComplexArray) -> dict[str, Any]: ...
-def harmonic_balance(machine: Machine, speeds: FloatArray) -> dict[str, Any]: ...
+                       supports: bool = True) -> UnbalanceResponseDict: ...
+def support_amplitudes(machine: Machine, speeds: FloatArray, q: ComplexArray) -> SupportAmplitudesDict: ...
+def harmonic_balance(machine: Machine, speeds: FloatArray) -> HarmonicBalanceDict: ...
 def with_friction_state(machine: Machine, state: str) -> Machine: ...
 def harmonic_balance_batch(machines: Sequence[Machine], speeds: FloatArray, point: Optional[Sequence[float]] = None,
-                           progress: Optional[Callable[[int], Any]] = None) -> dict[str, Any]: ...
+                           progress: Optional[Callable[[int], Any]] = None) -> HarmonicBalanceBatchDict: ...
 def sweep(machine: Machine, paths: Sequence[str], speeds: FloatArray, output: str = "q",
           point: Optional[Sequence[float]] = None, reduce: str = "max", at: float = 0.0,
           grid: Optional[Sequence[Sequence[Any]]] = None, rows: Optional[Sequence[Sequence[Any]]] = None,
           samples: Optional[FloatArray] = None, chunk: int = 0, threads: Optional[int] = None,
-          max_bytes: float = 1.0e9, progress: Progress = None) -> dict[str, Any]: ...
+          max_bytes: float = 1.0e9, progress: Progress = None) -> SweepDict: ...
 def transient_profile_check(kind: str, points: Sequence[tuple[float, float]]) -> None: ...
 def transient_profile_eval(kind: str, points: Sequence[tuple[float, float]], t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]: ...
 def transient_simulate(machine: Machine, kind: str, points: Sequence[tuple[float, float]], t_end: float,
                        t_eval: Optional[FloatArray] = None, method: str = ..., rtol: float = 1e-8,
                        atol: Optional[float] = None, step: Optional[float] = None, rho_inf: float = 0.9,
                        q0: Optional[Sequence[float]] = None, qdot0: Optional[Sequence[float]] = None,
-                       accelerations: bool = False, model: str = "linear") -> dict[str, Any]: ...
+                       accelerations: bool = False, model: str = "linear") -> TransientDict: ...
 def transient_steady_state(machine: Machine, speeds: FloatArray) -> ComplexArray: ...
-def balancer_devices(machine: Machine) -> list[dict[str, Any]]: ...
-def balancer_steady_state(machine: Machine, speed: float) -> dict[str, Any]: ...
+def balancer_devices(machine: Machine) -> list[BalancerDeviceDict]: ...
+def balancer_steady_state(machine: Machine, speed: float) -> BalancerSteadyStateDict: ...
 def balancer_stability_boundary(machine: Machine, lo: float, hi: float, n_scan: int = 16) -> Optional[float]: ...
 def balancer_simulate(machine: Machine, kind: str, points: Sequence[tuple[float, float]], t_end: float,
                       t_eval: Optional[FloatArray] = None, method: str = ..., rtol: float = 1e-8,
                       atol: Optional[float] = None, step: Optional[float] = None,
                       q0: Optional[Sequence[float]] = None, qdot0: Optional[Sequence[float]] = None,
                       accelerations: bool = False, model: str = "nonlinear",
-                      angles0: Optional[Sequence[float]] = None) -> dict[str, Any]: ...
-def audit_geometry(machine: Machine, meet_tol: float = 1e-6) -> dict[str, Any]: ...
+                      angles0: Optional[Sequence[float]] = None) -> BalancerTransientDict: ...
+def audit_geometry(machine: Machine, meet_tol: float = 1e-6) -> AuditGeometryDict: ...
 def audit_run(machine: Machine, points: FloatArray, speeds: FloatArray, meet_tol: float = 1e-6,
-              refine: bool = True) -> dict[str, Any]: ...
+              refine: bool = True) -> AuditRunDict: ...
 def evaluate_layouts(machine: Machine, paths: Sequence[str], values: FloatArray, points: FloatArray,
-                     speeds: FloatArray, refine: bool = False, with_modes: bool = False) -> dict[str, Any]: ...
+                     speeds: FloatArray, refine: bool = False, with_modes: bool = False) -> LayoutsDict: ...
 def response_curves(machine: Machine, point: FloatArray, speeds: FloatArray) -> tuple[ComplexArray, ComplexArray]: ...
 def refined_peaks(machine: Machine, speeds: FloatArray, measures: Sequence[tuple[str, int, Sequence[float]]],
                   unbalances: Optional[Sequence[UnbalanceTuple]] = None) -> tuple[FloatArray, FloatArray]: ...
@@ -99,7 +379,7 @@ class FirmwareDemodulator:
     @property
     def harmonics(self) -> int: ...
     def reset(self) -> None: ...
-    def process(self, samples: FloatArray, theta: FloatArray, restart: bool = False) -> dict[str, Any]: ...
+    def process(self, samples: FloatArray, theta: FloatArray, restart: bool = False) -> DemodulatedBlocksDict: ...
 
 class FirmwareEstimator:
     """The core's two-plane unbalance estimator and safe top speed on a machine's linear model,
@@ -111,7 +391,7 @@ class FirmwareEstimator:
     def estimate(self, points: FloatArray, directions: FloatArray, quantities: Sequence[str], speeds: FloatArray,
                  amplitudes: ComplexArray, sigmas: FloatArray, planes: Sequence[float], max_condition: float = 20.0,
                  max_sensitivity: float = 2.0, min_snr: float = 10.0, max_residual: float = 0.25,
-                 tilt_correction: bool = True) -> dict[str, Any]: ...
+                 tilt_correction: bool = True) -> EstimateDict: ...
     def safe_top_speed(self, plane_amounts: ComplexArray, planes: Sequence[float], point: Sequence[float],
                        clearance: float, force_limit: float, top_speed: float, useful_speed: float = 0.0,
-                       n_speeds: int = 400, passage_margin: float = 1.1) -> dict[str, Any]: ...
+                       n_speeds: int = 400, passage_margin: float = 1.1) -> SpeedLimitDict: ...
