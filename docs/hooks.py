@@ -2,20 +2,19 @@
 
 - The docstrings use a few reStructuredText roles (:class:`X`, :func:`f`); Markdown renders them as
   ':class:' followed by the code, so the role prefix is dropped.
-- The docstrings name the physics contract the code follows (MODEL.md, INTERFACE.md), which is not
-  part of the package; on the site those names point to the theory manual, which states the same
-  model in the project's words.
+- The docstrings point to the theory manual as ``docs/theory.md`` (its path in the repository); on
+  the site that becomes a link to the theory page.
 """
 
 import re
 
 _ROLE = re.compile(r":(?:py:)?(?:class|func|meth|mod|attr|data|exc|obj|const):(?=<code)")
 _ROLE_IN_CODE = re.compile(r":(?:py:)?(?:class|func|meth|mod|attr|data|exc|obj|const):`([^`<]+)`")
-_CONTRACT = re.compile(r"\b(?:MODEL|INTERFACE)\.md\b")
+_THEORY = re.compile(r"\bdocs/theory\.md\b")
 
 
 def on_page_content(html, page, **kwargs):
     html = _ROLE_IN_CODE.sub(r"\1", _ROLE.sub("", html))
     depth = page.url.count("/") if page.url else 0
     theory = "../" * depth + "theory/"
-    return _CONTRACT.sub(f'<a href="{theory}">the theory manual</a>', html)
+    return _THEORY.sub(f'<a href="{theory}">the theory manual</a>', html)

@@ -1,6 +1,6 @@
 """Design audit: the paper's layout requirements checked on any machine.
 
-MODEL.md, "The paper's design requirements", lists five rules. Rules 4 and 5 each have a centre
+The theory manual (docs/theory.md, "The audit: the paper's five rules") lists five rules. Rules 4 and 5 each have a centre
 part and an axes part, which can fail independently and are fixed by different changes, so the
 audit reports them as two rules each — seven in all:
 
@@ -525,7 +525,7 @@ class AuditResult:
         L = []
         L.append(f"Design audit: {self.machine.name}")
         if self.machine.uses_paper_projection:
-            L.append("  (elements use the paper's projections, MODEL.md 'paper' mode)")
+            L.append("  (elements use the paper's projections, docs/theory.md, 'Element tensors and projections')")
         L.append(f"  system centre of mass {_vec_mm(self.system_center_of_mass)}; drum centre d = {_vec_mm(self.drum_center)}")
         L.append(
             "  tub principal moments "

@@ -15,7 +15,7 @@ low damping              a mode with damping ratio ζ < ``LOW_DAMPING`` = 0.005 
                          amplitude ∝ 1/ζ is set by damping the model barely has)
 beyond the linear range  a 0-peak amplitude of a tub point exceeds ``LINEAR_FRACTION`` = 10 % of the
                          machine's characteristic length L, or a rotation exceeds ``LINEAR_ROTATION``
-                         = 0.05 rad: the equations are linearised about small motion (MODEL.md),
+                         = 0.05 rad: the equations are linearised about small motion (docs/theory.md, "Linear validity"),
                          and sin ψ ≈ ψ is off by 0.04 % at 0.05 rad but 1.6 % at 0.3 rad
 under-resolved step      a fixed step h gives fewer than ``STEPS_PER_PERIOD`` = 20 steps per period
                          of the highest mode or per drum revolution at the top speed (a 2nd-order

@@ -1,4 +1,4 @@
-"""Steady-state unbalance response (MODEL.md, "Steady state" and "Support force").
+"""Steady-state unbalance response (docs/theory.md, "Steady state").
 
 At constant drum speed ω the response is q(t) = Re(X·e^{iωt}) with
 

@@ -1,4 +1,4 @@
-"""Modal analysis (MODEL.md, "Modal analysis"): undamped modes, damped gyroscopic modes, the
+"""Modal analysis (docs/theory.md, "Modal analysis and whirl"): undamped modes, damped gyroscopic modes, the
 Campbell diagram with tracked branches and critical speeds, and the paper's connectivity measures.
 
 The numerics are in Rust (``tubdrum._core``): one call per analysis, the GIL released, a Campbell
@@ -123,7 +123,7 @@ def _corners(half) -> np.ndarray:
 
 
 def _transfer(r) -> np.ndarray:
-    """T(r) = [I | −[r]×]: displacement of tub point r is T(r)·q (MODEL.md)."""
+    """T(r) = [I | −[r]×]: displacement of tub point r is T(r)·q (docs/theory.md, "Equations of motion")."""
     x, y, z = r
     return np.array([[1, 0, 0, 0, z, -y], [0, 1, 0, -z, 0, x], [0, 0, 1, y, -x, 0]], float)
 
@@ -576,7 +576,7 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
     MAC between neighbouring speeds and refines each critical speed, a root of
     f_d,branch(ω) = k·ω/2π for each k in ``harmonics``, by Brent's method to 1e-12 relative.
     ``cross_check=True`` adds the undamped critical speeds of the Hermitian problem
-    A φ = Ω² (M − i (J_p/k)(E₅₃ − E₃₅)) φ, ω = Ω/k (MODEL.md). ``progress``: a bar of the speeds
+    A φ = Ω² (M − i (J_p/k)(E₅₃ − E₃₅)) φ, ω = Ω/k (docs/theory.md, "Campbell diagrams and critical speeds"). ``progress``: a bar of the speeds
     solved, for grids of 4096 speeds and more (None: only when stderr is a terminal).
 
     Examples
@@ -636,7 +636,7 @@ class Coupling:
 
 @dataclass(frozen=True)
 class Connectivity:
-    """The paper's connectivity measures (MODEL.md, "Connectivity").
+    """The paper's connectivity measures (docs/theory.md, "Modal analysis and whirl").
 
     Attributes
     ----------

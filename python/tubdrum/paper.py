@@ -58,7 +58,7 @@ def angled_elements(machine) -> list[str]:
 
 def stiffness_center_y(machine) -> float:
     """y of the vertical stiffness axis, m: the resultant of the vertical reactions to a unit
-    vertical translation, y_c = a₃₄/a₃₃ = Σ C_z·y / Σ C_z (MODEL.md, the paper's a₃₄)."""
+    vertical translation, y_c = a₃₄/a₃₃ = Σ C_z·y / Σ C_z (the paper's a₃₄; docs/theory.md, "The audit: the paper's five rules")."""
     a = machine.matrices().A
     return float(a[2, 3] / a[2, 2])
 

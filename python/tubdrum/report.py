@@ -188,7 +188,7 @@ def _machine_section(m, warnings=None) -> str:
     if prow:
         out.append(_table(["probe", "point [m]"], prow, left_cols=2))
     notes = ["Linear model about the static equilibrium (gravity not in the equations); small rotations in the "
-             "Cardan convention of MODEL.md; amplitudes are 0-to-peak unless labelled otherwise."]
+             "Cardan convention of the theory manual (docs/theory.md, 'Frame and coordinates'); amplitudes are 0-to-peak unless labelled otherwise."]
     if m.uses_paper_projection:
         notes.append("Some elements use the paper's projections (projection = \"paper\"), kept to reproduce its "
                      "figures; they are not a rotation of one stiffness tensor.")

@@ -1,6 +1,6 @@
 """Time integration: speed profiles, run-ups and coast-downs through resonance.
 
-Solves the equations of motion of MODEL.md in time, with the drum speed following a profile ω(t):
+Solves the equations of motion (docs/theory.md, "Equations of motion") in time, with the drum speed following a profile ω(t):
 
     M q̈ + (G(ω(t)) + D) q̇ + (A + ω̇(t)·K_ω̇) q = Q(θ(t), ω(t), ω̇(t)),   θ(t) = ∫₀ᵗ ω dt
 
@@ -297,7 +297,7 @@ class TransientResult:
     support_forces : (k, n_supports, 3) float, N — force each element transmits to the cabinet
         beyond its static share,
         springs Kᵢ·T(rᵢ)·q then dampers Hᵢ·T(rᵢ)·q̇, in :attr:`support_names` order
-    model : str — the equations integrated: "linear" (MODEL.md's linear model, about the static
+    model : str — the equations integrated: "linear" (the linear model of docs/theory.md, about the static
         equilibrium when there is gravity or preload) or "nonlinear" (the exact large-motion model)
     pose : (k, 6) float — the pose from the drawn configuration, q_s + q (m, rad; finite Cardan
         angles in the nonlinear model)
@@ -305,7 +305,7 @@ class TransientResult:
     step : float or None — the fixed step, s
     n_steps, n_rejected, n_rhs : int — work counters
     linearity_ratio : float — J_p·max|ω̇| / min(a₄₄, a₆₆): the run-up term K_ω̇ relative to the
-        tilt stiffness. MODEL.md: where it approaches 1 the linear model itself loses accuracy.
+        tilt stiffness. docs/theory.md, "Linear validity": where it approaches 1 the linear model itself loses accuracy.
     warnings : list of str — e.g. when ``linearity_ratio`` exceeds 0.1
     balancer_angles : (k, n) float, rad — every ball's (liquid segment's) angle on the drum,
         measured like an unbalance's phase (n = 0 without ``[[balancer]]``; :mod:`tubdrum.balancer`)
@@ -643,7 +643,7 @@ LINEARITY_WARNING = 0.1
 
 
 def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
-    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (MODEL.md, "Run-up terms"), and the
+    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (docs/theory.md, "Equations of motion"), and the
     other warnings of a run-up (:mod:`tubdrum.diagnostics`): rigid-body motion, lightly damped
     modes crossed, an under-resolved fixed step, amplitudes beyond the linear range."""
     mat = machine.matrices()
@@ -661,7 +661,7 @@ def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
     if ratio > LINEARITY_WARNING and tilt > 0:  # tilt = 0: the rigid-body warning says it
         warnings.append(
             f"J_p·|ω̇| = {jp * wdot:.3g} N·m is {ratio:.0%} of the tilt stiffness min(a44, a66) = {tilt:.3g} N·m/rad: "
-            "the run-up term K_ω̇ is of the order of geometric terms the linear model drops (MODEL.md), "
+            "the run-up term K_ω̇ is of the order of geometric terms the linear model drops (docs/theory.md, 'Linear validity'), "
             "so this result loses accuracy")
     if d is not None:
         from .diagnostics import amplitude_warnings, machine_warnings, step_warnings
