@@ -39,8 +39,8 @@
 //! re-formed at the current iterate, at most [`MAX_REFRESHES`] times a step. The iteration stops when the correction is small,
 //! |Δa|∞ ≤ tol·(|a₁|∞ + |f₁|∞ + a_s), with tol = max(1e-10, 100·ε) (1e-10 in f64, 1.2e-5 in f32)
 //! and a_s = g + Σ|f₀ᵢ|/m the acceleration scale of the static loads that cancel inside f (plus,
-//! with friction dampers and stops, Σ(F_f + k_m·0.1 mm)/m and Σk_c·0.1 mm/m: a stiff mount's or
-//! contact's force on the rounding of positions is a noise floor of f); after
+//! with friction dampers, Σ(F_f + k_m·0.1 mm)/m: a stiff mount's force on the rounding of
+//! positions is a noise floor of f); after
 //! [`MAX_ITERATIONS`] iterations, or a growing correction, it is [`ErrorKind::NoConvergence`].
 //! After the last correction the stored q̈₁ is the one the residual equation gives,
 //! ((1 − α_m)·a₁ + α_m·a₀ − α_f·f₀)/(1 − α_f), which is f(t₁, q₁, q̇₁) to the tolerance (the
@@ -151,8 +151,9 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         }
         let one = T::one();
         let scale = Vec6::new(size, size, size, one, one, one);
-        // the friction mounts and stops: their stiffness times the rounding of positions is a
-        // noise floor of f, so each counts with its force at 0.1 mm (and each slider with F_f)
+        // the friction mounts: their stiffness times the rounding of positions is a noise floor of
+        // f, so each counts with its force at 0.1 mm (and its slider with F_f); stops do not count
+        // (a stop out of reach then changes no bit of a run)
         let mut contact_force = T::zero();
         let tenth_mm: T = c(1.0e-4);
         for e in machine.dampers() {
@@ -160,9 +161,6 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
                 let law = crate::friction::Jenkins::new(&fr);
                 contact_force += fr.force + law.stiffness * tenth_mm;
             }
-        }
-        for st in machine.stops() {
-            contact_force += st.stiffness * tenth_mm;
         }
         let accel_scale = machine.gravity + (preload + contact_force) / machine.total_mass();
         let tol = c::<T>(1e-10).max(T::default_epsilon() * c(100.0));
