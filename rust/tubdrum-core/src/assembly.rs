@@ -1,4 +1,4 @@
-//! Assembly of the equations of motion (MODEL.md, "Equations of motion"):
+//! Assembly of the equations of motion (docs/theory.md, "Equations of motion"):
 //!
 //! M q̈ + (G(ω) + D) q̇ + (A + ω̇·K_ω̇) q = Q(t)
 //!

@@ -1,4 +1,4 @@
-//! Self-balancing devices on the drum: ball balancers and liquid balancers (MODEL.md,
+//! Self-balancing devices on the drum: ball balancers and liquid balancers (docs/theory.md,
 //! "Self-balancing devices"), as extra degrees of freedom of the exact large-motion model
 //! ([`crate::large_motion`]).
 //!

@@ -1,6 +1,6 @@
 //! Elastic and damping elements: from the way a direction is given to the 3×3 tensor in tub axes.
 //!
-//! MODEL.md, "Element tensors". For axial constant k along the unit direction n:
+//! docs/theory.md, "Element tensors and projections". For axial constant k along the unit direction n:
 //! - `tensor` (default): K = k·n·nᵀ + k_lat·(I − n·nᵀ);
 //! - `paper`: K = diag(k·cos χ·cos φ, k·cos χ·|sin φ|, k·sin χ·cos φ) — the paper's projections,
 //!   kept to reproduce its figures (not a rotation of one tensor);
@@ -85,7 +85,7 @@ pub struct ElementSpec {
     pub preload: Option<f64>,
 }
 
-/// How an element acts in the large-motion model (MODEL.md, "Axial elements").
+/// How an element acts in the large-motion model (docs/theory.md, "Gravity and large motion").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Form {
     /// Along the line from the tub point to its world end: axial constant, lateral shear constant.
@@ -99,7 +99,7 @@ pub enum Form {
 /// An element's geometry and constants, as the large-motion model needs them.
 ///
 /// For [`Form::Axial`], `direction` is the unit vector n̂ from the tub point `attach` towards the
-/// world end, so that the world end is b = attach + ℓ₀·n̂ (MODEL.md: for an element given by angles,
+/// world end, so that the world end is b = attach + ℓ₀·n̂ (docs/theory.md: for an element given by angles,
 /// +n when n·attach ≥ 0, else −n; for an anchor, b = anchor). n̂·n̂ᵀ equals the small-motion
 /// tensor's n·nᵀ, so the sign changes nothing in the linear model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -296,7 +296,7 @@ pub fn element_geometry(spec: &ElementSpec, kind: ElementKind, index: u16) -> Re
 
 /// A damper's friction fields as written in a scenario (`friction`, `mount_stiffness`).
 ///
-/// MODEL.md, "Friction dampers": a Jenkins element along the damper's axis, a Coulomb slider of
+/// docs/theory.md, "Friction dampers": a Jenkins element along the damper's axis, a Coulomb slider of
 /// friction force F_f (N) in series with the mount's stiffness k_m (N/m; absent: a rigid mount),
 /// with the damper's dashpot h (then optional, default 0) in parallel with that chain.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

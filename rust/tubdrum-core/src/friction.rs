@@ -1,7 +1,7 @@
 //! Friction dampers (Jenkins elements) and end stops in the large-motion model: the element laws
 //! and the forces they put on the tub, with the friction sliders' state kept outside the pose.
 //!
-//! **Jenkins element** (MODEL.md, "Friction dampers"). Along the damper's axis a Coulomb slider of
+//! **Jenkins element** (docs/theory.md, "Friction dampers"). Along the damper's axis a Coulomb slider of
 //! friction force F_f sits in series with the mount's stiffness k_m. With Δℓ = ℓ(q) − ℓ(q_s) the
 //! damper's elongation from its length at the static equilibrium (where every slider is relaxed)
 //! and s the slider's position (in the same units), the chain's tension is
@@ -26,7 +26,7 @@
 //! k_m = 1e6 N/m, 1.3 % at 3e7, 0.4 % at 3e8, with both tubdrum and an independent event-located
 //! integrator); at 0.1 µm a one-DOF run matches Den Hartog to 0.5 % (tests/test_friction_time.py).
 //!
-//! **End stops** (MODEL.md, "End stops and clearance"). With u = p(a) − a the stop point's
+//! **End stops** (docs/theory.md, "End stops and clearance"). With u = p(a) − a the stop point's
 //! displacement from the drawn configuration, the gap closes by d = |(u_x, u_z)| (radial, the
 //! outward direction n = (u_x, 0, u_z)/d) or d = u·n (a unit vector n towards the wall); with the
 //! penetration δ = d − c and δ̇ = n·ṗ the wall pushes with F = max(0, k_c·δ + c_c·δ̇) while δ > 0,

@@ -1,4 +1,4 @@
-//! Steady-state unbalance response at constant drum speed (MODEL.md, "Steady state"):
+//! Steady-state unbalance response at constant drum speed (docs/theory.md, "Steady state"):
 //!
 //! (A − ω²·M + iω·(G(ω) + D))·X = F(ω),  q(t) = Re(X·e^{iωt})  (X in m and rad, 0-to-peak)
 //!

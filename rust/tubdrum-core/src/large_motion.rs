@@ -1,5 +1,5 @@
-//! Large motion, gravity and nonlinear elements (MODEL.md, "Large motion, gravity and nonlinear
-//! elements"): the exact model whose small-motion limit is the linear one.
+//! Large motion, gravity and nonlinear elements (docs/theory.md, "Gravity and large
+//! motion"): the exact model whose small-motion limit is the linear one.
 //!
 //! - **Pose** q = (x, y, z, α, β, γ): the position r of the tub's centre of mass O from the drawn
 //!   configuration (m) and finite Cardan angles with R = Rx(α)·Ry(β)·Rz(γ), tub → world (rad).
@@ -177,7 +177,7 @@ fn point_hessian_dot<T: Real>(rot: &Rotation<T>, a: &Vec3<T>, f: &Vec3<T>) -> Ma
     h
 }
 
-/// The balanced drum's masses in tub axes (MODEL.md: the drum at rest, every unbalance counted as
+/// The balanced drum's masses in tub axes (docs/theory.md: the drum at rest, every unbalance counted as
 /// part of it): the rest of the drum m₂ − Σμₖ at d and each unbalance's μₖ on the axis in its own
 /// plane, c⁰ₖ = (x_D, yₖ, z_D). With `amount`-only unbalances this is m₂ at d.
 fn balanced_masses<T: Real>(m: &Machine<T>) -> impl Iterator<Item = (T, Vec3<T>)> + '_ {
@@ -386,7 +386,7 @@ fn static_terms<T: Real>(m: &Machine<T>, q: &Vec6<T>, load: T) -> StaticTerms<T>
     out
 }
 
-/// The exact potential V(q) (N·m) with gravity and preloads: elements and weights (MODEL.md).
+/// The exact potential V(q) (N·m) with gravity and preloads: elements and weights (docs/theory.md).
 pub fn potential<T: Real>(m: &Machine<T>, q: &Vec6<T>) -> T {
     static_terms(m, q, T::one()).potential
 }
@@ -567,7 +567,7 @@ fn newton_at_load<T: Real>(m: &Machine<T>, q: &mut Vec6<T>, load: T, tol_step: T
     Err(no_conv)
 }
 
-/// The linearisation about a static equilibrium (MODEL.md): the linear model's matrices and maps
+/// The linearisation about a static equilibrium (docs/theory.md): the linear model's matrices and maps
 /// at q_s, in the same coordinates (increments of x, y, z, α, β, γ).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Equilibrium<T: Real> {
@@ -722,7 +722,7 @@ pub struct Drive<T> {
 }
 
 /// The unbalance point masses: (μₖ, eₖ = Uₖ/μₖ, yₖ, φₖ), with the single-unbalance rule of
-/// MODEL.md (an `amount`-only entry in the drum's plane makes the whole drum its mass).
+/// docs/theory.md (an `amount`-only entry in the drum's plane makes the whole drum its mass).
 pub(crate) fn point_masses<T: Real>(m: &Machine<T>) -> impl Iterator<Item = (T, T, T, T)> + '_ {
     m.unbalances().iter().filter_map(move |u| {
         // an `amount`-only entry is the whole drum's offset (μ = m₂); a `mass` entry keeps its mass
@@ -758,7 +758,7 @@ pub(crate) fn element_wrench<T: Real>(m: &Machine<T>, rot: &Mat3<T>, r: &Vec3<T>
     (f_b, m_b)
 }
 
-/// q̈ of the exact model (MODEL.md, "Equations"): pose q (m, rad), rate q̇ (m/s, rad/s), drum
+/// q̈ of the exact model (docs/theory.md, "Equations of motion"): pose q (m, rad), rate q̇ (m/s, rad/s), drum
 /// state θ, ω, ω̇; m/s² and rad/s². Errors only at gimbal lock or a singular body mass matrix.
 ///
 /// The drum's angle is prescribed; the drive torque keeping it there acts back on the tub, and is

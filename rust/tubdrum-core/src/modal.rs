@@ -1,4 +1,4 @@
-//! Undamped modes of the tub at rest: A·φ = λ·M·φ, f = √λ / 2π (MODEL.md, "Modal analysis").
+//! Undamped modes of the tub at rest: A·φ = λ·M·φ, f = √λ / 2π (docs/theory.md, "Modal analysis and whirl").
 //!
 //! Solved as a standard symmetric problem through the Cholesky factor M = L·Lᵀ:
 //! C = L⁻¹·A·L⁻ᵀ, C·y = λ·y, φ = L⁻ᵀ·y, so the shapes come out M-normalised (φᵀ·M·φ = 1).
@@ -90,7 +90,7 @@ pub fn undamped_modes<T: Real>(mass: &Mat6<T>, stiffness: &Mat6<T>) -> Result<Un
 
 // ------------------------------------------------------------------------------------------------
 // Damped gyroscopic modes: the quadratic eigenproblem (λ²·M + λ·(G(ω) + D) + A)·φ = 0
-// (MODEL.md, "Damped and gyroscopic at speed ω"), no heap.
+// (docs/theory.md, "Modal analysis and whirl"), no heap.
 // ------------------------------------------------------------------------------------------------
 
 /// Number of state-space coordinates, 2·NDOF.

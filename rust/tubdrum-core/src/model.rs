@@ -22,7 +22,7 @@ pub const MAX_PROBES: usize = 16;
 pub const MAX_STOPS: usize = 8;
 
 /// `[[stop]]`: a tub point with a clearance to the cabinet in the drawn configuration
-/// (MODEL.md, "End stops and clearance").
+/// (docs/theory.md, "End stops and clearance").
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct StopSpec {
     /// The tub point a, m.
@@ -140,7 +140,7 @@ pub struct Element<T: Real> {
     /// f₀, the tension in the drawn configuration, N (springs).
     pub preload: T,
     /// A friction damper's slider (F_f, k_m), in series with the mount and in parallel with the
-    /// dashpot `axial` (MODEL.md, "Friction dampers"); `None` for a plain viscous damper.
+    /// dashpot `axial` (docs/theory.md, "Friction dampers"); `None` for a plain viscous damper.
     ///
     /// The linear model's default treats the slider as *slipping*: the slider is absent and
     /// only the dashpot enters D (the chain transmits no incremental force). An analysis that
@@ -183,7 +183,7 @@ pub struct Machine<T: Real> {
     /// g, m/s² along −Z of the world (0: the paper's model).
     pub gravity: T,
     /// The static equilibrium and the linearisation about it, when gravity or preload is present
-    /// (`None`: the drawn configuration is the equilibrium and the linear model is MODEL.md's).
+    /// (`None`: the drawn configuration is the equilibrium and the linear model is the theory manual's).
     pub equilibrium: Option<Equilibrium<T>>,
     /// How the linear analyses take the friction dampers' sliders: slipping (the default: the
     /// slider absent, its dashpot kept) or stuck (the mount's k_m·ê·êᵀ added to A).
@@ -445,7 +445,7 @@ impl<T: Real> MachineBuilder<T> {
         self.add_element_with(spec, kind, None)
     }
 
-    /// Adds a friction damper (MODEL.md, "Friction dampers"): `damping` is then optional (the
+    /// Adds a friction damper (docs/theory.md, "Friction dampers"): `damping` is then optional (the
     /// dashpot beside the slider-and-mount chain, default 0), and the damper needs an axis and a
     /// drawn length (`anchor`, or `angle_deg` with `length`).
     pub fn add_friction_damper(&mut self, spec: &ElementSpec, friction: &FrictionSpec) -> Result<&mut Self> {
@@ -562,7 +562,7 @@ impl<T: Real> MachineBuilder<T> {
     }
 
     /// The validated machine. With gravity or a spring preload this finds the static equilibrium
-    /// (MODEL.md, "Large motion, gravity and nonlinear elements") and linearises about it; errors
+    /// (docs/theory.md, "Gravity and large motion") and linearises about it; errors
     /// name a spring whose `length` is missing, a paper-projection element (no large-motion
     /// counterpart) and a layout with no stable equilibrium.
     pub fn build(&self) -> Result<Machine<T>> {

@@ -1,6 +1,6 @@
 //! Speed profiles ω(t) with the drum angle θ(t) = ∫₀ᵗ ω dt in closed form (no heap).
 //!
-//! MODEL.md, "Frame and coordinates": the drum spins at ω(t) ≥ 0 (rad/s) about +Y with angle
+//! docs/theory.md, "Frame and coordinates": the drum spins at ω(t) ≥ 0 (rad/s) about +Y with angle
 //! θ(t) = ∫₀ᵗ ω dt, θ(0) = 0; the run-up terms need ω̇ = dω/dt (rad/s²).
 //!
 //! A profile is a table of knots (tᵢ, ωᵢ), tᵢ strictly increasing, held constant before the

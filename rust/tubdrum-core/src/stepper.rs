@@ -1,6 +1,6 @@
 //! Fixed-step structural-dynamics time stepping (no heap, caller's buffers).
 //!
-//! Integrates MODEL.md's equations of motion under a speed [`Profile`]:
+//! Integrates the theory manual's equations of motion under a speed [`Profile`]:
 //!
 //! M q̈ + C(t) q̇ + K(t) q = Q(t),  C(t) = G(ω(t)) + D,  K(t) = A + ω̇(t)·K_ω̇,
 //! Q(t) = [`Machine::forcing`](θ(t), ω(t), ω̇(t))  (N, N·m; q in m and rad)

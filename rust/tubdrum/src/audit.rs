@@ -1,4 +1,4 @@
-//! Design audit (MODEL.md, "The paper's design requirements"): the geometry of the suspension —
+//! Design audit (docs/theory.md, "The audit: the paper's five rules"): the geometry of the suspension —
 //! centres of mass, principal axes of inertia, the stiffness and damping axes and their centres,
 //! principal stiffness and damping axes — the machines that satisfy one rule each, and the
 //! batched evaluation (candidate layouts × speeds) that prices a rule and drives the optimiser.

@@ -5,7 +5,7 @@ use crate::scenario::Scenario;
 use tubdrum_core::modal::UndampedModes;
 use tubdrum_core::{CVec6, Mat6};
 
-/// The system matrices at one speed and acceleration (MODEL.md): all SI.
+/// The system matrices at one speed and acceleration (docs/theory.md): all SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Matrices {
     /// M, kg / kg·m / kg·m².
@@ -20,7 +20,7 @@ pub struct Matrices {
     pub geometric: Mat6<f64>,
 }
 
-/// The static equilibrium under gravity and preloads (MODEL.md, "Gravity").
+/// The static equilibrium under gravity and preloads (docs/theory.md, "Gravity and large motion").
 #[derive(Clone, Debug, PartialEq)]
 pub struct StaticEquilibrium {
     /// q_s from the drawn configuration: x, y, z (m), α, β, γ (rad).

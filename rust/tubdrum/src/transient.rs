@@ -1,6 +1,6 @@
 //! Time integration: speed profiles, integrators, run-ups.
 //!
-//! Solves MODEL.md's equations of motion from a given initial state (default: rest) under a speed
+//! Solves the theory manual's equations of motion from a given initial state (default: rest) under a speed
 //! profile ω(t) ([`tubdrum_core::profile::Profile`], θ(t) = ∫₀ᵗ ω dt in closed form):
 //!
 //! M q̈ + (G(ω(t)) + D) q̇ + (A + ω̇(t)·K_ω̇) q = Q(t),  Q(t) = `forcing(θ(t), ω(t), ω̇(t))`
@@ -105,7 +105,7 @@ impl Method {
 /// Which equations a run integrates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Model {
-    /// MODEL.md's linear equations (about the static equilibrium when there is gravity or preload).
+    /// the theory manual's linear equations (about the static equilibrium when there is gravity or preload).
     Linear,
     /// The exact large-motion equations ([`tubdrum_core::large_motion`]): finite rotations,
     /// element geometry, gravity, the unbalance as point masses, the drive reaction.
@@ -193,7 +193,7 @@ pub struct Stats {
     pub n_rhs: u64,
 }
 
-/// Friction dampers' and end stops' outputs of a run (MODEL.md, "Friction dampers", "End stops and
+/// Friction dampers' and end stops' outputs of a run (docs/theory.md, "Friction dampers", "End stops and
 /// clearance"). Row-major arrays.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ContactOutputs {
@@ -743,7 +743,7 @@ fn check_steps(t_end: f64, h: f64) -> Result<u64> {
     Ok(n as u64)
 }
 
-/// Support forces (k, n_supports, 3): springs Kᵢ·T(rᵢ)·q, then dampers Hᵢ·T(rᵢ)·q̇ (MODEL.md), N.
+/// Support forces (k, n_supports, 3): springs Kᵢ·T(rᵢ)·q, then dampers Hᵢ·T(rᵢ)·q̇ (docs/theory.md), N.
 pub fn support_forces(machine: &Machine, q: &[f64], qdot: &[f64]) -> Vec<f64> {
     let m = &machine.model;
     let k = q.len() / 6;

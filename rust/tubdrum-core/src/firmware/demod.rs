@@ -1,6 +1,6 @@
 //! Synchronous (order-tracking) demodulation of a sensor signal against the drum angle.
 //!
-//! A sensor signal s sampled with the drum angle θ is written, per MODEL.md's phase convention,
+//! A sensor signal s sampled with the drum angle θ is written, per the theory manual's phase convention,
 //!
 //! s(θ) = s₀ + Re(Σₖ Yₖ·e^{ikθ}) + noise,  k = 1 … K
 //!

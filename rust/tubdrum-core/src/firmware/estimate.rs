@@ -1,5 +1,5 @@
 //! Unbalance estimation from measured 1× amplitudes by least squares on the model's influence
-//! coefficients (MODEL.md, "Steady state" and "Outputs at a point r").
+//! coefficients (docs/theory.md, "Steady state").
 //!
 //! The unbalance is represented in two correction planes y_a, y_b on the spin axis by complex
 //! amounts U_p = |U_p|·e^{iφ_p} (kg·m). The steady-state forcing is linear in them,
@@ -13,7 +13,7 @@
 //!
 //! **Gravity.** On a machine with gravity (linearised about its static pose q_s) two terms join
 //! the influence coefficients: the unit unbalance's weight at its rotating position, a 1× moment
-//! w_p independent of ω (MODEL.md, [`crate::Machine::forcing_gravity`]), so
+//! w_p independent of ω (docs/theory.md, [`crate::Machine::forcing_gravity`]), so
 //! H_p = rₛ(ω)·Z(ω)⁻¹·(ω²·f_p + w_p); and an accelerometer's sensor row
 //! rₛ = nᵀ·(−ω²·R_sᵀ·J_s(r) + [0 | G_acc]), which holds the tilt term g·ψ a tub-fixed
 //! accelerometer reads ([`super::StaticPose`]; [`EstimateConfig::tilt_correction`] leaves that

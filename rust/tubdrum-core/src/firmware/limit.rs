@@ -1,4 +1,4 @@
-//! Safe spin-speed limit for a given (estimated) unbalance (MODEL.md, "Steady state", "Outputs at
+//! Safe spin-speed limit for a given (estimated) unbalance (docs/theory.md, "Steady state", "Outputs at
 //! a point r", "Support force").
 //!
 //! For an unbalance with forcing shape F₁ = F/ω² (kg·m, kg·m²; e.g.
@@ -21,7 +21,7 @@
 //! Passage margin: the response on a ramp through a resonance stays below the steady-state peak
 //! (the lag of a finite run-up lowers and delays the peak), except for the free vibration the
 //! passage leaves behind, the ω̇ terms of the forcing and the drive reaction −J_p·ω̇ on β
-//! (MODEL.md, "Forcing"). On the reference machine the time model's peak over the steady-state
+//! (docs/theory.md, "Equations of motion"). On the reference machine the time model's peak over the steady-state
 //! peak is 0.70–1.07 for run-ups to 1200 rpm lasting 10–80 s (ω̇ ≤ 12.6 rad/s²), so the default
 //! margin 1.1 covers those (`rust/tubdrum-core/tests/firmware_limit.rs` checks it). Faster ramps
 //! are not covered: a 5 s run-up gives 1.17 and a 2 s one 2.5 (the drive reaction J_p·ω̇ rolls

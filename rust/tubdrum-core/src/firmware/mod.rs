@@ -25,7 +25,7 @@
 //! - safe top speed over 400 speeds ≈ 0.6–0.7 ms; demodulation ≈ 70 ns per sample (f32);
 //! - twin step 0.2–0.7 µs ([`twin`]).
 //!
-//! Phase convention (MODEL.md): the drum angle θ(t) = ∫ω dt, an unbalance with phase φ points
+//! Phase convention (docs/theory.md): the drum angle θ(t) = ∫ω dt, an unbalance with phase φ points
 //! along ρ = (cos(θ+φ), 0, −sin(θ+φ)), and a 1× quantity is written q(t) = Re(X·e^{iθ}). The
 //! demodulator returns Y₁ in this same convention, so a measured Y₁ is directly comparable with
 //! the model's (iω)ᵏ·nᵀ·T(r)·X.
@@ -136,7 +136,7 @@ impl<T: Real> Sensor<T> {
 /// What a tub-fixed accelerometer sees of gravity, linearised about the static pose q_s.
 ///
 /// An accelerometer at tub point r measures the specific force in tub axes,
-/// f = Rᵀ·(p̈ − g_w), g_w = (0, 0, −g), p = r_O + R·r (MODEL.md's pose). About q_s
+/// f = Rᵀ·(p̈ − g_w), g_w = (0, 0, −g), p = r_O + R·r (the theory manual's pose). About q_s
 /// (q = q_s + δq, R_s = R(ψ_s)) to first order:
 ///
 /// - Rᵀ·p̈ = R_sᵀ·J_s(r)·δq̈, J_s(r) = ∂p/∂q at q_s = [I | ∂R/∂ψᵢ·r] (p̈ is already first order);
@@ -209,7 +209,7 @@ pub fn orbit_peak<T: Real>(u: &CVec3<T>) -> T {
 }
 
 /// Unit-unbalance forcing shape of plane y: F/ω² for U = 1 kg·m, φ = 0 at p = (x_D, y, z_D)
-/// (MODEL.md: F = U·ω²·e^{iφ}·[1, 0, i; p × (1, 0, i)]), in kg·m and kg·m².
+/// (docs/theory.md: F = U·ω²·e^{iφ}·[1, 0, i; p × (1, 0, i)]), in kg·m and kg·m².
 pub fn plane_forcing_shape<T: Real>(machine: &crate::Machine<T>, axial: T) -> CVec6<T> {
     let unit = crate::model::Unbalance { amount: T::one(), axial, phase: T::zero(), mass: None };
     machine.with_single_unbalance(unit).forcing_shape()

@@ -1,11 +1,11 @@
-//! The fixed-step model as a digital twin in a control loop (MODEL.md, "Equations of motion").
+//! The fixed-step model as a digital twin in a control loop (docs/theory.md, "Equations of motion").
 //!
 //! M q̈ + (G(ω) + D) q̇ + (A + ω̇·K_ω̇) q = Q(t),
 //! Q = Re(F₁·e^{iθ}·(ω² − i·ω̇)) + [0, 0, 0, 0, −J_p·ω̇, 0]
 //!
 //! where F₁ = Σₖ Uₖ·e^{iφₖ}·[1, 0, i; pₖ × (1, 0, i)] is the forcing shape
 //! ([`Machine::forcing_shape`], or an estimate's
-//! [`forcing_shape`](super::estimate::UnbalanceEstimate::forcing_shape)). This is MODEL.md's
+//! [`forcing_shape`](super::estimate::UnbalanceEstimate::forcing_shape)). This is the theory manual's
 //! Q = Σ [fₖ; pₖ × fₖ] written with complex amplitudes: Re(e^{iθₖ}·(1, 0, i)) = (cos θₖ, 0, −sin θₖ)
 //! and Re(−i·e^{iθₖ}·(1, 0, i)) = (sin θₖ, 0, cos θₖ).
 //!

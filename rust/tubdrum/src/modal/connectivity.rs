@@ -24,7 +24,7 @@ pub struct Coupling {
     pub causes: Vec<String>,
 }
 
-/// The paper's connectivity measures of a machine (MODEL.md, "Connectivity").
+/// The paper's connectivity measures of a machine (docs/theory.md, "Modal analysis and whirl").
 #[derive(Clone, Debug, PartialEq)]
 pub struct Connectivity {
     /// Undamped natural frequencies, Hz, ascending.
@@ -48,7 +48,7 @@ pub struct Connectivity {
 }
 
 pub(super) fn stiffness_term(i: usize, j: usize) -> Option<(&'static str, &'static str)> {
-    // (name, formula for diagonal element tensors K = diag(C_x, C_y, C_z)), MODEL.md.
+    // (name, formula for diagonal element tensors K = diag(C_x, C_y, C_z)), docs/theory.md.
     Some(match (i, j) {
         (0, 1) => ("a12", "translation coupling: principal stiffness axes turned in the XY plane"),
         (0, 2) => ("a13", "translation coupling: principal stiffness axes turned in the XZ plane (inclined springs)"),
@@ -138,7 +138,7 @@ pub fn connectivity(machine: &Machine, threshold: f64) -> Result<Connectivity> {
     })
 }
 
-/// The physical terms behind the coupling of coordinates i < j, in words (MODEL.md).
+/// The physical terms behind the coupling of coordinates i < j, in words (docs/theory.md).
 pub(super) fn causes(machine: &Machine, mass: &Mat6<f64>, a: &Mat6<f64>, i: usize, j: usize) -> Vec<String> {
     let model = &machine.model;
     let name = |k: usize| COORDINATE_NAMES[k];

@@ -93,7 +93,7 @@ where
 ///
 /// A·φ = Ω²·(M − i·(J_p/k)·(E₅₃ − E₃₅))·φ,  ω = Ω/k
 ///
-/// (MODEL.md, "Campbell diagram"): every ω > 0 where an undamped branch has f = k·ω/2π. Solved as
+/// (docs/theory.md, "Campbell diagrams and critical speeds"): every ω > 0 where an undamped branch has f = k·ω/2π. Solved as
 /// L⁻¹·H·L⁻ᴴ·z = (1/Ω²)·z with A = L·Lᵀ; needs A positive definite. Ascending, rad/s.
 pub fn undamped_critical_speeds(machine: &Machine, harmonic: f64) -> Result<Vec<f64>> {
     if !(harmonic.is_finite() && harmonic > 0.0) {

@@ -1,5 +1,5 @@
 //! Modal analysis: gyroscopic modes, Campbell diagram, critical speeds, connectivity
-//! (MODEL.md, "Modal analysis").
+//! (docs/theory.md, "Modal analysis and whirl").
 //!
 //! - Damped gyroscopic modes at speed ω: (λ²·M + λ·(G(ω) + D) + A)·φ = 0, solved in its 12×12
 //!   state-space form. Reported: the modes with Im λ > 0, ascending |λ|; f_d = Im λ/2π (Hz),

@@ -2,7 +2,7 @@
 //!
 //! z(t) = z_p(t) + Φ(t)·(z(0) − z_p(0)),  z = [q; q̇]
 //!
-//! - steady state (MODEL.md): q_p = Re(X·e^{iωt}), q̇_p = Re(iω·X·e^{iωt}), X from the core's
+//! - steady state (docs/theory.md): q_p = Re(X·e^{iωt}), q̇_p = Re(iω·X·e^{iωt}), X from the core's
 //!   (A − ω²M + iω(G(ω) + D))·X = F(ω);
 //! - homogeneous part through the state-transition matrix Φ(t) = exp(A_s·t) of the 12×12
 //!   first-order system A_s = [[0, I], [−M⁻¹A, −M⁻¹(G(ω) + D)]].

@@ -1,7 +1,7 @@
 //! The first-order form of the equations of motion for the explicit integrators, with M factored
 //! once (M is constant):
 //!
-//! q̈ = M⁻¹·(Q(θ, ω, ω̇) − (G(ω) + D)·q̇ − (A + ω̇·K_ω̇)·q)   (MODEL.md, "Equations of motion")
+//! q̈ = M⁻¹·(Q(θ, ω, ω̇) − (G(ω) + D)·q̇ − (A + ω̇·K_ω̇)·q)   (docs/theory.md, "Equations of motion")
 //!
 //! Everything M⁻¹ multiplies is precomputed, and Q is split by its dependence on θ:
 //! with P(θ) = `forcing(θ, 1, 0)` = cos θ·P₀ + sin θ·P₁ (P₀ = P(0), P₁ = P(π/2)), the unbalance
