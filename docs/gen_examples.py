@@ -467,34 +467,41 @@ tubdrum montecarlo reference --samples 20000 --vary 'unbalance[0].amount=uniform
 
 # ----------------------------------------------------------------------------- firmware
 def firmware_estimate():
-    """A run-up with two dwells, four noisy accelerometers and an encoder; the controller's estimator."""
+    """A run-up with two dwells, four noisy accelerometers, an encoder; the controller's estimator."""
     from tubdrum import firmware
 
-    truth = tubdrum.reference_machine().with_changes(
-        {"unbalance[0].amount": 0.25, "unbalance[0].axial": -0.04, "unbalance[0].phase_deg": 120.0})
-    sensors = [firmware.Sensor((0.0, y, 0.30), d) for y in (0.175, -0.175) for d in ((1, 0, 0), (0, 0, 1))]
+    truth = tubdrum.reference_machine().with_changes({
+        "unbalance[0].amount": 0.25, "unbalance[0].axial": -0.04, "unbalance[0].phase_deg": 120.0})
+    sensors = [firmware.Sensor((0.0, y, 0.30), d)            # front and back edge, along x and z
+               for y in (0.175, -0.175) for d in ((1, 0, 0), (0, 0, 1))]
     # distribute at 300 rpm, then 400 rpm, then on towards the spin
-    profile = tubdrum.Profile.from_rpm([(0, 0), (4, 300), (12, 300), (13, 400), (21, 400), (25, 800)])
+    rpm_table = [(0, 0), (4, 300), (12, 300), (13, 400), (21, 400), (25, 800)]
+    profile = tubdrum.Profile.from_rpm(rpm_table)
     t = np.arange(0.0, 25.0, 1 / 2000)                          # 2 kHz sampling
     run = truth.simulate(profile, 25.0, t_eval=t, accelerations=True, model="linear")
+    acc = np.column_stack([run.qddot @ truth.point_map(s.point).T @ np.asarray(s.direction)
+                           for s in sensors])                   # m/s², one column per sensor
     rng = np.random.default_rng(1)
-    acc = np.column_stack([run.qddot @ truth.point_map(s.point).T @ np.asarray(s.direction) for s in sensors])
-    acc += 0.05 * acc[(t > 8) & (t < 12)].std(axis=0) * rng.standard_normal(acc.shape)   # 5 % sensor noise
+    rms = acc[(t > 8) & (t < 12)].std(axis=0)
+    acc += 0.05 * rms * rng.standard_normal(acc.shape)          # 5 % sensor noise
     counts = 2 * np.pi / 4096                                   # a 4096-count encoder
     theta = np.floor(np.mod(run.theta, 2 * np.pi) / counts) * counts
 
-    # the dwells, without the settling after each ramp (the encoder's ±1 count per sample makes the
-    # per-sample speed variation useless as a ramp detector here, so the selection is by time)
+    # the dwells without the settling after each ramp, selected by time (the encoder's
+    # ±1 count per sample makes the per-sample speed variation useless as a ramp detector)
     settled = ((t > 7) & (t < 12)) | ((t > 16) & (t < 21))
     results = {}
     for dtype in ("f64", "f32"):
-        est = firmware.Estimator(tubdrum.reference_machine(), dtype=dtype)   # the model, no unbalance
-        results[dtype], blocks = est.estimate_from_signals(acc, theta, sensors, 1 / 2000, revolutions=4,
-                                                           select=settled, max_speed_variation=np.inf)
+        est = firmware.Estimator(tubdrum.reference_machine(), dtype=dtype)  # no unbalance
+        results[dtype], blocks = est.estimate_from_signals(
+            acc, theta, sensors, 1 / 2000, revolutions=4, select=settled,
+            max_speed_variation=np.inf)
     e = results["f32"]
-    limit = est.safe_top_speed(e, (0.0, 0.175, 0.30), clearance=0.02, top_speed=tubdrum.rpm(1200),
-                               force_limit=150.0, useful_speed=tubdrum.rpm(400))   # est: the f32 one
-    return dict(run=run, acc=acc, t=t, settled=settled, blocks=blocks, results=results, limit=limit, truth=truth)
+    limit = est.safe_top_speed(e, (0.0, 0.175, 0.30), clearance=0.02,   # est: the f32 one
+                               top_speed=tubdrum.rpm(1200), force_limit=150.0,
+                               useful_speed=tubdrum.rpm(400))
+    return dict(run=run, acc=acc, t=t, settled=settled, blocks=blocks, results=results,
+                limit=limit, truth=truth)
 
 
 def page_firmware():
