@@ -23,7 +23,7 @@
 pub mod evaluate;
 
 pub use evaluate::{
-    audit_machine, audit_with_metrics, check_speeds, corrections, evaluate_layouts, evaluate_layouts_with, metrics, orbit_peak, refined_peaks, response_curves, Correction, LayoutMetrics,
+    audit_machine, audit_with_metrics, corrections, evaluate_layouts, evaluate_layouts_with, metrics, orbit_peak, refined_peaks, response_curves, Correction, LayoutMetrics,
     Metrics, PeakMeasure,
 };
 

@@ -21,20 +21,10 @@ use tubdrum_core::{Complex, CVec3, CVec6, ErrorKind, ModelError, Vec3};
 /// Speeds per parallel task.
 pub const SPEED_CHUNK: usize = 1024;
 
-/// Checks a speed array: non-empty, finite, ≥ 0 (rad/s). `name` is the argument's name.
+/// Checks a speed array (the [`Speeds`](crate::speeds::Speeds) contract: non-empty, each finite,
+/// ≥ 0 and ≤ MAX_SPEED rad/s, any order). `name` is the argument's name.
 pub fn check_speeds(name: &str, speeds: &[f64]) -> Result<()> {
-    if speeds.is_empty() {
-        return Err(Error::argument(name, "must hold at least one speed (rad/s)"));
-    }
-    for (i, &w) in speeds.iter().enumerate() {
-        if !w.is_finite() {
-            return Err(Error::argument(name, format!("speeds must be finite numbers (rad/s); entry {i} is {w}")));
-        }
-        if w < 0.0 {
-            return Err(Error::argument(name, format!("speeds must be >= 0 rad/s; entry {i} is {w}")));
-        }
-    }
-    Ok(())
+    crate::speeds::Speeds::new(name, speeds).map(|_| ())
 }
 
 /// Turns a core error from the steady-state solve into the host error: a singular system is a

@@ -69,12 +69,14 @@
 pub mod audit;
 pub mod balancer;
 pub mod cancel;
+pub mod clearance;
 pub mod error;
 pub mod harmonic;
 pub mod harmonic_balance;
 pub mod machine;
 pub mod modal;
 pub mod scenario;
+pub mod speeds;
 pub mod sweep;
 pub mod transient;
 

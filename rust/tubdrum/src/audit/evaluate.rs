@@ -17,6 +17,7 @@
 use super::{elastic_geometry, geometry, rotation_onto, Geometry};
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
+use crate::speeds::SpeedGrid;
 use crate::machine::Machine;
 use num_complex::Complex64;
 use rayon::prelude::*;
@@ -55,22 +56,6 @@ fn solve(sys: &HarmonicSystem<f64>, omega: f64) -> Result<CVec6<f64>> {
     sys.response(omega).map_err(|e| {
         Error::Numerical(format!("steady-state solve failed at {omega:?} rad/s ({:?} rpm): {e}", omega * 30.0 / std::f64::consts::PI))
     })
-}
-
-/// Checks a speed grid: non-empty, finite, > 0, strictly increasing (rad/s).
-pub fn check_speeds(speeds: &[f64]) -> Result<()> {
-    if speeds.is_empty() {
-        return Err(Error::argument("speeds", "must hold at least one speed (rad/s)"));
-    }
-    for (i, &w) in speeds.iter().enumerate() {
-        if !(w.is_finite() && w > 0.0) {
-            return Err(Error::argument("speeds", format!("speeds[{i}] must be finite and > 0 rad/s (got {w:?})")));
-        }
-        if i > 0 && w <= speeds[i - 1] {
-            return Err(Error::argument("speeds", format!("must increase strictly (speeds[{i}] = {w} after {:?})", speeds[i - 1])));
-        }
-    }
-    Ok(())
 }
 
 /// Peak values of one machine over a speed grid.
@@ -176,7 +161,7 @@ fn grid_with_natural_speeds(sys: &HarmonicSystem<f64>, speeds: &[f64]) -> Vec<f6
 /// the grid and polishes the first point's peak and the force peak between grid points around
 /// every local maximum.
 pub fn metrics(sys: &HarmonicSystem<f64>, points: &[Vec3<f64>], speeds: &[f64], refine_peaks: bool) -> Result<Metrics> {
-    check_speeds(speeds)?;
+    SpeedGrid::positive("speeds", speeds)?;
     let with_resonances;
     let speeds = if refine_peaks {
         with_resonances = grid_with_natural_speeds(sys, speeds);
@@ -247,7 +232,7 @@ pub fn metrics(sys: &HarmonicSystem<f64>, points: &[Vec3<f64>], speeds: &[f64], 
 /// Amplitude of `point` (m) and resultant cabinet force (N) at every speed (rad/s): the curves
 /// behind [`metrics`], for plots.
 pub fn response_curves(sys: &HarmonicSystem<f64>, point: &Vec3<f64>, speeds: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
-    check_speeds(speeds)?;
+    SpeedGrid::positive("speeds", speeds)?;
     let mut amp = Vec::with_capacity(speeds.len());
     let mut force = Vec::with_capacity(speeds.len());
     for &w in speeds {
@@ -575,7 +560,7 @@ pub fn evaluate_layouts_with(
     with_modes: bool,
     cancel: Cancel<'_>,
 ) -> Result<Vec<Result<LayoutMetrics>>> {
-    check_speeds(speeds)?;
+    SpeedGrid::positive("speeds", speeds)?;
     for (s, v) in values.iter().enumerate() {
         if v.len() != paths.len() {
             return Err(Error::argument(

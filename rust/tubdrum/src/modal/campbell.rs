@@ -4,6 +4,7 @@
 use super::*;
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
+use crate::speeds::SpeedGrid;
 use crate::machine::Machine;
 use num_complex::Complex64;
 use rayon::prelude::*;
@@ -99,31 +100,6 @@ pub(super) fn extrapolate(w: &[f64], l: &[[Complex64; NDOF]], x: f64) -> [Comple
     out
 }
 
-/// Checks a speed grid: 1-D (by construction), non-empty, finite, ≥ 0, strictly ascending.
-pub fn check_speeds(name: &str, speeds: &[f64]) -> Result<()> {
-    if speeds.is_empty() {
-        return Err(Error::argument(name, "must hold at least one speed (rad/s)"));
-    }
-    for (i, w) in speeds.iter().enumerate() {
-        check_speed(&format!("{name}[{i}]"), *w)?;
-    }
-    for i in 1..speeds.len() {
-        if speeds[i] <= speeds[i - 1] {
-            return Err(Error::argument(
-                name,
-                format!(
-                    "must be strictly ascending (speeds[{}] = {} is not above speeds[{}] = {})",
-                    i,
-                    speeds[i],
-                    i - 1,
-                    speeds[i - 1]
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// A reference shape for tracking with its M·φ and φᴴ·M·φ precomputed, so a MAC is one dot product.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Tracked {
@@ -199,7 +175,7 @@ pub(super) fn assign(refs: &[Option<Tracked>; NDOF], modes: &[Tracked]) -> ([usi
 /// sequential MAC tracking, then every sign change of f_d,branch − k·ω/2π refined (Brent) on the
 /// tracked branch to [`CRITICAL_SPEED_RTOL`].
 pub fn campbell(machine: &Machine, speeds: &[f64], options: &CampbellOptions) -> Result<Campbell> {
-    check_speeds("speeds", speeds)?;
+    SpeedGrid::new("speeds", speeds)?;
     for (i, h) in options.harmonics.iter().enumerate() {
         if !(h.is_finite() && *h > 0.0) {
             return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h:?})")));
@@ -212,7 +188,7 @@ pub fn campbell(machine: &Machine, speeds: &[f64], options: &CampbellOptions) ->
 /// [`campbell`] that stops with [`Error::Interrupted`] when `cancel` is set (checked before every
 /// speed's eigen-solve and every critical-speed refinement).
 pub fn campbell_with(machine: &Machine, speeds: &[f64], options: &CampbellOptions, cancel: Cancel<'_>) -> Result<Campbell> {
-    check_speeds("speeds", speeds)?;
+    SpeedGrid::new("speeds", speeds)?;
     for (i, h) in options.harmonics.iter().enumerate() {
         if !(h.is_finite() && *h > 0.0) {
             return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h:?})")));
@@ -229,7 +205,7 @@ pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions)
 
 /// [`campbell_of`] with cancellation (see [`campbell_with`]).
 pub fn campbell_of_with(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions, cancel: Cancel<'_>) -> Result<Campbell> {
-    check_speeds("speeds", speeds)?;
+    SpeedGrid::new("speeds", speeds)?;
     let solver = options.solver;
     // Per speed: the modes (no heap on the default path; chunks continued by Newton steps) and
     // each mode's M·φ for the MAC.

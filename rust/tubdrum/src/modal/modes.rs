@@ -3,6 +3,7 @@
 use super::*;
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
+use crate::speeds::SpeedGrid;
 use crate::machine::Machine;
 use num_complex::Complex64;
 use rayon::prelude::*;
@@ -263,13 +264,7 @@ pub struct ModalSystem {
 }
 
 pub(super) fn check_speed(name: &str, speed: f64) -> Result<f64> {
-    if !speed.is_finite() {
-        return Err(Error::argument(name, format!("must be a finite number of rad/s (got {speed:?})")));
-    }
-    if speed < 0.0 {
-        return Err(Error::argument(name, format!("must be >= 0 rad/s: the drum spins about +Y (got {speed:?})")));
-    }
-    Ok(speed)
+    crate::speeds::Speed::new(name, speed).map(crate::speeds::Speed::get)
 }
 
 impl ModalSystem {
@@ -486,7 +481,7 @@ impl ModalSystem {
     /// QR again (which restarts the continuation). The results depend only on the grid, not on
     /// the number of threads.
     pub fn mode_arrays(&self, speeds: &[f64]) -> Result<Vec<ModeArray>> {
-        check_speeds("speeds", speeds)?;
+        SpeedGrid::new("speeds", speeds)?;
         self.mode_arrays_with(speeds, Cancel::NEVER)
     }
 
