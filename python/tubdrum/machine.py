@@ -35,6 +35,11 @@ class Matrices:
     A: np.ndarray
     A_geometric: np.ndarray = None
 
+    def __repr__(self) -> str:
+        from .fmt import short_repr
+
+        return short_repr(self)
+
 
 @dataclass(frozen=True)
 class StaticEquilibrium:
