@@ -124,6 +124,9 @@ def _estimator_inputs():
     return _core.FirmwareEstimator(REF), pts, dirs, w, amps
 
 
+STOPS = _core.Machine.from_dict({**REF.to_dict(), "stop": [
+    {"attach": [0.0, 0.3, 0.0], "clearance": 0.03, "direction": "radial", "stiffness": 1e5}]})
+
 CALLS = {
     "Machine.matrices": lambda: REF.matrices(),
     "Machine.undamped_modes": lambda: REF.undamped_modes(),
@@ -138,6 +141,8 @@ CALLS = {
     "harmonic_balance_batch": lambda: _core.harmonic_balance_batch([FRIC], SPEEDS),
     "sweep": lambda: _core.sweep(REF, ["drum.center"], SPEEDS, grid=[[0.0, 0.05]]),
     "transient_simulate": lambda: _core.transient_simulate(REF, "linear", _RAMP, 0.5),
+    "clearance_margins": lambda: _core.clearance_margins(STOPS, SPEEDS, np.zeros((len(SPEEDS), 1, 3), complex)),
+    "clearance_linear": lambda: _core.clearance_linear(STOPS, SPEEDS),
     "balancer_devices": lambda: _core.balancer_devices(BALLS),
     "balancer_steady_state": lambda: _core.balancer_steady_state(BALLS, 120.0),
     "balancer_simulate": lambda: _core.balancer_simulate(BALLS, "linear", _RAMP, 0.5),

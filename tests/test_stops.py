@@ -173,3 +173,93 @@ def test_energy_lost_per_impact_is_the_contact_dampers(direction):
         # measured: within 8e-5 (work) and 1.3e-4 (law) of the loss; the trapezoid on the samples limits
         assert lost == pytest.approx(work, rel=5e-4)
         assert lost == pytest.approx(law, rel=5e-4)
+
+
+# ---------------------------------------------------------------- clearance margins
+
+WALL = {**RING, "name": "floor", "attach": [0.1, 0.2, -0.3], "direction": [0.0, 0.2, -1.0], "clearance": 0.02}
+
+
+def margins_by_definition(m, r, phases=20001):
+    """c - (the largest approach of s + Re(u e^{i theta}) towards the wall) on a phase grid, from
+    the response's own orbit u = r.at(a) and the static displacement s = p(q_s, a) - a."""
+    q_s = np.ascontiguousarray(m.static_equilibrium().q[None, :])
+    th = np.linspace(0.0, 2 * np.pi, phases)
+    out = []
+    for st in m.stops:
+        a = st["attach"]
+        s = m._native.point_motion(q_s, a.tolist())[0]
+        u = np.asarray(r.at(a))
+        orbit = s[None, None, :] + np.real(u[:, None, :] * np.exp(1j * th)[None, :, None])  # (k, phases, 3)
+        if st["direction"] is None:
+            approach = np.max(np.hypot(orbit[..., 0], orbit[..., 2]), axis=1)
+        else:
+            approach = np.max(orbit @ st["direction"], axis=1)
+        out.append(st["clearance"] - approach)
+    return np.column_stack(out)
+
+
+@pytest.mark.parametrize("base", ["reference", "hanging"])
+def test_margin_is_the_definition_on_the_response_orbit(base):
+    m = with_stops(RING, WALL, base=tubdrum.shipped_machine(base))
+    speeds = np.linspace(3.0, 130.0, 90)
+    r = m.unbalance_response(speeds)
+    c = m.clearance(speeds)
+    assert c.model == "linear" and c.margin.shape == (90, 2) and c.stop_names == ["front ring", "floor"]
+    ref = margins_by_definition(m, r)
+    # the grid's maximum is below the true one by at most R (d theta)^2 / 8 ~ 1e-10 m
+    assert np.all(c.margin <= ref + 1e-15)
+    np.testing.assert_allclose(c.margin, ref, atol=2e-10, rtol=0)
+    np.testing.assert_allclose(c.margin, c.clearance[None, :] - c.static_approach[None, :] - c.excursion, atol=1e-15)
+    # a static sag counts: the hanging tub starts closer to its walls
+    if base == "hanging":
+        assert c.static_approach[0] > 1e-3
+    # the response object itself can be measured (the same numbers)
+    np.testing.assert_array_equal(m.clearance(response=r).margin, c.margin)
+
+
+def test_first_contact_speed_is_where_the_margin_crosses_zero():
+    m = with_stops({**RING, "clearance": 0.006}, {**WALL, "clearance": 0.5})
+    speeds = np.linspace(3.0, 130.0, 128)
+    c = m.clearance(speeds)
+    w0 = c.first_contact_speed[0]
+    assert c.first_contact_speed[1] is None
+    i = int(np.argmax(c.margin[:, 0] <= 0))
+    assert i > 0 and speeds[i - 1] < w0 <= speeds[i]
+    # linear interpolation of the margin between the two speeds: zero at w0 ...
+    lam = (w0 - speeds[i - 1]) / (speeds[i] - speeds[i - 1])
+    assert (1 - lam) * c.margin[i - 1, 0] + lam * c.margin[i, 0] == pytest.approx(0.0, abs=1e-15)
+    # ... and the margin evaluated there is zero to the interpolation's error (second order in the step)
+    at = m.clearance([w0]).margin[0, 0]
+    assert abs(at) < 0.05 * abs(c.margin[i, 0] - c.margin[i - 1, 0])
+    # contact from the first speed on: that speed
+    assert with_stops({**RING, "clearance": 1e-9}).clearance(speeds).first_contact_speed[0] == speeds[0]
+
+
+def test_clearance_names_the_response_model():
+    d = tubdrum.reference_machine().to_dict()
+    for dm in d["damper"][:2]:
+        dm["friction"], dm["mount_stiffness"] = 20.0, 2.0e4
+    d["stop"] = [RING]
+    m = tubdrum.Machine.from_dict(d)
+    speeds = np.linspace(5.0, 125.0, 40)
+    assert m.clearance(speeds, model="linear").model == "linear (friction slipping)"
+    assert m.clearance(speeds, model="linear", friction="stuck").model == "linear (friction stuck)"
+    hb = m.clearance(speeds)  # auto: the harmonic-balance path of a friction machine
+    assert hb.model == "harmonic-balance" and hb.margin.shape[1] == 1
+    with pytest.raises(tubdrum.ArgumentError, match="model"):
+        m.clearance(speeds, model="nonlinear")
+    # a machine without stops: an empty result, not an error
+    e = tubdrum.reference_machine().clearance(speeds)
+    assert e.margin.shape == (40, 0) and e.first_contact_speed == []
+
+
+def test_time_run_reports_its_smallest_gap_against_the_margin():
+    """A linear time run at constant speed, long enough to reach the steady state, closes the gap
+    to the steady margin (the linear run sees no wall: the gap may go below zero)."""
+    m = with_stops({**RING, "clearance": 0.03})
+    w = 40.0
+    tr = m.simulate(tubdrum.Profile.constant(w), 20.0, model="linear", t_eval=np.linspace(19.0, 20.0, 4001))
+    assert tr.model == "linear"
+    c = m.clearance([w])
+    assert tr.stop_min_gaps[0] == pytest.approx(c.margin[0, 0], abs=2e-6)

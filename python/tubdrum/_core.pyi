@@ -169,6 +169,14 @@ class TransientDict(TypedDict):
     n_rejected: int
     n_rhs: int
 
+class ClearanceDict(TypedDict):
+    speeds: FloatArray  # (k,) rad/s
+    margin: FloatArray  # (k, n_stops) m
+    excursion: FloatArray  # (k, n_stops) m
+    static_approach: list[float]  # (n_stops,) m
+    clearance: list[float]  # (n_stops,) m
+    first_contact_speed: list[Optional[float]]  # rad/s or None per stop
+
 class BalancerTransientDict(TransientDict):
     balancer_angles: FloatArray  # (k, n_balls) rad on the drum
     balancer_rates: FloatArray
@@ -350,6 +358,8 @@ def transient_simulate(machine: Machine, kind: str, points: Sequence[tuple[float
                        atol: Optional[float] = None, step: Optional[float] = None, rho_inf: float = 0.9,
                        q0: Optional[Sequence[float]] = None, qdot0: Optional[Sequence[float]] = None,
                        accelerations: bool = False, model: str = "linear") -> TransientDict: ...
+def clearance_margins(machine: Machine, speeds: FloatArray, orbits: ComplexArray) -> ClearanceDict: ...
+def clearance_linear(machine: Machine, speeds: FloatArray) -> ClearanceDict: ...
 def transient_steady_state(machine: Machine, speeds: FloatArray) -> ComplexArray: ...
 def balancer_devices(machine: Machine) -> list[BalancerDeviceDict]: ...
 def balancer_steady_state(machine: Machine, speed: float) -> BalancerSteadyStateDict: ...

@@ -380,6 +380,13 @@ class Machine:
 
         return unbalance_response(self, speeds, unbalances, model=model, friction=friction)
 
+    def clearance(self, speeds=None, model: str = "auto", response=None, friction: str | None = None):
+        """The end stops' clearance margins of a steady response: see :func:`tubdrum.clearance.clearance`
+        (``.margin`` (k, n_stops) m, ``.first_contact_speed`` rad/s or None per stop, ``.model``)."""
+        from .clearance import clearance
+
+        return clearance(self, speeds, model=model, response=response, friction=friction)
+
     def sweep(self, changes, speeds, output="front edge top", reduce="max", client=None, *, chunk: int = 0,
               threads: int | None = None, max_bytes: float = 1e9, block: int | None = None,
               progress: bool | None = None, model: str = "auto"):

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 pub mod audit;
 pub mod balancer;
+pub mod clearance;
 pub mod convert;
 pub mod firmware;
 pub mod harmonic;
@@ -163,6 +164,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     harmonic::register(m)?;
     harmonic_balance::register(m)?;
     transient::register(m)?;
+    clearance::register(m)?;
     audit::register(m)?;
     balancer::register(m)?;
     firmware::register(m)?;
