@@ -239,6 +239,38 @@ mod tests {
         }
     }
 
+    /// The loop the time integration's return mapping ([`crate::friction::Jenkins::map`]) traces
+    /// under Δℓ = X·cos τ, from a relaxed slider: its second cycle's first Fourier coefficients.
+    #[test]
+    fn equals_the_first_harmonic_of_the_return_mappings_loop() {
+        let fr = crate::element::Friction { force: 30.0, mount_stiffness: Some(4.0e4) };
+        let law = crate::friction::Jenkins::new(&fr);
+        let j = Jenkins { force: 30.0, mount_stiffness: Some(4.0e4) };
+        let xs = j.stick_limit();
+        let n = 100_000usize;
+        for &ratio in &[0.7, 1.5, 3.0, 20.0] {
+            let x = ratio * xs;
+            let h = 2.0 * core::f64::consts::PI / n as f64;
+            let mut slider = 0.0;
+            let (mut a, mut b) = (0.0, 0.0);
+            for i in 0..2 * n {
+                let t = (i as f64 + 1.0) * h;
+                let r = law.map(x * t.cos(), slider);
+                slider = r.slider;
+                if i >= n {
+                    a += r.force * t.cos() * h;
+                    b += r.force * t.sin() * h;
+                }
+            }
+            let (a1, b1) = (a / core::f64::consts::PI, b / core::f64::consts::PI);
+            let d = j.at(x);
+            // the return mapping is exact for steps that do not reverse inside: only the
+            // rectangle rule's O(h) error is left
+            assert!((d.stiffness - a1 / x).abs() < 1e-4 * 4.0e4, "k_eq at X/x_s = {ratio}: {} vs {}", d.stiffness, a1 / x);
+            assert!((d.quadrature + b1 / x).abs() < 1e-4 * 4.0e4, "k_q at X/x_s = {ratio}: {} vs {}", d.quadrature, -b1 / x);
+        }
+    }
+
     #[test]
     fn dissipation_is_the_loop_area_and_derivatives_match_differences() {
         let j = Jenkins { force: 12.0, mount_stiffness: Some(2.0e4) };

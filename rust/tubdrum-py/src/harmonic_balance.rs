@@ -130,10 +130,44 @@ fn harmonic_balance_batch<'py>(
     Ok(d)
 }
 
+type ArrayPair<'py> = (Bound<'py, numpy::PyArray1<f64>>, Bound<'py, numpy::PyArray1<f64>>);
+
+/// The describing function of a Jenkins element (slider `force` F_f N in series with a mount of
+/// `mount_stiffness` k_m N/m, None: rigid) at elongation `amplitudes` X (m, ≥ 0): (k_eq, k_q) N/m,
+/// the first harmonic f̂ = (k_eq + i·k_q)·X̂.
+#[pyfunction]
+#[pyo3(signature = (force, mount_stiffness, amplitudes))]
+fn describing_function<'py>(
+    py: Python<'py>,
+    force: f64,
+    mount_stiffness: Option<f64>,
+    amplitudes: PyReadonlyArray1<'py, f64>,
+) -> PyResult<ArrayPair<'py>> {
+    let err = |m: &str| crate::to_py_err(py, tubdrum::Error::argument(m, "must be finite and >= 0 (> 0 for the mount)"));
+    if !(force.is_finite() && force >= 0.0) {
+        return Err(err("force"));
+    }
+    if let Some(k) = mount_stiffness {
+        if !(k.is_finite() && k > 0.0) {
+            return Err(err("mount_stiffness"));
+        }
+    }
+    let j = tubdrum_core::describing::Jenkins { force, mount_stiffness };
+    let x = amplitudes.as_array();
+    if x.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+        return Err(err("amplitudes"));
+    }
+    let d: Vec<_> = x.iter().map(|&a| j.at(a)).collect();
+    let ke = Array1::from(d.iter().map(|v| v.stiffness).collect::<Vec<_>>());
+    let kq = Array1::from(d.iter().map(|v| v.quadrature).collect::<Vec<_>>());
+    Ok((ke.into_pyarray(py), kq.into_pyarray(py)))
+}
+
 /// Registers this module's functions on `tubdrum._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(with_friction_state, m)?)?;
     m.add_function(wrap_pyfunction!(harmonic_balance, m)?)?;
     m.add_function(wrap_pyfunction!(harmonic_balance_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(describing_function, m)?)?;
     Ok(())
 }

@@ -28,12 +28,12 @@
 //! **Stability** (per point): Hill's method truncated to the first harmonic. A perturbation of the
 //! slowly varying amplitude, q = Re((X + δX(t))·e^{iωt}), obeys
 //! M·δẌ + (2iω·M + G(ω) + D)·δẊ + R_X·δX = 0 in real form (the friction forces' dependence on δẊ
-//! neglected, as the describing function is rate independent). Of its 24 eigenvalues the 12 with
-//! the smallest |Im λ| are the slow ones that Hill's method keeps (Lazarus & Thomas, 2010): on the
-//! linear machine they are its eigenvalues s shifted to s − iω near the forcing, the other 12 are
-//! the copies near −i(ω + ω_n), which the truncation gets wrong (with a hysteretic describing
-//! function i·k_q they even see negative damping). The point is stable when the kept 12 have
-//! Re λ < 1e-9·ω. At a fold det R_X = 0 and a real eigenvalue crosses zero, so the branch between
+//! neglected, as the describing function is rate independent). A mode of the machine with
+//! eigenvalue s = −σ + iΩ (Ω > 0) appears four times among the 24 eigenvalues of the real form:
+//! s − iω and its conjugate, with |Im λ| = |Ω − ω| < ω, which Hill's method keeps, and the copies
+//! from s̄, with |Im λ| = Ω + ω > ω, which the truncation gets wrong (a hysteretic describing
+//! function i·k_q even gives them negative damping; Lazarus & Thomas 2010 discuss this selection).
+//! The point is stable when every eigenvalue with |Im λ| < ω has Re λ < 1e-9·ω. At a fold det R_X = 0 and a real eigenvalue crosses zero, so the branch between
 //! two folds is unstable.
 
 use crate::cancel::Cancel;
@@ -313,10 +313,8 @@ impl HarmonicBalance {
         a.fixed_view_mut::<12, 12>(12, 0).copy_from(&(-(mi * jx)));
         a.fixed_view_mut::<12, 12>(12, 12).copy_from(&(-(mi * c)));
         let ev = a.complex_eigenvalues();
-        // the slow half: the 12 eigenvalues of smallest |Im λ|
-        let mut ev: Vec<Complex<f64>> = ev.iter().copied().collect();
-        ev.sort_by(|p, q| p.im.abs().total_cmp(&q.im.abs()));
-        let top = ev.iter().take(12).map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        // the physical half: |Im λ| < ω (the copies of a mode of frequency Ω lie at |Im λ| = Ω + ω)
+        let top = ev.iter().filter(|z| z.im.abs() < w).map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
         (top < 1e-9 * w.max(1.0), top)
     }
 }
