@@ -30,7 +30,6 @@ Examples
 from __future__ import annotations
 
 import math
-import re
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -331,43 +330,6 @@ def _sweep_on_cluster(client, machine, paths, w, out, point, mode, at, rows, dim
 
 
 # ----------------------------------------------------------------------------- Monte Carlo
-_PATH_ALL = re.compile(r"^(\w+)\[\*\]\.(.+)$")
-
-
-def _base_value(tree, path: str):
-    """The value at a concrete path in the scenario dict, or raise KeyError."""
-    cur = tree
-    for part in path.split("."):
-        m = re.match(r"^(\w+)((?:\[\d+\])*)$", part)
-        if not m:
-            raise KeyError(path)
-        cur = cur[m.group(1)]
-        for idx in re.findall(r"\[(\d+)\]", m.group(2)):
-            cur = cur[int(idx)]
-    return cur
-
-
-def _expand(tree, path: str) -> list[str]:
-    m = _PATH_ALL.match(path)
-    if not m:
-        if "[*]" in path:
-            raise ArgumentError(f"distributions[{path!r}]: [*] is supported on a top-level list, e.g. \"spring[*].stiffness\"")
-        return [path]
-    lst, rest = m.group(1), m.group(2)
-    entries = tree.get(lst, [])
-    out = []
-    for i, _ in enumerate(entries):
-        p = f"{lst}[{i}].{rest}"
-        try:
-            _base_value(tree, p)
-            out.append(p)
-        except (KeyError, IndexError, TypeError):
-            pass
-    if not out:
-        raise ArgumentError(f"distributions[{path!r}]: no {lst} entry sets {rest!r}; name entries explicitly")
-    return out
-
-
 def _draw(rng, dist, n, path, base):
     name = dist[0] if isinstance(dist, (tuple, list)) and dist else None
     args = list(dist[1:]) if name else []
@@ -476,16 +438,12 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
     out, point, directions, label = _output_args(machine, output)
     mode, at = _reduce_args(reduce)
     w = as_speeds([at] if mode == "at" and speeds is None else speeds)
-    tree = machine.to_dict()
     cols: list[tuple[str, Any]] = []
     for p, dist in distributions.items():
         if not isinstance(p, str):
             raise ArgumentError(f"distributions: paths must be strings, got {p!r}")
-        for q in _expand(tree, p):
-            try:
-                base = _base_value(tree, q)
-            except (KeyError, IndexError, TypeError):
-                base = None
+        # the core expands [*] to the entries that set the field, with the scenario's values
+        for q, base in machine._native.resolve_path(p, f"distributions[{p!r}]"):
             cols.append((q, dist, base))
     n = int(samples)
     # the drawn samples (one float per path and sample, held twice: by path and as the matrix the

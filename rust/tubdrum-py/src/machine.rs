@@ -1,6 +1,6 @@
 //! The `Machine` handle: scenario loading, round-trip, changes, matrices, forcing, undamped modes.
 
-use crate::convert::{cvec6, mat6, table_to_dict, to_value, vec6};
+use crate::convert::{cvec6, from_value, mat6, table_to_dict, to_value, vec6};
 use crate::run;
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
@@ -62,6 +62,17 @@ impl PyMachine {
         }
         let m = self.inner.clone();
         run(py, move || m.with_changes(&list)).map(Self::wrap)
+    }
+
+    /// The concrete paths `path` names (`[*]` expanded to the entries that set the field) and
+    /// the scenario's value at each (None where absent); errors name `field`.
+    #[pyo3(signature = (path, field="path"))]
+    fn resolve_path<'py>(&self, py: Python<'py>, path: &str, field: &str) -> PyResult<Vec<(String, Bound<'py, PyAny>)>> {
+        let found = self.inner.scenario.resolve_path(path, field).map_err(|e| crate::to_py_err(py, e))?;
+        found
+            .into_iter()
+            .map(|(p, v)| Ok((p, match v { Some(v) => from_value(py, &v)?, None => py.None().into_bound(py) })))
+            .collect()
     }
 
     /// M, G, D, A (A includes accel·K_ω̇) at `speed` (rad/s) and `accel` (rad/s²).

@@ -7,7 +7,7 @@
 mod path;
 pub mod reader;
 
-pub use path::{applies, parse_path, set_path, PathSeg};
+pub use path::{applies, parse_path, resolve, set_path, PathSeg};
 
 use crate::error::{Error, Result};
 use reader::{number, type_name, Tbl};
@@ -497,6 +497,12 @@ impl Scenario {
     /// The source as TOML text (parses back to an identical scenario).
     pub fn to_toml_string(&self) -> Result<String> {
         toml::to_string(&self.source).map_err(|e| Error::Numerical(format!("cannot write TOML: {e}")))
+    }
+
+    /// The concrete paths `path` names in this scenario and their values (see [`path::resolve`]):
+    /// `[*]` expands to the entries that set the field. Errors name `field`.
+    pub fn resolve_path(&self, path: &str, field: &str) -> Result<Vec<(String, Option<Value>)>> {
+        path::resolve(&self.source, path, field)
     }
 
     /// A copy with values replaced at the given paths (`drum.center`, `spring[0].rotation_deg`,

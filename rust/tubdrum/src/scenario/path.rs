@@ -145,3 +145,87 @@ pub fn set_path(table: &mut Table, segs: &[PathSeg], v: &Value, full: &str) -> R
         _ => Err(Error::argument("path", format!("{full:?} must start with a key"))),
     }
 }
+
+/// The concrete paths that `path` names in `table`, each with the value the scenario gives there
+/// (`None` where the path is absent). `[*]` expands to every entry of the list that sets the rest
+/// of the path (an entry that leaves it out is skipped: a Monte Carlo over `spring[*].stiffness`
+/// draws the springs that have a stiffness, not the bellows given by `components`); a `[*]` that
+/// matches no entry is an error naming `field`. A path without `[*]` is returned as it is.
+pub fn resolve(table: &Table, path: &str, field: &str) -> Result<Vec<(String, Option<Value>)>> {
+    let segs = parse_path(path).map_err(|e| Error::argument(field, e.to_string()))?;
+    let mut out = Vec::new();
+    let root = Value::Table(table.clone());
+    walk(Some(&root), &segs, String::new(), field, &mut out)?;
+    Ok(out)
+}
+
+fn walk(
+    here: Option<&Value>,
+    segs: &[PathSeg],
+    at: String,
+    field: &str,
+    out: &mut Vec<(String, Option<Value>)>,
+) -> Result<()> {
+    match segs.split_first() {
+        None => {
+            out.push((at, here.cloned()));
+            Ok(())
+        }
+        Some((PathSeg::Key(k), rest)) => {
+            let next = here.and_then(|v| v.as_table()).and_then(|t| t.get(k));
+            walk(next, rest, super::reader::join(&at, k), field, out)
+        }
+        Some((PathSeg::Index(i), rest)) => {
+            let next = here.and_then(|v| v.as_array()).and_then(|a| a.get(*i));
+            walk(next, rest, format!("{at}[{i}]"), field, out)
+        }
+        Some((PathSeg::All, rest)) => {
+            let entries = here.and_then(|v| v.as_array()).map_or(&[][..], |a| a.as_slice());
+            let before = out.len();
+            for (i, item) in entries.iter().enumerate() {
+                let mut found = Vec::new();
+                walk(Some(item), rest, format!("{at}[{i}]"), field, &mut found)?;
+                out.extend(found.into_iter().filter(|(_, v)| v.is_some()));
+            }
+            if out.len() == before {
+                let tail: Vec<String> = rest
+                    .iter()
+                    .map(|s| match s {
+                        PathSeg::Key(k) => k.clone(),
+                        PathSeg::Index(i) => format!("[{i}]"),
+                        PathSeg::All => "[*]".into(),
+                    })
+                    .collect();
+                return Err(Error::argument(
+                    field,
+                    format!("no {at} entry sets {:?} ({} entries); name entries explicitly (e.g. \"{at}[0]...\")", tail.join("."), entries.len()),
+                ));
+            }
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod resolve_tests {
+    use super::*;
+
+    #[test]
+    fn expands_only_entries_that_set_the_field() {
+        let t: Table = toml::from_str(
+            "[drum]\ncenter = 0.1\n[[spring]]\nstiffness = 1.0\n[[spring]]\ncomponents = [1.0, 2.0, 3.0]\n[[spring]]\nstiffness = 3.0\n",
+        )
+        .unwrap();
+        let r = resolve(&t, "spring[*].stiffness", "f").unwrap();
+        let names: Vec<&str> = r.iter().map(|(p, _)| p.as_str()).collect();
+        assert_eq!(names, ["spring[0].stiffness", "spring[2].stiffness"]);
+        assert_eq!(r[1].1, Some(Value::Float(3.0)));
+        assert_eq!(resolve(&t, "drum.center", "f").unwrap()[0].1, Some(Value::Float(0.1)));
+        assert_eq!(resolve(&t, "drum.radius", "f").unwrap()[0].1, None);
+        assert_eq!(resolve(&t, "spring[1].components[2]", "f").unwrap()[0].1, Some(Value::Float(3.0)));
+        let e = resolve(&t, "damper[*].damping", "f").unwrap_err().to_string();
+        assert!(e.contains("no damper entry") && e.starts_with("f"), "{e}");
+        assert!(resolve(&t, "spring[x].stiffness", "f").is_err());
+    }
+}
