@@ -605,6 +605,144 @@ benchmarks.
     (PAGES / "firmware.md").write_text(text, encoding="utf-8")
 
 
+# ----------------------------------------------------------------------------- theory figures
+def _jenkins_loop(x_amp, k_m, f_f, n=2000):
+    """The Jenkins element under Δℓ = X·cos τ over two cycles, by the return mapping (numpy)."""
+    tau = np.linspace(0.0, 4 * np.pi, n)
+    dl = x_amp * np.cos(tau)
+    s, out = 0.0, np.empty(n)
+    for i, d in enumerate(dl):
+        f = k_m * (d - s)
+        if abs(f) > f_f:
+            f = np.sign(f) * f_f
+            s = d - f / k_m
+        out[i] = f
+    return tau, dl, out
+
+
+def theory_friction():
+    """Figures of the theory manual's friction section: the Jenkins loop and its describing function,
+    and the friction machine's harmonic-balance response against the time model's 1× amplitude."""
+    from tubdrum import firmware
+
+    m = tubdrum.shipped_machine("friction")
+    f_f, k_m = m.damper_friction[0]
+    x_s = f_f / k_m
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.9), gridspec_kw={"width_ratios": [1, 1, 1.6]})
+    ax = axes[0]
+    tau, dl, f = _jenkins_loop(3 * x_s, k_m, f_f)
+    half = tau >= 2 * np.pi          # the formed loop
+    ax.plot(dl[half] * 1e3, f[half], color="C0", lw=1.6, label="Jenkins element (return mapping)")
+    r = x_s / (3 * x_s)
+    beta = np.arccos(1 - 2 * r)
+    k_eq = k_m / np.pi * (beta - np.sin(beta) * np.cos(beta))
+    k_q = 4 * f_f * (3 * x_s - x_s) / (np.pi * (3 * x_s) ** 2)
+    f1 = k_eq * dl - k_q * 3 * x_s * np.sin(tau)
+    ax.plot(dl[half] * 1e3, f1[half], color="C3", lw=1.0, ls="--", label="first harmonic (describing function)")
+    ax.set_xlabel("elongation Δℓ, mm")
+    ax.set_ylabel("chain force, N")
+    ax.set_title(f"X = 3·x_s (F_f = {f_f:.1f} N, k_m = {k_m:.0f} N/m)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(alpha=0.3)
+    ax = axes[1]
+    xr = np.linspace(0.01, 12, 600)
+    beta = np.arccos(np.clip(1 - 2 / np.maximum(xr, 1), -1, 1))
+    keq = np.where(xr <= 1, 1.0, (beta - np.sin(beta) * np.cos(beta)) / np.pi)
+    kq = np.where(xr <= 1, 0.0, 4 * (xr - 1) / (np.pi * xr ** 2))
+    ax.plot(xr, keq, color="C0", label="k_eq / k_m (stiffness)")
+    ax.plot(xr, kq, color="C3", label="k_q / k_m (dissipation)")
+    ax.axvline(1, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel("elongation amplitude X / x_s")
+    ax.set_title("describing function")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    ax = axes[2]
+    speeds = np.linspace(tubdrum.rpm(20), tubdrum.rpm(300), 561)
+    for mult, col, z in ((0.2, "C1", 2), (3.0, "C2", 2), (1.0, "C0", 3)):
+        mm = m.with_changes({"damper[0].friction": f_f * mult, "damper[1].friction": f_f * mult})
+        r = mm.unbalance_response(speeds, model="harmonic-balance")
+        a = np.abs(r.at("front edge top")).max(axis=1) * 1e3
+        ax.plot(tubdrum.to_rpm(r.path_speeds), a, color=col, lw=1.5, zorder=z,
+                label=f"harmonic balance, F_f = {f_f * mult:.0f} N")
+    for state, ls in (("stuck", ":"), ("slipping", "--")):
+        r = m.unbalance_response(speeds, model="linear", friction=state)
+        ax.plot(tubdrum.to_rpm(speeds), np.abs(r.at("front edge top")).max(axis=1) * 1e3, color="0.45", lw=1, ls=ls,
+                label=f"linear, sliders {state}")
+    dots = []
+    for rpm in (50, 60, 70, 80, 86, 90, 94, 98, 102, 106, 110, 119, 130, 150, 175, 200, 240, 280):
+        w = tubdrum.rpm(rpm)
+        tr = m.simulate(w, 48.0, model="nonlinear")
+        u = tr.vibration_at("front edge top")
+        k = tr.t > 24.0                                   # the last 24 s, in 3 blocks
+        dt = float(tr.t[1] - tr.t[0])
+        revs = max(1, int(rpm / 60 * 8))
+        amp = np.max([np.abs(firmware.Demodulator(dt, revolutions=revs).process(u[k, j], tr.theta[k]).amplitudes[:, 0])
+                      for j in range(3)], axis=0)
+        dots.append((rpm, amp.mean() * 1e3, (amp.max() - amp.min()) / amp.mean()))
+    dots = np.array(dots)
+    steady = dots[:, 2] < 0.02
+    ax.plot(dots[steady, 0], dots[steady, 1], "ko", ms=4, mfc="none", label=f"time model, 1× amplitude (F_f = {f_f:.0f} N)")
+    ax.plot(dots[~steady, 0], dots[~steady, 1], "kx", ms=5, label="time model, not periodic (mean 1×)")
+    ax.set_ylim(0, 32)
+    ax.set_xlabel("drum speed, rpm")
+    ax.set_ylabel("front edge top, largest direction, mm")
+    ax.set_title("friction machine: steady state")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    _save(fig, "theory_friction.png")
+    hb = m.unbalance_response(tubdrum.rpm(dots[:, 0]), model="harmonic-balance")
+    ahb = np.abs(hb.at("front edge top")).max(axis=1) * 1e3
+    return dict(dots=dots, hb=ahb, f_f=f_f, k_m=k_m, hb_speeds_rpm=tubdrum.to_rpm(hb.path_speeds))
+
+
+def theory_stops():
+    """Figure of the theory manual's end-stop section: the front ring's clearance margin along the
+    speed (linear steady state and harmonic balance), and a run-up into the ring in the exact model."""
+    ring = {"name": "front ring", "attach": [0.0, 0.175, 0.30], "clearance": 0.012, "direction": "radial",
+            "stiffness": 2.0e5, "damping": 200.0}
+    d = tubdrum.reference_machine().to_dict()
+    d["stop"] = [ring]
+    m = tubdrum.Machine.from_dict(d)
+    speeds = np.linspace(tubdrum.rpm(20), tubdrum.rpm(300), 561)
+    c = m.clearance(speeds)
+    fr = tubdrum.shipped_machine("friction")
+    cf = fr.clearance(speeds)
+    profile = tubdrum.Profile.from_rpm([(0, 0), (20, 1200)])
+    t = np.linspace(0.0, 6.0, 12001)
+    free = m.with_changes({"stop[0].clearance": 1.0}).simulate(profile, 6.0, t_eval=t, model="nonlinear")
+    hit = m.simulate(profile, 6.0, t_eval=t, model="nonlinear")
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.9))
+    ax = axes[0]
+    ax.plot(c.speed_rpm, c.margin[:, 0] * 1e3, color="C0", label=f"reference + ring at 12 mm ({c.model})")
+    ax.plot(cf.speed_rpm, cf.margin[:, 0] * 1e3, color="C2", label=f"friction machine, ring at 25 mm ({cf.model})")
+    ax.axhline(0, color="k", lw=0.8)
+    if c.first_contact_speed[0] is not None:
+        ax.axvline(tubdrum.to_rpm(c.first_contact_speed[0]), color="C0", lw=0.8, ls=":")
+    ax.set_xlabel("drum speed, rpm")
+    ax.set_ylabel("clearance margin, mm")
+    ax.set_title("steady state: margin = c − static approach − excursion")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    ax = axes[1]
+    a = ring["attach"]
+    for r, col, lab in ((free, "0.5", "no wall"), (hit, "C3", "ring at 12 mm")):
+        u = r.at(a)
+        ax.plot(tubdrum.to_rpm(r.speed), np.hypot(u[:, 0], u[:, 2]) * 1e3, color=col, lw=0.6, label=f"radial excursion, {lab}")
+    ax.axhline(ring["clearance"] * 1e3, color="k", lw=0.8, ls="--")
+    ax2 = ax.twinx()
+    ax2.plot(tubdrum.to_rpm(hit.speed), hit.stop_forces[:, 0], color="C1", lw=0.6)
+    ax2.set_ylabel("contact force, N", color="C1")
+    ax.set_xlabel("drum speed on the run-up (0 → 1200 rpm in 20 s), rpm")
+    ax.set_ylabel("front ring, radial, mm")
+    ax.set_title("exact model through the resonances")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    _save(fig, "theory_stops.png")
+    return dict(c=c, cf=cf, free=free, hit=hit)
+
+
 # ----------------------------------------------------------------------------- notebook
 def notebook_runup():
     """The run-up example as a notebook, for people who work in notebooks: a jupytext percent-format
@@ -652,8 +790,10 @@ def main() -> int:
     page_audit()
     page_montecarlo()
     page_firmware()
+    theory_friction()
+    theory_stops()
     notebook_runup()
-    print("docs/examples: runup.md, paper.md, audit.md, montecarlo.md, firmware.md and their figures in docs/img/")
+    print("docs/examples: runup.md, paper.md, audit.md, montecarlo.md, firmware.md and their figures, and the theory manual's figures, in docs/img/")
     return 0
 
 
