@@ -216,3 +216,26 @@ def test_rigid_mount_matches_den_hartog():
         for j in (0, 2):
             a = steady_amplitude(r.t, u[:, j], t_end - 10 * period)
             assert abs(a / x_dh - 1) < 0.01, (beta, j, a, x_dh)
+
+
+def test_linear_run_names_how_it_took_the_sliders():
+    """A linear run of a friction machine takes the sliders slipping (the dashpot alone) or, on a
+    machine taken stuck, adds the mount's force k_m*dl; its damper forces are those laws along the
+    drawn axis n (from the tub point towards the world end: n = -(cos 70, 0, sin 70) for the
+    reference's lower dampers, whose world end lies away from O)."""
+    m = friction_machine(friction=20.0, mount=2.0e4, damping=50.0)
+    p = tubdrum.Profile.constant(30.0)
+    a = m.to_dict()["damper"][0]["attach"]
+    chi = np.radians(70.0)
+    n = -np.array([np.cos(chi), 0.0, np.sin(chi)])
+    r = m.simulate(p, 1.0, model="linear")
+    assert r.model == "linear (friction slipping)"
+    np.testing.assert_allclose(r.damper_forces[:, 0], -50.0 * r.velocity_at(a) @ n, rtol=1e-12, atol=1e-12)
+    assert np.all(np.isnan(r.damper_forces[:, 2]))  # the bellows by components has no axis
+    st = m.with_friction_state("stuck").simulate(p, 1.0, model="linear")
+    assert st.model == "linear (friction stuck)"
+    expected = -50.0 * st.velocity_at(a) @ n - 2.0e4 * st.at(a) @ n
+    np.testing.assert_allclose(st.damper_forces[:, 0], expected, rtol=1e-10, atol=1e-10)
+    assert m.simulate(p, 0.2).model == "nonlinear"
+    with pytest.raises(tubdrum.ArgumentError, match="dopri5"):
+        m.simulate(p, 0.2, method="dopri5")

@@ -214,8 +214,9 @@ pub struct ContactOutputs {
     /// The smallest gap per stop over the output samples, m: clearance − the stop point's
     /// displacement towards the wall (negative: it went into the wall).
     pub stop_min_gaps: Vec<f64>,
-    /// `true` when a linear run took friction sliders slipping.
-    pub friction_slipping: bool,
+    /// How a linear run took the friction sliders: "slipping" or "stuck" (`None`: no friction
+    /// damper, or the nonlinear model, which follows each slider).
+    pub friction_state: Option<&'static str>,
 }
 
 /// A time history. Arrays are row-major: `q[6·k + j]` is coordinate j at sample k.
@@ -256,10 +257,11 @@ pub struct Transient {
 
 impl Transient {
     /// The model's name as results report it: "nonlinear", "linear", or "linear (friction
-    /// slipping)" for a linear run of a machine with friction dampers.
+    /// slipping)" / "linear (friction stuck)" for a linear run of a machine with friction dampers.
     pub fn model_name(&self) -> &'static str {
-        match (self.model, self.contact.friction_slipping) {
-            (Model::Linear, true) => "linear (friction slipping)",
+        match (self.model, self.contact.friction_state) {
+            (Model::Linear, Some("stuck")) => "linear (friction stuck)",
+            (Model::Linear, Some(_)) => "linear (friction slipping)",
             (m, _) => m.name(),
         }
     }
@@ -973,9 +975,9 @@ pub fn contact_speed(machine: &Machine) -> f64 {
     }
 }
 
-/// The linear run's friction and stop outputs: dashpot forces along the drawn axes (sliders
-/// slipping), no contact force, and the smallest gap of each stop from its linearised motion
-/// about the static equilibrium.
+/// The linear run's friction and stop outputs: dashpot forces along the drawn axes (with the
+/// sliders stuck also the mount's k_m·Δℓ, Δℓ = −n̂·T(a)·q), no contact force, and the smallest gap
+/// of each stop from its linearised motion about the static equilibrium.
 fn linear_contact_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> ContactOutputs {
     use tubdrum_core::element::Form;
     let m = &machine.model;
@@ -999,15 +1001,23 @@ fn linear_contact_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> Contact
         stop_impacts: vec![0; n_st],
         stop_peak_forces: vec![0.0; n_st],
         stop_min_gaps: vec![f64::INFINITY; n_st],
-        friction_slipping: m.has_friction(),
+        friction_state: m.has_friction().then_some(match m.friction_state {
+            tubdrum_core::describing::FrictionState::Stuck => "stuck",
+            tubdrum_core::describing::FrictionState::Slipping => "slipping",
+        }),
     };
+    let stuck = m.friction_state == tubdrum_core::describing::FrictionState::Stuck;
     for i in 0..k {
         let qi = Vec6::from_row_slice(&q[6 * i..6 * i + 6]);
         let vi = Vec6::from_row_slice(&qdot[6 * i..6 * i + 6]);
         for e in m.dampers() {
+            let mount = match e.friction.and_then(|f| f.mount_stiffness) {
+                Some(k_m) if stuck => -k_m * e.direction.dot(&(e.transfer * qi)),
+                _ => 0.0,
+            };
             out.damper_forces.push(match e.form {
                 Form::Components => f64::NAN,
-                _ => -e.direction.dot(&tubdrum_core::Machine::element_force(e, &vi)),
+                _ => -e.direction.dot(&tubdrum_core::Machine::element_force(e, &vi)) + mount,
             });
         }
         for ((s, (u0, map)), g) in m.stops().iter().zip(&maps).zip(out.stop_min_gaps.iter_mut()) {
