@@ -43,10 +43,10 @@ import numpy as np
 
 from . import _core
 from .errors import ArgumentError
-from .units import RPM_PER_RAD_S
+from .units import RPM_PER_RAD_S, rpm
 
 #: The speed at which the transmitted force is measured by default, rad/s (1200 rpm).
-TOP_SPEED = 1200.0 / RPM_PER_RAD_S
+TOP_SPEED = float(rpm(1200.0))
 
 
 # ----------------------------------------------------------------------------- scalar methods
@@ -348,9 +348,10 @@ def _study_speeds(machine, speeds, top_speed):
         lo = max(machine.speed_range[0], 30.0 / RPM_PER_RAD_S)
         speeds = np.linspace(lo, top_speed, 600)
     w = as_speeds(speeds)
-    if w[-1] < top_speed:
+    w = w[w <= top_speed * (1 + 1e-12)]
+    if w.size == 0 or w[-1] < top_speed * (1 - 1e-12):
         w = np.append(w, top_speed)
-    return w[w <= top_speed]
+    return w
 
 
 def friction_study(machine, frictions=None, speeds=None, probe=None, top_speed: float = TOP_SPEED, reference=None,

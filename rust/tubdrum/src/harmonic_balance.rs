@@ -664,7 +664,9 @@ fn no_solution(w: f64) -> Error {
 
 fn stalled(w: f64) -> Error {
     Error::Numerical(format!(
-        "harmonic balance: the continuation stalled at {w} rad/s ({:.3} rpm): the step length fell below its floor",
+        "harmonic balance: the continuation stalled at {w} rad/s ({:.3} rpm): the step length fell below its floor; \
+         where a resonance is damped only by slipping friction the amplitude is unbounded when the forcing exceeds \
+         the chain's largest first-harmonic force 4·F_f/π (give the dampers more friction or a dashpot)",
         w * 30.0 / std::f64::consts::PI
     ))
 }

@@ -1,0 +1,352 @@
+"""Harmonic balance with friction dampers, the stuck/slipping linear analyses and the friction
+design studies.
+
+Every expected value is computed in the test from something independent of the Rust solver: the
+hysteresis loop integrated numerically, the one-DOF amplitude equation of the describing function
+solved by a scalar root finder, Den Hartog's exact solution, the machine's own matrices plus the
+mount stiffness written from the geometry, long nonlinear time runs.
+"""
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq, fminbound
+
+import tubdrum
+from tubdrum import _core
+from tubdrum.friction import brent_minimize, brent_root, friction_study
+
+# ---------------------------------------------------------------- the describing function
+
+
+def loop_force(ff, km, x, tau):
+    """The steady Masing loop under Δℓ = X cos τ, from its branches: descending from (X, f_top) on
+    [0, π], ascending from (−X, −f_top) on [π, 2π], each stuck (slope k_m) until it reaches ∓F_f."""
+    d = x * np.cos(tau)
+    if km is None:
+        return np.where(np.sin(tau) < 0.0, ff, -ff)
+    top = min(km * x, ff)
+    t = np.mod(tau, 2 * np.pi)
+    down = np.maximum(top - km * (x - d), -ff)
+    up = np.minimum(-top + km * (d + x), ff)
+    return np.where(t <= np.pi, down, up)
+
+
+def first_harmonic(ff, km, x, n=400_000):
+    tau = (np.arange(n) + 0.5) * 2 * np.pi / n
+    f = loop_force(ff, km, x, tau)
+    a1 = 2.0 * np.mean(f * np.cos(tau))
+    b1 = 2.0 * np.mean(f * np.sin(tau))
+    return a1 / x, -b1 / x  # f ≈ a1 cos τ + b1 sin τ = Re((k_eq + i k_q) X e^{iτ})
+
+
+@pytest.mark.parametrize("km", [4.0e4, None])
+def test_describing_function_is_the_first_harmonic_of_the_loop(km):
+    ff = 30.0
+    xs = ff / km if km else 1e-4
+    xs_list = xs * np.array([0.5, 1.0, 1.2, 2.0, 7.0, 50.0])
+    ke, kq = _core.describing_function(ff, km, xs_list)
+    for x, a, b in zip(xs_list, ke, kq):
+        ra, rb = first_harmonic(ff, km, x)
+        scale = km if km else 4 * ff / (np.pi * x)
+        assert abs(a - ra) < 1e-6 * scale and abs(b - rb) < 1e-6 * scale, (x, a, ra, b, rb)
+    if km is None:  # pure Coulomb: equivalent damping 4 F_f/(π ω X), no stiffness
+        np.testing.assert_allclose(kq, 4 * ff / (np.pi * xs_list), rtol=1e-14)
+        np.testing.assert_array_equal(ke, 0.0)
+
+
+# ---------------------------------------------------------------- two one-DOF oscillators
+#
+# Six springs by `components` at (±L, 0, 0), (0, ±L, 0), (0, 0, ±L), each diag(k_s, k_s, k_s):
+# translation stiffness 6 k_s along every axis, no coupling to the rotations by symmetry; the drum's
+# centre and the unbalance at O, no gravity, so x and z are two independent one-DOF oscillators of
+# mass m₁ + m₂ forced by U ω² (1, 0, i). One friction damper along x and one along z, both at O.
+
+M1, M2, KS, L = 50.0, 10.0, 4000.0, 1.0
+MASS, K = M1 + M2, 6 * KS
+
+
+def oscillators(friction=(20.0, 35.0), mount=(3.0e4, 5.0e4), damping=(0.0, 15.0), unbalance=0.05):
+    springs = [{"attach": list(p), "components": [KS, KS, KS]}
+               for p in ((L, 0, 0), (-L, 0, 0), (0, L, 0), (0, -L, 0), (0, 0, L), (0, 0, -L))]
+    dampers = []
+    for anchor, f, km, h in zip(([-1000.0, 0.0, 0.0], [0.0, 0.0, -1000.0]), friction, mount, damping):
+        d = {"attach": [0.0, 0.0, 0.0], "anchor": anchor, "friction": f, "damping": h}
+        if km is not None:
+            d["mount_stiffness"] = km
+        dampers.append(d)
+    return tubdrum.Machine.from_dict({
+        "name": "two one-DOF Jenkins oscillators",
+        "tub": {"mass": M1, "inertia": [2.0, 2.0, 2.0]},
+        "drum": {"mass": M2, "inertia": {"transverse": 0.1, "polar": 0.2}},
+        "unbalance": [{"amount": unbalance}],
+        "spring": springs,
+        "damper": dampers,
+        "probe": [{"name": "O", "point": [0.0, 0.0, 0.0]}],
+    })
+
+
+def df_closed_form(ff, km, x):
+    """k_eq + i k_q of the Masing loop (the textbook closed form, written here again)."""
+    if km is None:
+        return 4j * ff / (np.pi * x)
+    xs = ff / km
+    if x <= xs:
+        return km + 0j
+    beta = np.arccos(1.0 - 2.0 * xs / x)
+    return km / np.pi * (beta - 0.5 * np.sin(2 * beta)) + 1j * 4 * ff * (x - xs) / (np.pi * x * x)
+
+
+def one_dof_amplitude(w, f0, ff, km, h):
+    """|X| solving |X|·|K − m ω² + iωh + K_f(|X|)| = |F₀| (bracketed root; the curve is single-valued
+    for these parameters, checked by counting sign changes)."""
+    g = lambda a: a * abs(K - MASS * w * w + 1j * w * h + df_closed_form(ff, km, a)) - abs(f0)
+    grid = np.geomspace(1e-9, 1.0, 4000)
+    s = np.sign([g(a) for a in grid])
+    assert np.count_nonzero(np.diff(s)) == 1
+    i = int(np.nonzero(np.diff(s))[0][0])
+    a = brentq(g, grid[i], grid[i + 1], xtol=1e-16, rtol=1e-14)
+    return f0 / (K - MASS * w * w + 1j * w * h + df_closed_form(ff, km, a))
+
+
+def test_two_oscillators_equal_the_one_dof_describing_function_solution():
+    m = oscillators()
+    wn = np.sqrt(K / MASS)
+    speeds = np.linspace(0.3 * wn, 3.0 * wn, 60)
+    r = m.unbalance_response(speeds)  # auto: harmonic balance (the machine has friction dampers)
+    assert r.model == "harmonic-balance" and len(r.folds) == 0
+    np.testing.assert_array_equal(r.path_speeds, speeds)
+    U = 0.05  # U ω_n² = 20 N < 4 F_f/π = 25.5 N: the slipping x damper bounds the resonance
+    for k, w in enumerate(speeds):
+        x_ref = one_dof_amplitude(w, U * w * w, 20.0, 3.0e4, 0.0)
+        z_ref = one_dof_amplitude(w, 1j * U * w * w, 35.0, 5.0e4, 15.0)
+        assert abs(r.q[k, 0] - x_ref) <= 1e-6 * abs(x_ref), (w, r.q[k, 0], x_ref)
+        assert abs(r.q[k, 2] - z_ref) <= 1e-6 * abs(z_ref), (w, r.q[k, 2], z_ref)
+    assert np.max(np.abs(r.q[:, [1, 3, 4, 5]])) < 1e-12 * np.max(np.abs(r.q))
+    # the grid crosses the stick limit on both oscillators: stuck at the ends, slipping around resonance
+    xs = np.array([20.0 / 3.0e4, 35.0 / 5.0e4])
+    assert np.any(r.elongations < xs) and np.any(r.elongations > 3 * xs)
+    assert r.stable.all()
+    # support forces: a friction damper transmits its chain's first harmonic plus its dashpot's
+    k = 20
+    f_z = r.support_forces[k, 6 + 1]
+    chain = df_closed_form(35.0, 5.0e4, abs(r.q[k, 2])) * r.q[k, 2] + 1j * speeds[k] * 15.0 * r.q[k, 2]
+    assert abs(f_z[2] - chain) <= 1e-9 * abs(chain)
+
+
+def den_hartog(F0, Ff, w):
+    """Den Hartog (1931), exact continuous-motion amplitude of m x'' + k x + F_f sgn(x') = F₀ cos ωt."""
+    b = w / np.sqrt(K / MASS)
+    V = 1.0 / (1.0 - b * b)
+    Uf = np.sin(np.pi / b) / (b * (1.0 + np.cos(np.pi / b)))
+    return F0 / K * np.sqrt(V * V - (Ff / F0) ** 2 * Uf * Uf)
+
+
+def test_rigid_mount_against_den_hartog():
+    """k_m → ∞ (no mount_stiffness): the describing function's amplitude against Den Hartog's exact
+    one at F_f/F₀ = 0.3 (the unbalance chosen per speed ratio b = ω/ω_n so). The harmonic balance
+    equals the equivalent-damping formula X = (F₀/k)·√(1 − (4F_f/πF₀)²)/|1 − b²| to 1e-9; its
+    distance from Den Hartog, measured: −7.6 %, −2.2 %, +1.6 %, +3.5 % at b = 0.5, 0.8, 1.25, 2 (the
+    first harmonic is closest near resonance, where the motion is nearly harmonic)."""
+    ff, ratio = 6.0, 0.3
+    wn = np.sqrt(K / MASS)
+    devs = []
+    for b in DH_RATIOS:
+        w = b * wn
+        F0 = ff / ratio
+        m = oscillators(friction=(ff, ff), mount=(None, None), damping=(0.0, 0.0), unbalance=F0 / w**2)
+        r = m.unbalance_response(np.array([w]))
+        x = abs(r.q[0, 0])
+        formula = F0 / K * np.sqrt(1 - (4 * ff / (np.pi * F0)) ** 2) / abs(1 - b * b)
+        assert abs(x / formula - 1) < 1e-9
+        devs.append(x / den_hartog(F0, ff, w) - 1)
+    np.testing.assert_allclose(devs, DH_DEVIATION, atol=2e-3)
+
+
+DH_RATIOS = np.array([0.5, 0.8, 1.25, 2.0])
+DH_DEVIATION = np.array([-0.0758, -0.0224, 0.0160, 0.0349])
+
+
+# ---------------------------------------------------------------- the friction machine
+
+
+def first_harmonic_amplitude(t, y, w):
+    A = np.column_stack([np.ones_like(t)] + [f(j * w * t) for j in (1, 2, 3) for f in (np.cos, np.sin)])
+    c = np.linalg.lstsq(A, y, rcond=None)[0]
+    return np.hypot(c[1], c[2])
+
+
+def test_continuation_through_resonance_has_no_gaps():
+    m = tubdrum.shipped_machine("friction")
+    w = tubdrum.rpm(np.linspace(30.0, 1200.0, 3000))
+    r = m.unbalance_response(w, model="harmonic-balance")
+    np.testing.assert_array_equal(r.path_speeds, w)  # no folds: every requested speed, in order
+    assert r.stable.all() and r.folds.size == 0
+    assert r.model == "harmonic-balance" and "harmonic-balance" in repr(r)
+    # the steepest step between neighbours is a steep slope, not a jump: on a 20 times finer grid
+    # between those two speeds the largest step shrinks in proportion (a jump would stay)
+    a = np.abs(r.at("front edge top")).max(axis=1)
+    i = int(np.argmax(np.abs(np.diff(a))))
+    fine = np.concatenate([w[:i], np.linspace(w[i], w[i + 1], 21)])
+    b = np.abs(m.unbalance_response(fine, model="harmonic-balance").at("front edge top")).max(axis=1)
+    np.testing.assert_allclose(b[i], a[i], rtol=1e-9)
+    np.testing.assert_allclose(b[-1], a[i + 1], rtol=1e-7)
+    assert np.max(np.abs(np.diff(b[i:]))) < 0.15 * abs(a[i + 1] - a[i])
+
+
+def test_friction_machine_peak_matches_the_reference_viscous_peak():
+    """The file's F_f was chosen so: the harmonic-balance front-edge peak equals the reference
+    machine's linear viscous peak (15.272 mm) to the grid's resolution."""
+    m = tubdrum.shipped_machine("friction")
+    w = tubdrum.rpm(np.linspace(30.0, 1200.0, 4000))
+    ref = tubdrum.reference_machine().unbalance_response(w).peak_amplitudes("front edge top")[0].max()
+    hb = np.abs(m.unbalance_response(w).at("front edge top")).max()
+    assert abs(hb / ref - 1) < 1e-4, (hb, ref)
+    # friction stays active at 1200 rpm: the dampers slip there (elongation above F_f/k_m)
+    r = m.unbalance_response(w)
+    assert np.all(r.elongations[-1] > 2 * 56.276 / 5.0e4)
+
+
+@pytest.mark.parametrize("rpm, tol", [(60.0, 0.02), (300.0, 0.02), (88.8, 0.13)])
+def test_harmonic_balance_against_long_nonlinear_time_runs(rpm, tol):
+    """The first harmonic of a 40 s constant-speed nonlinear run (its last 10 revolutions) against
+    the harmonic balance at the front edge, below (60 rpm), at (88.8 rpm, the HB peak) and above
+    (300 rpm) resonance. Measured (largest direction): 1.7 % at 60 rpm, 1.4 % at 300 rpm; at the
+    peak 11.5 % in x. There the front edge moves 15 mm on 0.2 m elements (the large-motion
+    geometry alone gives 5 %: with ten times longer elements 2 % at 90 rpm) and one damper is at
+    the stick-slip limit, where the first harmonic misses the loop's 3rd harmonic (4.5 % of the
+    first in the time run): the single-harmonic method's limit, stated here rather than hidden."""
+    m = tubdrum.shipped_machine("friction")
+    w = tubdrum.rpm(rpm)
+    t_end, n_per = 40.0, 10
+    tr = m.simulate(tubdrum.Profile.constant(w), t_end, model="nonlinear",
+                    t_eval=np.linspace(t_end - n_per * 2 * np.pi / w, t_end, 2000))
+    a = tr.at("front edge top")
+    grid = tubdrum.rpm(np.linspace(30.0, rpm, 300))
+    hb = np.abs(m.unbalance_response(grid, model="harmonic-balance").at("front edge top")[-1])
+    j = int(np.argmax(hb))
+    err = first_harmonic_amplitude(tr.t, a[:, j], w) / hb[j] - 1
+    assert abs(err) < tol, err
+
+
+# ---------------------------------------------------------------- linear analyses: stuck / slipping
+
+
+def test_stuck_adds_the_mount_along_each_damper_axis():
+    m = tubdrum.shipped_machine("friction")
+    slip, stuck = m.matrices(friction="slipping"), m.matrices(friction="stuck")
+    assert slip.friction == "slipping" and stuck.friction == "stuck"
+    d = m.to_dict()
+    add = np.zeros((6, 6))
+    for dm in d["damper"][:2]:
+        chi = np.radians(dm["angle_deg"])
+        n = np.array([dm["splay"] * np.cos(chi), 0.0, np.sin(chi)])
+        n = n if n @ np.array(dm["attach"]) < 0 else n  # the unit axis; its sign does not matter in J^T J
+        r = np.array(dm["attach"])
+        T = np.hstack([np.eye(3), -np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])])
+        J = n @ T
+        add += dm["mount_stiffness"] * np.outer(J, J)
+    np.testing.assert_allclose(stuck.A - slip.A, add, atol=1e-9 * np.abs(add).max())
+    np.testing.assert_array_equal(stuck.D, slip.D)
+    # slipping: the dampers' dashpots are absent (friction dampers without `damping`)
+    ref = tubdrum.reference_machine().with_changes({"damper[0].damping": 0.0, "damper[1].damping": 0.0})
+    np.testing.assert_allclose(slip.D, ref.matrices().D, atol=1e-12)
+    # modes of the stuck machine: the generalized eigenproblem of (A + ΔA, M) solved here
+    lam = np.sort(np.linalg.eigvals(np.linalg.solve(stuck.M, stuck.A)).real)
+    np.testing.assert_allclose(m.undamped_modes(friction="stuck").frequencies_hz, np.sqrt(lam) / (2 * np.pi), rtol=1e-9)
+    assert m.modes(20.0, friction="stuck").friction == "stuck" and m.modes(20.0).friction == "slipping"
+    cb = m.campbell(np.linspace(0.0, 100.0, 21), friction="stuck")
+    assert cb.friction == "stuck"
+    lin = m.unbalance_response(tubdrum.rpm(np.array([60.0, 1200.0])), model="linear", friction="stuck")
+    assert lin.friction == "stuck" and "stuck" in repr(lin)
+    assert m.audit(friction="stuck").friction == "stuck"
+    assert tubdrum.reference_machine().modes(10.0).friction is None
+
+
+def test_stuck_support_forces_include_the_mount():
+    m = tubdrum.shipped_machine("friction")
+    w = np.array([tubdrum.rpm(300.0)])
+    r = m.unbalance_response(w, model="linear", friction="stuck")
+    X = r.q[0]
+    dm = m.to_dict()["damper"][0]
+    chi = np.radians(dm["angle_deg"])
+    n = np.array([dm["splay"] * np.cos(chi), 0.0, np.sin(chi)])
+    u = X[:3] + np.cross(X[3:], np.array(dm["attach"]))
+    expected = dm["mount_stiffness"] * n * (n @ u)  # no dashpot on this damper
+    np.testing.assert_allclose(r.support_forces[0, 3], expected, rtol=1e-10)
+
+
+# ---------------------------------------------------------------- studies
+
+
+def test_hb_sweep_and_monte_carlo_equal_single_paths():
+    m = tubdrum.shipped_machine("friction")
+    w = tubdrum.rpm(np.linspace(30.0, 1200.0, 300))
+    values = [30.0, 56.276, 90.0]
+    sw = m.sweep({"damper[*].friction": values}, w, model="harmonic-balance")
+    for i, f in enumerate(values):
+        r = m.with_changes({"damper[*].friction": f}).unbalance_response(w)
+        a = np.abs(r.at("front edge top"))
+        np.testing.assert_allclose(sw.values[i], a.max(axis=0), rtol=1e-12)
+    mc = m.monte_carlo(6, {"damper[*].friction": ("uniform", 0.8 * 56.276, 1.2 * 56.276)}, w, seed=3)
+    for i in range(6):
+        v = mc.variants[i]
+        r = m.with_changes(v).unbalance_response(w)
+        np.testing.assert_allclose(mc.values[i], np.abs(r.at("front edge top")).max(axis=0), rtol=1e-12)
+    with pytest.raises(tubdrum.ArgumentError, match="model"):
+        m.sweep({"damper[*].friction": values}, w, model="harmonc")
+
+
+def test_brent_methods_agree_with_scipy():
+    f = lambda x: (x - 1.3) ** 2 * (1 + 0.2 * np.sin(3 * x)) + abs(x - 1.1)
+    x, fx, n = brent_minimize(f, 0.0, 4.0, xtol=1e-9)
+    assert abs(x - fminbound(f, 0.0, 4.0, xtol=1e-9)) < 1e-7
+    g = lambda x: np.cos(x) - x
+    r, _ = brent_root(g, 0.0, 1.0, xtol=1e-14)
+    assert abs(r - brentq(g, 0.0, 1.0, xtol=1e-14)) < 1e-12
+
+
+def test_friction_study_trade_off_and_optimum():
+    m = tubdrum.shipped_machine("friction")
+    w = tubdrum.rpm(np.linspace(30.0, 1200.0, 300))
+    st = friction_study(m, [10.0, 20.0, 40.0, 80.0, 160.0], speeds=w)
+    # more friction passes more force at 1200 rpm, where the dampers slip
+    assert np.all(np.diff(st.transmitted_force) > 0)
+    # each value is the path's own: the force is the total support force's ellipse at 1200 rpm
+    r = m.with_changes({"damper[*].friction": 40.0}).unbalance_response(w)
+    f = r.total_force[-1]
+    semi = np.linalg.svd(np.stack([f.real, f.imag], axis=1), compute_uv=False)[0]
+    assert abs(st.transmitted_force[2] - semi) < 1e-9 * semi
+    o = st.optimum
+    # the optimum is a minimum of the worst normalised value: no sampled friction does better
+    fine = friction_study(m, np.linspace(10.0, 160.0, 31), speeds=w, optimise=False)
+    assert o["worst"] <= fine.worst.min() + 1e-9
+    assert 10.0 <= o["friction"] <= 160.0
+    assert st.plot() is not None and "optimum" in st.text()
+
+
+# ---------------------------------------------------------------- bad inputs
+
+
+def test_bad_inputs_give_clear_errors():
+    m = tubdrum.shipped_machine("friction")
+    w = tubdrum.rpm(np.linspace(30.0, 300.0, 20))
+    with pytest.raises(tubdrum.ArgumentError, match="model.*harmonc.*harmonic-balance"):
+        m.unbalance_response(w, model="harmonc")
+    with pytest.raises(tubdrum.ArgumentError, match="friction.*sticky.*stuck.*slipping"):
+        m.modes(10.0, friction="sticky")
+    with pytest.raises(tubdrum.ArgumentError, match="friction.*sticky"):
+        m.unbalance_response(w, model="linear", friction="sticky")
+    rigid = oscillators(mount=(None, 5.0e4))
+    with pytest.raises(tubdrum.ScenarioError, match=r"damper\[0\]\.mount_stiffness"):
+        rigid.modes(10.0, friction="stuck")
+    with pytest.raises(tubdrum.ArgumentError, match="increasing"):
+        m.unbalance_response(w[::-1], model="harmonic-balance")
+    with pytest.raises(tubdrum.ArgumentError, match="friction damper"):
+        tubdrum.reference_machine().unbalance_response(w, model="harmonic-balance")
+    with pytest.raises(tubdrum.ArgumentError, match="finite"):
+        m.unbalance_response(np.array([10.0, np.nan]), model="harmonic-balance")
+    with pytest.raises(tubdrum.ArgumentError, match="friction"):
+        m.unbalance_response(w, model="harmonic-balance", friction="stuck")
+    # auto picks the harmonic balance only for machines with friction dampers
+    assert m.unbalance_response(w).model == "harmonic-balance"
+    assert tubdrum.reference_machine().unbalance_response(w).model == "linear"
