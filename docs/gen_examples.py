@@ -743,6 +743,51 @@ def theory_stops():
     return dict(c=c, cf=cf, free=free, hit=hit)
 
 
+def theory_cabinet():
+    """Figure of the theory manual's cabinet section: walking margins of the shipped cabinet machine
+    with the paper's unbalance and a tenth of it, and its floor force against a grounded machine."""
+    m = tubdrum.shipped_machine("cabinet")
+    speeds = tubdrum.rpm(np.linspace(40.0, 1200.0, 2321))
+    d = m.to_dict()
+    d["unbalance"][0]["amount"] = 0.1 * float(d["unbalance"][0]["amount"])
+    small = tubdrum.Machine.from_dict(d)
+    wk, wk_small = m.walking(speeds), small.walking(speeds)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.9))
+    ax = axes[0]
+    ax2 = ax.twinx()
+    for w, col, lab in ((wk, "C3", "U = 0.185 kg·m"), (wk_small, "C0", "U = 0.0185 kg·m")):
+        ax.plot(tubdrum.to_rpm(speeds), w.margin.min(axis=1), color=col, lw=1.2, label=f"smallest foot margin, {lab}")
+        ax2.plot(tubdrum.to_rpm(speeds), w.yaw_margin, color=col, lw=0.8, ls="--", label=f"yaw margin, {lab}")
+    ax2.set_ylabel("yaw margin (dashed), N·m")
+    ax2.set_ylim(bottom=0)
+    ax.axhline(0, color="k", lw=0.8)
+    if wk.walk_speed is not None:
+        ax.axvline(tubdrum.to_rpm(wk.walk_speed), color="C3", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_xlabel("drum speed, rpm")
+    ax.set_ylabel("foot margin (solid), N")
+    ax.set_title("walking: μ·N − |F_t| at the worst phase")
+    ax.legend(fontsize=7, loc="center left")
+    ax2.legend(fontsize=7, loc="center right")
+    ax.grid(alpha=0.3, which="both")
+    ax = axes[1]
+    r = m.unbalance_response(speeds)
+    tot = np.abs(r.foot_forces.sum(axis=1))            # (k, 3) the floor's total reaction
+    u = float(m.to_dict()["unbalance"][0]["amount"])
+    for j, (name, col) in enumerate(zip("xyz", ("C0", "C1", "C2"))):
+        ax.plot(tubdrum.to_rpm(speeds), tot[:, j] / (u * speeds**2), color=col, lw=1.2, label=f"floor force {name} / U·ω²")
+    ax.axhline(1, color="0.5", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("drum speed, rpm")
+    ax.set_title("floor transmissibility (cabinet machine)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    _save(fig, "theory_cabinet.png")
+    return dict(wk=wk, wk_small=wk_small)
+
+
 # ----------------------------------------------------------------------------- notebook
 def notebook_runup():
     """The run-up example as a notebook, for people who work in notebooks: a jupytext percent-format
