@@ -263,3 +263,27 @@ def test_time_run_reports_its_smallest_gap_against_the_margin():
     assert tr.model == "linear"
     c = m.clearance([w])
     assert tr.stop_min_gaps[0] == pytest.approx(c.margin[0, 0], abs=2e-6)
+
+
+def test_cli_frf_and_simulate_give_a_line_per_stop(tmp_path, capsys):
+    import json
+
+    from tubdrum.cli import main
+
+    m = with_stops({**RING, "clearance": 0.008})
+    f = tmp_path / "stops.toml"
+    f.write_text(m.to_toml())
+    assert main(["frf", str(f), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (row,) = out["stops"]
+    assert row["stop"] == "front ring" and row["model"] == "linear"
+    assert row["clearance_mm"] == 8.0 and row["smallest_margin_mm"] < 0
+    assert 0 < row["first_contact_speed_rpm"] < row["smallest_margin_at_speed_rpm"]
+    assert main(["frf", str(f)]) == 0
+    assert "front ring" in capsys.readouterr().out
+    assert main(["simulate", str(f), "--ramp", "3:300", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "nonlinear"
+    (row,) = out["stops"]
+    assert row["stop"] == "front ring" and row["impacts"] >= 1 and row["smallest_gap_mm"] < 0 < row["peak_force_n"]
+    assert row["first_contact_speed_rpm"] > 0

@@ -341,10 +341,17 @@ def cmd_frf(args) -> int:
     validity = r.linear_validity
     out["linear_validity"] = {"strain": validity.strain, "element": validity.element,
                               "rotation_rad": validity.rotation, "verdict": validity.verdict}
+    clear = m.clearance(response=r) if m.stop_names else None
+    if clear is not None:
+        out["stops"] = _clearance_rows(clear, units)
     if not args.json:
         print("\n  support forces (peak of |F|, N, refined):")
         for i, n in enumerate(m.support_names):
             print(f"    {n:<16} {fmt.num(fpk[i], 1):>9} N")
+        if clear is not None:
+            print(f"\n  end stops (clearance margin = clearance - static approach - orbit excursion; {clear.model}):")
+            for row in out["stops"]:
+                print(_clearance_line(row, units))
         print(f"\n  {validity}")
         _print_warnings(out["warnings"])
     else:
@@ -353,6 +360,28 @@ def cmd_frf(args) -> int:
         _save_plot(r.plot(points[0]), args.plot, "response", args.svg)
         _save_plot(r.plot("total_force", title="Total force transmitted to the cabinet"), args.plot, "support_force", args.svg)
     return 0
+
+
+def _clearance_rows(clear, units) -> list[dict]:
+    """One JSON row per stop of a :class:`tubdrum.clearance.ClearanceResult`."""
+    rows = []
+    for j, name in enumerate(clear.stop_names):
+        i = int(np.argmin(clear.margin[:, j]))
+        fc = clear.first_contact_speed[j]
+        rows.append({"stop": name, "clearance_mm": float(clear.clearance[j] * 1e3),
+                     "smallest_margin_mm": float(clear.margin[i, j] * 1e3),
+                     "smallest_margin_at_" + units.key("speed"): float(units.from_rad_s(clear.speeds[i])),
+                     "first_contact_" + units.key("speed"): None if fc is None else float(units.from_rad_s(fc)),
+                     "model": clear.model})
+    return rows
+
+
+def _clearance_line(row, units) -> str:
+    fc = row["first_contact_" + units.key("speed")]
+    contact = "no contact" if fc is None else f"first contact at {fmt.num(fc, 1)} {units.label}"
+    return (f"    {row['stop']:<16} clearance {fmt.num(row['clearance_mm'], 2):>7} mm, smallest margin "
+            f"{fmt.num(row['smallest_margin_mm'], 3):>8} mm at {fmt.num(row['smallest_margin_at_' + units.key('speed')], 1)} "
+            f"{units.label}; {contact}")
 
 
 def cmd_simulate(args) -> int:
@@ -388,6 +417,19 @@ def cmd_simulate(args) -> int:
            "peak_amplitude_mm": float(env.peak * 1e3), "peak_direction": env.peak_direction,
            "peak_at_" + units.key("speed"): float(units.from_rad_s(env.peak_speed)),
            "max_excursion_mm": float(np.max(env.excursion) * 1e3), "warnings": list(tr.warnings)}
+    if tr.stop_names:
+        out["stops"] = []
+        for j, name in enumerate(tr.stop_names):
+            hit = np.flatnonzero(tr.stop_forces[:, j] > 0)
+            out["stops"].append({
+                "stop": name, "smallest_gap_mm": float(tr.stop_min_gaps[j] * 1e3),
+                "impacts": int(tr.stop_impacts[j]), "peak_force_n": float(tr.stop_peak_forces[j]),
+                "first_contact_" + units.key("speed"): float(units.from_rad_s(tr.speed[hit[0]])) if hit.size else None,
+                "first_contact_t_s": float(tr.t[hit[0]]) if hit.size else None})
+    if tr.damper_forces is not None and m.has_friction:
+        out["damper_force_peaks_n"] = {n: (None if np.all(np.isnan(tr.damper_forces[:, i])) else
+                                           float(np.nanmax(np.abs(tr.damper_forces[:, i]))))
+                                       for i, n in enumerate(m.support_names[m.n_springs:])}
     if args.json:
         _emit_json(out)
     else:
@@ -396,6 +438,16 @@ def cmd_simulate(args) -> int:
         print(f"  largest single-direction amplitude at {out['point']} (half peak-to-peak per revolution): "
               f"{fmt.num(out['peak_amplitude_mm'], 3)} mm ({env.peak_direction}) at {fmt.num(out['peak_at_' + units.key('speed')], 1)} {units.label}")
         print(f"  largest excursion from rest: {fmt.num(out['max_excursion_mm'], 3)} mm")
+        for row in out.get("stops", []):
+            fc = row["first_contact_" + units.key("speed")]
+            contact = ("no contact" if fc is None else
+                       f"first contact at {fmt.num(fc, 1)} {units.label} (t = {fmt.num(row['first_contact_t_s'], 3)} s)")
+            note = " (the linear model sees no wall)" if tr.model != "nonlinear" and row["smallest_gap_mm"] < 0 else ""
+            print(f"  stop {row['stop']!r}: smallest gap {fmt.num(row['smallest_gap_mm'], 3)} mm{note}, "
+                  f"{row['impacts']} impacts, peak contact force {fmt.num(row['peak_force_n'], 1)} N; {contact}")
+        for n, f in out.get("damper_force_peaks_n", {}).items():
+            if f is not None:
+                print(f"  damper {n!r}: largest axial force {fmt.num(f, 1)} N")
         if validity is not None:
             print(f"  {validity}")
         _print_warnings(out["warnings"])
@@ -713,7 +765,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", default="auto", help="auto | dopri5 | newmark | generalized_alpha | exact")
     s.add_argument("--model", default="auto", choices=["auto", "linear", "nonlinear"],
                    help="linear (small motion) or nonlinear (exact large-motion model: finite rotations, element "
-                        "geometry, gravity); default auto = linear")
+                        "geometry, gravity); default auto = linear, or nonlinear for a machine with friction dampers, "
+                        "end stops or balancers")
     s.add_argument("--point", help="a probe name or x,y,z in m")
     s = add("balance", cmd_balance, "self-balancing devices ([[balancer]]): efficiency along the run-up "
             "(amplitude without / with), angle history, steady speeds", "tubdrum balance my_machine.toml --plot out/",
