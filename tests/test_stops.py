@@ -287,3 +287,21 @@ def test_cli_frf_and_simulate_give_a_line_per_stop(tmp_path, capsys):
     (row,) = out["stops"]
     assert row["stop"] == "front ring" and row["impacts"] >= 1 and row["smallest_gap_mm"] < 0 < row["peak_force_n"]
     assert row["first_contact_speed_rpm"] > 0
+
+
+def test_audit_and_report_show_a_clearance_line_per_stop(tmp_path):
+    m = with_stops({**RING, "clearance": 0.008}, {**WALL, "clearance": 0.5})
+    au = m.audit()
+    c = m.clearance(au.speeds, model="linear")
+    np.testing.assert_array_equal(au.clearance.margin, c.margin)
+    text = au.summary()
+    assert "End stops" in text and "[MISS] stop 'front ring'" in text and "[PASS] stop 'floor'" in text
+    js = au.to_json()["stops"]
+    assert [s["stop"] for s in js] == ["front ring", "floor"] and js[0]["passed"] is False
+    assert js[0]["smallest_margin_mm"] == pytest.approx(1e3 * np.min(c.margin[:, 0]))
+    assert tubdrum.reference_machine().audit().to_json()["stops"] == []
+    from tubdrum.report import write_report
+
+    page = write_report(m, tmp_path)
+    html = page.read_text()
+    assert "End stops and clearance" in html and "first contact [rpm]" in html

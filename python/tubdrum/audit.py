@@ -582,6 +582,10 @@ class AuditResult:
                     f"{_mm(c.peak_amplitude_corrected_m)} ({_pct(c.amplitude_change_percent)}), peak force "
                     f"{fmt.num(c.peak_force_n, 1)} -> {fmt.num(c.peak_force_corrected_n, 1)} N ({_pct(c.force_change_percent)})"
                 )
+        clear = getattr(self, "clearance", None)
+        if clear is not None:
+            L.append(f"End stops (clearance - static approach - orbit excursion, {clear.model}):")
+            L += [f"  [{'PASS' if m > 0 else 'MISS'}] {line}" for m, line in zip(clear.min_margin, clear.lines())]
         if self.warnings:
             L.append("Warnings:")
             L += [f"  ! {w}" for w in self.warnings]
@@ -628,6 +632,7 @@ class AuditResult:
             "peak_force_speed_rpm": self.peak_force_speed * 30 / math.pi,
             "peak_amplitude_measure": "orbit semi-major axis (0-peak amplitude in the orbit's worst direction)",
             "rules": [r.to_json() for r in self.rules],
+            "stops": _clearance_json(getattr(self, "clearance", None)),
             "warnings": list(self.warnings),
         }
 
@@ -701,8 +706,26 @@ def audit(
     raw = _core.audit_run(machine._native, np.asarray([point], dtype=float), s, tol, True)
     out = AuditResult(machine, raw, lim, name, point, s, tol)
     out.friction = state  # the friction dampers' state the audit took ("stuck", "slipping", None)
+    # the end stops' margins of the same linear response (None without [[stop]] entries)
+    out.clearance = machine.clearance(s, model="linear") if machine.stop_names else None
     return out
 
+
+
+def _clearance_json(clear) -> list:
+    """Each stop's clearance, smallest margin (and its speed) and first contact speed, JSON-ready."""
+    if clear is None:
+        return []
+    out = []
+    for j, name in enumerate(clear.stop_names):
+        i = int(np.argmin(clear.margin[:, j]))
+        fc = clear.first_contact_speed[j]
+        out.append({"stop": name, "clearance_mm": float(clear.clearance[j] * 1e3),
+                    "smallest_margin_mm": float(clear.margin[i, j] * 1e3),
+                    "smallest_margin_speed_rpm": float(clear.speeds[i] * 30 / math.pi),
+                    "first_contact_speed_rpm": None if fc is None else float(fc * 30 / math.pi),
+                    "passed": bool(clear.margin[i, j] > 0), "model": clear.model})
+    return out
 
 
 _VIEWS = (("front (XZ, from the door)", 0, 2), ("side (YZ)", 1, 2), ("top (XY)", 0, 1))

@@ -278,6 +278,22 @@ def _response_section(m, warnings) -> str:
     return "".join(out)
 
 
+def _clearance_section(m, warnings) -> str:
+    c = m.clearance(response_speeds(m))
+    rows = []
+    for j, name in enumerate(c.stop_names):
+        i = int(np.argmin(c.margin[:, j]))
+        fc = c.first_contact_speed[j]
+        rows.append([name, fmt.num(c.clearance[j] * 1e3, 2), fmt.num(c.static_approach[j] * 1e3, 3),
+                     fmt.num(c.margin[i, j] * 1e3, 3), fmt.num(c.speeds[i] * 30 / np.pi, 0),
+                     "none" if fc is None else fmt.num(fc * 30 / np.pi, 0)])
+    table = _table(["stop", "clearance [mm]", "static approach [mm]", "smallest margin [mm]", "at [rpm]",
+                    "first contact [rpm]"], rows, 1)
+    return (f"<p>Margin = clearance − the static displacement of the stop point towards the wall − the largest "
+            f"excursion of its 1× orbit ({_esc(c.model)} response). Stops change nothing in a linear response; "
+            f"a margin ≤ 0 means the tub would reach the wall there.</p>" + table + _img(c.plot(), "clearance margins"))
+
+
 def _runup_section(m, warnings) -> str:
     from .transient import Profile
 
@@ -386,6 +402,8 @@ def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg:
     rep.section("Modes", lambda w: _modes_section(m, w))
     rep.section("Campbell diagram and critical speeds", lambda w: _campbell_section(m, w))
     rep.section("Unbalance response", lambda w: _response_section(m, w))
+    if m.stop_names:
+        rep.section("End stops and clearance", lambda w: _clearance_section(m, w))
     rep.section("Run-up through resonance", lambda w: _runup_section(m, w))
     rep.section("Layout audit (the paper's requirements)", lambda w: _audit_section(m, w))
     if m.to_dict().get("balancer"):
