@@ -350,3 +350,23 @@ def test_bad_inputs_give_clear_errors():
     # auto picks the harmonic balance only for machines with friction dampers
     assert m.unbalance_response(w).model == "harmonic-balance"
     assert tubdrum.reference_machine().unbalance_response(w).model == "linear"
+
+
+def test_cli_frf_harmonic_balance_and_friction_study(capsys, tmp_path):
+    import json
+
+    from tubdrum.cli import main
+
+    assert main(["frf", "friction", "--speeds", "30:400:120", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "harmonic-balance" and len(out["path"]["speed_rpm"]) == 120
+    assert out["path"]["folds_speed_rpm"] == [] and all(out["path"]["stable"])
+    assert main(["frf", "friction", "--speeds", "30:400:40", "--model", "linear", "--friction", "stuck"]) == 0
+    assert "linear (friction stuck)" in capsys.readouterr().out
+    assert main(["friction", "friction", "--frictions", "20,60", "--speeds", "30:1200:200", "--json",
+                 "--plot", str(tmp_path)]) == 0
+    st = json.loads(capsys.readouterr().out)
+    assert [r["friction"] for r in st["rows"]] == [20.0, 60.0] and 20.0 <= st["optimum"]["friction"] <= 60.0
+    assert (tmp_path / "friction_tradeoff.png").exists()
+    assert main(["friction", "reference"]) == 2
+    assert "no friction damper" in capsys.readouterr().err

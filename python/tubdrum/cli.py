@@ -307,15 +307,21 @@ def cmd_frf(args) -> int:
     m = _machine(args.file)
     units = Units(args)
     speeds = _speeds(args, m, units)
-    r = m.unbalance_response(speeds)
+    r = m.unbalance_response(speeds, model=args.model, friction=args.friction)
+    hb = r.model == "harmonic-balance"
     point = _point_arg(m, args.point)
     points = [point] if point is not None else (list(m.probes) or [[0.0, 0.0, 0.0]])
     scale, amp_label = (2.0, "peak-to-peak") if args.ptp else (1.0, "0-peak")
-    out = {"name": m.name, "amplitude": amp_label, "peaks": "largest single-direction amplitude, refined between grid speeds",
-           "points": []}
+    peaks_how = "largest on the path" if hb else "refined between grid speeds"
+    model_name = "harmonic-balance" if hb else ("linear" + (f" (friction {r.friction})" if r.friction else ""))
+    out = {"name": m.name, "model": model_name, "amplitude": amp_label,
+           "peaks": f"largest single-direction amplitude, {peaks_how}", "points": []}
     if not args.json:
-        print(f"{m.name}\nSteady-state unbalance response, {fmt.num(units.from_rad_s(speeds[0]), 0)}–{fmt.num(units.from_rad_s(speeds[-1]), 0)} {units.label} "
-              f"({len(speeds)} speeds), {amp_label} amplitudes per direction; peaks refined between grid speeds\n")
+        print(f"{m.name}\nSteady-state unbalance response ({model_name}), {fmt.num(units.from_rad_s(speeds[0]), 0)}–{fmt.num(units.from_rad_s(speeds[-1]), 0)} {units.label} "
+              f"({len(speeds)} speeds), {amp_label} amplitudes per direction; peaks {peaks_how}\n")
+    if hb:
+        out["path"] = _hb_path(r, points[0], units, scale, args.json)
+    speeds = r.speeds
     for p in points:
         amp = np.abs(r.at(p)) * scale
         pk, pw = r.peak_amplitudes(p)
@@ -362,6 +368,36 @@ def cmd_frf(args) -> int:
     return 0
 
 
+def _hb_path(r, point, units, scale, quiet) -> dict:
+    """The harmonic-balance path: JSON rows of every point, and (unless ``quiet``) a table of about
+    24 points with every fold and the first and last unstable point."""
+    amp = np.abs(r.at(point)) * scale
+    w = units.from_rad_s(r.path_speeds)
+    path = {units.key("speed"): w.tolist(), "amplitude_mm": (amp * 1e3).tolist(), "stable": r.stable.tolist(),
+            "fold": r.is_fold.tolist(), "folds_" + units.key("speed"): units.from_rad_s(r.folds).tolist(),
+            "steps": r.steps, "newton_iterations": r.newton_iterations,
+            "stability": "first-harmonic Hill method (eigenvalues with |Im| < speed)"}
+    if quiet:
+        return path
+    n = len(w)
+    show = set(np.linspace(0, n - 1, min(n, 24)).astype(int).tolist()) | set(np.nonzero(r.is_fold)[0].tolist())
+    uns = np.nonzero(~r.stable)[0]
+    if uns.size:
+        show |= {int(uns[0]), int(uns[-1])}
+    name = point if isinstance(point, str) else "point"
+    folds = ", ".join(f"{fmt.num(v, 1)}" for v in units.from_rad_s(r.folds))
+    folds = f"folds at {folds} {units.label}" if folds else "no folds"
+    print(f"  harmonic-balance path: {n} points ({r.steps} continuation steps, {r.newton_iterations} Newton "
+          f"iterations); {folds}; {uns.size} unstable points (first-harmonic Hill)")
+    print(f"    {'speed [' + units.label + ']':>14} {name + ' x, y, z [mm]':>34}  stable  fold")
+    for i in sorted(show):
+        a = amp[i] * 1e3
+        print(f"    {fmt.num(w[i], 2):>14} {fmt.num(a[0], 3):>11} {fmt.num(a[1], 3):>11} {fmt.num(a[2], 3):>11}  "
+              f"{'yes' if r.stable[i] else 'NO':>6}  {'fold' if r.is_fold[i] else ''}")
+    print()
+    return path
+
+
 def _clearance_rows(clear, units) -> list[dict]:
     """One JSON row per stop of a :class:`tubdrum.clearance.ClearanceResult`."""
     rows = []
@@ -382,6 +418,32 @@ def _clearance_line(row, units) -> str:
     return (f"    {row['stop']:<16} clearance {fmt.num(row['clearance_mm'], 2):>7} mm, smallest margin "
             f"{fmt.num(row['smallest_margin_mm'], 3):>8} mm at {fmt.num(row['smallest_margin_at_' + units.key('speed')], 1)} "
             f"{units.label}; {contact}")
+
+
+def cmd_friction(args) -> int:
+    from .friction import TOP_SPEED, friction_study
+
+    m = _machine(args.file)
+    units = Units(args)
+    if not m.has_friction:
+        raise errors.ArgumentError(f"FILE: {m.name!r} has no friction damper (a [[damper]] with `friction`)")
+    speeds = _speeds(args, m, units, n_default=600)
+    speeds = speeds[speeds > 0]
+    top = float(units.to_rad_s(args.top_speed)) if args.top_speed is not None else TOP_SPEED
+    frictions = None
+    if args.frictions:
+        try:
+            frictions = [float(v) for v in args.frictions.split(",")]
+        except ValueError:
+            raise errors.ArgumentError(f"--frictions: expected comma-separated forces in N, got {args.frictions!r}") from None
+    st = friction_study(m, frictions, speeds=speeds[speeds <= top], probe=_point_arg(m, args.point), top_speed=top)
+    if args.json:
+        _emit_json(st.to_dict())
+    else:
+        print(st.text())
+    if args.plot:
+        _save_plot(st.plot(), args.plot, "friction_tradeoff", args.svg)
+    return 0
 
 
 def cmd_simulate(args) -> int:
@@ -758,6 +820,18 @@ def build_parser() -> argparse.ArgumentParser:
             "tubdrum frf reference --point 'front edge top' --ptp", [common, speed_units, outputs, speeds])
     s.add_argument("--point", help="a probe name or x,y,z in m (default: every probe)")
     s.add_argument("--ptp", action="store_true", help="peak-to-peak amplitudes (default 0-peak)")
+    s.add_argument("--model", default="auto", choices=["auto", "linear", "harmonic-balance"],
+                   help="linear, or harmonic-balance (friction dampers by their describing functions, continued "
+                        "through folds); default auto = harmonic-balance for a machine with friction dampers")
+    s.add_argument("--friction", choices=["stuck", "slipping"],
+                   help="with --model linear: friction dampers stuck (k_m in place of the slider) or slipping")
+    s = add("friction", cmd_friction, "friction dampers: resonance amplitude against the force to the cabinet at "
+            "1200 rpm over the friction force (harmonic balance), and the min-max optimum",
+            "tubdrum friction friction --frictions 10,20,40,80,160 --plot out/", [common, speed_units, outputs, speeds])
+    s.add_argument("--frictions", metavar="F1,F2,...", help="friction forces, N, of every friction damper alike "
+                   "(default: 12 from a quarter to three times the file's)")
+    s.add_argument("--top-speed", type=float, help="where the transmitted force is measured (chosen unit; default 1200 rpm)")
+    s.add_argument("--point", help="a probe name or x,y,z in m (default: the probe 'front edge top', else the first)")
     s = add("simulate", cmd_simulate, "time integration of a run-up from rest ([operation] profile or --ramp)",
             "tubdrum simulate reference --ramp 20:1200", [common, speed_units, outputs])
     s.add_argument("--ramp", metavar="SECONDS:SPEED", help="linear ramp from rest (default: the file's profile)")
