@@ -370,3 +370,11 @@ def test_cli_frf_harmonic_balance_and_friction_study(capsys, tmp_path):
     assert (tmp_path / "friction_tradeoff.png").exists()
     assert main(["friction", "reference"]) == 2
     assert "no friction damper" in capsys.readouterr().err
+
+
+def test_report_has_a_friction_section(tmp_path):
+    from tubdrum.report import write_report
+
+    page = write_report(tubdrum.shipped_machine("friction"), tmp_path)
+    html = page.read_text(encoding="utf-8")
+    assert "Friction dampers</h2>" in html and "linear, friction stuck" in html and "Brent" in html

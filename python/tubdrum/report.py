@@ -172,12 +172,14 @@ def _machine_section(m, warnings=None) -> str:
     srows = []
     for kind, key in (("spring", "stiffness"), ("damper", "damping")):
         for i, e in enumerate(d.get(kind, [])):
+            # a friction damper: the slider and mount, with the dashpot (optional) beside them
+            const = ", ".join(f"{k} {e[k]}" for k in (key, "friction", "mount_stiffness") if k in e) or f"{key} 0"
             if "components" in e:
                 how = f"components {e['components']}"
             elif "anchor" in e:
-                how = f"{key} {e[key]}, anchor {e['anchor']}"
+                how = f"{const}, anchor {e['anchor']}"
             else:
-                how = (f"{key} {e[key]}, χ = {e.get('angle_deg')}°, splay {e.get('splay', 1.0):+g}, "
+                how = (f"{const}, χ = {e.get('angle_deg')}°, splay {e.get('splay', 1.0):+g}, "
                        f"φ = {e.get('rotation_deg', 0.0)}°")
             lat = e.get("lateral_" + key)
             if lat:
@@ -353,6 +355,60 @@ def _balancer_section(m, warnings) -> str:
     return "".join(out)
 
 
+def _friction_section(m, warnings) -> str:
+    from .friction import friction_study
+    from .harmonic import compare
+
+    w = response_speeds(m, 600)
+    w = w[w > 0]
+    hb = m.unbalance_response(w, model="harmonic-balance")
+    warnings += hb.warnings
+    probe = next(iter(m.probes), None) or [0.0, 0.0, 0.0]
+    rows, resp, labels = [], [hb], ["harmonic balance"]
+    for state in ("slipping", "stuck"):
+        try:
+            resp.append(m.unbalance_response(w, model="linear", friction=state))
+            labels.append(f"linear, friction {state}")
+        except errors.TubdrumError as e:  # e.g. stuck with a rigid mount, or an undamped stuck resonance
+            rows.append([f"linear, friction {state}", _esc(str(e)), "", ""])
+    for r, lab in zip(resp, labels):
+        amp = np.abs(r.at(probe))
+        i, j = np.unravel_index(int(np.argmax(amp)), amp.shape)
+        rows.insert(len(rows), [lab, fmt.num(amp[i, j] * 1e3, 3), "xyz"[j] + f" at {fmt.num(r.speeds[i] * 30 / np.pi, 0)}",
+                                fmt.num(amp[-1].max() * 1e3, 3)])
+    folds = ", ".join(fmt.num(v * 30 / np.pi, 1) for v in hb.folds)
+    folds = f"folds at {folds} rpm" if folds else "no folds"
+    out = [f"<p>Each friction damper is a Jenkins element (slider F_f in series with its mount k_m, the dashpot beside "
+           f"it). The harmonic balance replaces it by its describing function on the damper's elongation amplitude and "
+           f"follows the path in speed by pseudo-arc-length continuation ({len(hb.path_speeds)} points, "
+           f"{folds}, {int(np.count_nonzero(~hb.stable))} points unstable by the first-harmonic Hill test). The "
+           f"linear analyses take the sliders stuck (k_m in place of the slider) or slipping (slider absent): the two "
+           f"bounds the friction damper moves between.</p>",
+           _table([f"{probe}", "largest 0-peak [mm]", "direction, at [rpm]", "at top speed [mm]"], rows, 1)]
+    d = "x"
+    amp = np.abs(hb.at(probe))
+    d = "xyz"[int(np.argmax(amp.max(axis=0)))]
+    out.append(_img(compare(resp, labels, probe, direction=d, log=True,
+                            title=f"Friction dampers: harmonic balance against the linear bounds ({d})"),
+                    "harmonic balance against stuck and slipping"))
+    st = friction_study(m, speeds=w)
+    o = st.optimum
+    trows = [[fmt.num(r["friction"], 2), fmt.num(r["resonance_mm"], 3), fmt.num(r["resonance_rpm"], 0),
+              fmt.num(r["force_N"], 2), fmt.num(r["amplitude_ratio"], 3), fmt.num(r["force_ratio"], 3)] for r in st.table()]
+    out.append(f"<p>Trade-off over the friction force of every friction damper alike (harmonic balance): the resonance "
+               f"amplitude at {_esc(st.probe)} against the force the supports pass to the cabinet at "
+               f"{fmt.num(st.top_speed * 30 / np.pi, 0)} rpm (0-peak, the semi-major axis of the total force's ellipse), "
+               f"each normalised by {_esc(st.reference_name)} with its viscous dampers (linear: "
+               f"{fmt.num(st.reference_amplitude * 1e3, 3)} mm, {fmt.num(st.reference_force, 2)} N). Brent's bounded "
+               f"minimiser of the worse of the two ratios gives F_f = {fmt.num(o['friction'], 2)} N "
+               f"({fmt.num(o['amplitude'] * 1e3, 3)} mm, {fmt.num(o['force'], 2)} N, worst ratio "
+               f"{fmt.num(o['worst'], 3)}; {o['evaluations']} paths).</p>")
+    out.append(_table(["F_f [N]", "resonance [mm]", "at [rpm]", "force at top speed [N]", "amplitude / ref",
+                       "force / ref"], trows, 0))
+    out.append(_img(st.plot(), "friction trade-off"))
+    return "".join(out)
+
+
 def _audit_section(m, warnings) -> str:
     au = m.audit()
     warnings += au.warnings
@@ -402,6 +458,8 @@ def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg:
     rep.section("Modes", lambda w: _modes_section(m, w))
     rep.section("Campbell diagram and critical speeds", lambda w: _campbell_section(m, w))
     rep.section("Unbalance response", lambda w: _response_section(m, w))
+    if m.has_friction:
+        rep.section("Friction dampers", lambda w: _friction_section(m, w))
     if m.stop_names:
         rep.section("End stops and clearance", lambda w: _clearance_section(m, w))
     rep.section("Run-up through resonance", lambda w: _runup_section(m, w))
