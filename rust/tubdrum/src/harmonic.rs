@@ -1,4 +1,4 @@
-//! Steady-state unbalance response over many speeds (MODEL.md, "Steady state" and "Support force").
+//! Steady-state unbalance response over many speeds (docs/theory.md, "Steady state").
 //!
 //! (A − ω²·M + iω·(G(ω) + D))·X = F(ω),  q(t) = Re(X·e^{iωt}): X in m and rad, 0-to-peak.
 //!

@@ -1,6 +1,6 @@
 //! Batched steady-state evaluation for the audit and the optimiser, and the corrected machines.
 //!
-//! Per speed ω the core solves (A − ω²·M + iω·(G(ω) + D))·X = F(ω) (MODEL.md, "Steady state").
+//! Per speed ω the core solves (A − ω²·M + iω·(G(ω) + D))·X = F(ω) (docs/theory.md, "Steady state").
 //! From X (m, rad, 0-to-peak):
 //! - displacement amplitude of tub point r: u = T(r)·X (m);
 //! - resultant force on the cabinet (all springs and dampers): F_c = Σᵢ (Kᵢ + iω·Hᵢ)·T(rᵢ)·X

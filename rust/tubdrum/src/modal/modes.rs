@@ -11,7 +11,7 @@ use tubdrum_core::assembly::{ALPHA, GAMMA};
 use tubdrum_core::modal::{QuadraticPencil, NSTATE};
 use tubdrum_core::{CVec6, Mat6, NDOF};
 
-/// Whirl sense of a mode (MODEL.md): forward when the orbit in the plane normal to Y turns the
+/// Whirl sense of a mode (docs/theory.md): forward when the orbit in the plane normal to Y turns the
 /// same way as the drum, from +X toward −Z.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Whirl {
@@ -187,7 +187,7 @@ impl ModeArray {
 ///
 /// w = 2·[√(M_xx·M_zz)·Im(conj(φ_x)·φ_z) + √(M_αα·M_γγ)·Im(conj(φ_α)·φ_γ)] / Σ M_jj·|φ_j|²
 ///
-/// (MODEL.md: Im(conj(φ_x)·φ_z) > 0 and Im(conj(φ_α)·φ_γ) > 0 are forward). |w| ≤ 1; w = ±1 for a
+/// (docs/theory.md: Im(conj(φ_x)·φ_z) > 0 and Im(conj(φ_α)·φ_γ) > 0 are forward). |w| ≤ 1; w = ±1 for a
 /// pure circular orbit, 0 for a straight line.
 pub fn whirl_index(shape: &CVec6<f64>, mass_diag: &[f64; NDOF]) -> f64 {
     let cross = |a: usize, b: usize| (shape[a].conj() * shape[b]).im * (mass_diag[a] * mass_diag[b]).sqrt();
@@ -268,7 +268,7 @@ pub(super) fn check_speed(name: &str, speed: f64) -> Result<f64> {
 }
 
 impl ModalSystem {
-    /// Assembles M, D, G(1), A of `machine` (MODEL.md) and the derived forms.
+    /// Assembles M, D, G(1), A of `machine` (docs/theory.md) and the derived forms.
     pub fn new(machine: &Machine) -> Result<Self> {
         let m = &machine.model;
         Self::from_matrices(&m.mass_matrix(), &m.damping_matrix(), &m.gyroscopic(1.0), &m.stiffness_matrix())
