@@ -426,7 +426,7 @@ def bench_exudyn(m, repeat, quick, ref, te, wp, rec):
 
 
 def bench_nonlinear(repeat, quick):
-    """The large-motion model (MODEL.md, "Large motion, gravity and nonlinear elements") on its reference
+    """The large-motion model (docs/theory.md, "Gravity and large motion") on its reference
     run-up: the reference machine with gravity and 0.22 m springs (benches/multibody/compare_nonlinear.py,
     case "reference"), 0 → 1200 rpm in 20 s from rest at the static equilibrium. tubdrum nonlinear
     (dopri5) at a ladder of rtol, agreement against its own rtol 1e-10 run; the ratio base is the fastest
@@ -725,7 +725,7 @@ def write_markdown(path, crit_log, wall):
                   f"{R['ross'].get('ross_whirl_values')} (0 forward, 1 backward, 0.5 mixed, nan for the axial mode): "
                   "they agree wherever ROSS calls a mode pure; ROSS calls 'mixed' a mode whose nodes whirl in "
                   "opposite senses on the anisotropic bearings, while tubdrum classifies by the spin axis' tilt "
-                  "orbit (MODEL.md).", ""] if R.get("ross") else []
+                  "orbit (docs/theory.md, \"Modal analysis and whirl\").", ""] if R.get("ross") else []
         if key == "run-up":
             L += _runup_text()
     wp = R.get("runup_wp")
@@ -840,7 +840,7 @@ def _exudyn_text():
              + "Two "
              "independent nonlinear codes with different drives (exact joint vs. servo), integrators and rotation "
              f"parametrisations agree with each other {err / vm['error']:.0f}× better than either agrees with the "
-             "linear model: the ≈10 % is the linearisation (MODEL.md's dropped terms), not a bug on either side."
+             "linear model: the ≈10 % is the linearisation (the terms the theory manual's linear model drops), not a bug on either side."
              if vm else "- MuJoCo did not run, so no direct comparison."),
             "",
             *([f"At the same 1 ms step Exudyn takes {t_ex / t_mj:.1f}× MuJoCo RK4's time (implicit Newton "
@@ -892,11 +892,11 @@ def _runup_text():
                 f"With 5000 m tendons the difference falls to {cases.get('tendons 5000 m (no tendon geometry)', float('nan')):.1e}.",
                 "- *the tub turned by the drive reaction*: J_p·ω̇ yaws the tub by "
                 f"β ≈ J_p·ω̇/a₅₅ = {dg['drive_yaw_rad']:.1e} rad, and the supports (fixed in the world) then act on a "
-                "turned tub, which MODEL.md names as the same order as K_ω̇. With no unbalance at all (drive reaction "
+                "turned tub, which the theory manual names as the same order as K_ω̇. With no unbalance at all (drive reaction "
                 f"only) MuJoCo and tubdrum still differ by {cases.get('tendons 5000 m, no unbalance (drive reaction only)', float('nan')):.1e} "
                 "— equal to that yaw angle, as expected of a term first order in β.",
                 "- *the rotating unbalance*: in MuJoCo the drum's centre of mass really circles at e = U/m₂ = 14.8 mm "
-                "(time-varying inertia of order m₂·e, dropped by MODEL.md) and the unbalance force follows the tub's "
+                "(time-varying inertia of order m₂·e, dropped by the linear model) and the unbalance force follows the tub's "
                 "rotation (a follower force U·ω²·ψ). "
                 + (f"With the unbalance applied as the linear model's force on a balanced drum the difference is "
                    f"{cases['tendons 5000 m, unbalance as applied force (balanced drum)']:.1e}, so the rotating centre "
