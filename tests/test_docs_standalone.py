@@ -11,7 +11,7 @@ OUTSIDE = ("MODEL.md", "INTERFACE.md", "../shared", "/work/shared")
 
 
 def _texts():
-    files = [ROOT / "README.md", ROOT / "CHANGELOG.md", ROOT / "mkdocs.yml", ROOT / "pyproject.toml",
+    files = [ROOT / "README.md", ROOT / "CHANGELOG.md", ROOT / "BENCHMARKS.md", ROOT / "mkdocs.yml", ROOT / "pyproject.toml",
              ROOT / "rust" / "tubdrum-core" / "README.md", ROOT / "rust" / "tubdrum" / "README.md"]
     files += sorted((ROOT / "docs").rglob("*.md")) + sorted((ROOT / "docs").glob("*.py"))
     files += sorted((ROOT / "python" / "tubdrum").rglob("*.py")) + sorted((ROOT / "python" / "tubdrum").rglob("*.toml"))
