@@ -6,7 +6,7 @@
 - numba: a jitted per-speed 6×6 complex Gaussian elimination (partial pivoting), and a jitted
   fixed-step classical RK4 integrator of the same first-order system.
 
-Everything is built from ``m.matrices()`` and the scenario dict only; the equations are MODEL.md's.
+Everything is built from ``m.matrices()`` and the scenario dict only; the equations are the theory manual's.
 """
 
 from __future__ import annotations

@@ -43,7 +43,7 @@ def scipy_rhs(m, w_end, t_ramp):
     MA, MD = Mi @ m0.A, Mi @ m0.D
     MG1 = Mi @ m.matrices(1.0, 0.0).G
     MK = Mi @ (m.matrices(0.0, 1.0).A - m0.A)
-    # Q = w²(cosθ P0 + sinθ P1) + ẇ(sinθ P0 − cosθ P1) + ẇ Qd  (MODEL.md forcing, linear in cos/sin)
+    # Q = w²(cosθ P0 + sinθ P1) + ẇ(sinθ P0 − cosθ P1) + ẇ Qd  (docs/theory.md forcing, linear in cos/sin)
     P0 = Mi @ m.forcing_at(0.0, 1.0, 0.0)
     P1 = Mi @ m.forcing_at(np.pi / 2, 1.0, 0.0)
     Qd = Mi @ m.forcing_at(0.0, 0.0, 1.0) + P1

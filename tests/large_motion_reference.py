@@ -1,4 +1,4 @@
-"""An independent reference for MODEL.md's large-motion model ("Large motion, gravity and nonlinear
+"""An independent reference for the theory manual's large-motion model ("Large motion, gravity and nonlinear
 elements"), derived with sympy from the Lagrangian. It knows nothing of the Rust code; tests and the
 multibody benches import it.
 
@@ -13,7 +13,7 @@ small *template* derived once and lambdified once (module-level cache), then sum
   T = ½μ|d/dt(r + R·c)|², V = μ·g·(r + R·c)_z (the tub's translation: c = 0; the rest of the drum:
   c = d, e = 0; unbalance k: c = (x_D, y_k, z_D), e = e_k, φ = φ_k);
 - a rigid rotational inertia J (tub axes) turning at Ω + s·ω·e_y: T = ½(Ω + sωe_y)ᵀJ(Ω + sωe_y), with
-  Ω from skew(Ω) = RᵀṘ (not from MODEL.md's formula, which a test compares with it); the tub: J₁,
+  Ω from skew(Ω) = RᵀṘ (not from the theory manual's formula, which a test compares with it); the tub: J₁,
   s = 0; the drum: diag(J_a, J_p, J_a), s = 1 (axisymmetric, so constant in tub axes);
 - axial spring: V = f₀(ℓ − ℓ₀) + ½k(ℓ − ℓ₀)², ℓ = |b − p(a)|, so that −∂V/∂p = (f₀ + k(ℓ − ℓ₀))·ê;
 - shear (lateral stiffness): V = ½k_lat|(I − n₀n₀ᵀ)(p(a) − a)|²;
@@ -155,7 +155,7 @@ def _direction(e):
 
 
 def world_end(e, default_length=None):
-    """MODEL.md: b = anchor, or a + ℓ₀·n when n·a ≥ 0, else a − ℓ₀·n."""
+    """docs/theory.md: b = anchor, or a + ℓ₀·n when n·a ≥ 0, else a − ℓ₀·n."""
     a = np.asarray(e["attach"], float)
     if "anchor" in e:
         return np.asarray(e["anchor"], float)
@@ -330,7 +330,7 @@ class Reference:
     def static(self, q0=None, iterations=40):
         """The equilibrium of this model at rest (drum at rest, θ = 0), by Newton with a
         central-difference Jacobian from the drawn configuration; use with unbalance_scale=0 for
-        MODEL.md's q_s. -> (q_s, max |generalized force| there)."""
+        the theory manual's q_s. -> (q_s, max |generalized force| there)."""
         z = np.zeros(6)
         q = np.zeros(6) if q0 is None else np.array(q0, float)
         F = lambda qq: self.element_forces(qq, z) - self.inertial(qq, z, 0.0, 0.0, 0.0)[1]

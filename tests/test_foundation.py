@@ -1,4 +1,4 @@
-"""Foundation: scenario round-trip, changes, reference matrices against MODEL.md, package hygiene."""
+"""Foundation: scenario round-trip, changes, reference matrices against docs/theory.md, package hygiene."""
 
 import copy
 import subprocess

@@ -1,4 +1,4 @@
-"""Steady-state unbalance response: closed forms (MODEL.md cases 3 and 4), an independent NumPy
+"""Steady-state unbalance response: closed forms (docs/theory.md cases 3 and 4), an independent NumPy
 solve from m.matrices()/m.forcing(), linearity, points and support forces, peaks, plots, errors."""
 
 import numpy as np
@@ -13,7 +13,7 @@ W = tubdrum.rpm(np.linspace(20.0, 1200.0, 400))
 
 
 def decoupled(polar=0.0, damping=40.0, kx=3000.0, ky=2500.0, kz=8000.0):
-    """MODEL.md case 3: four identical diagonal springs (and dampers) at (±a, 0, ±c), d = 0: A and D
+    """docs/theory.md case 3: four identical diagonal springs (and dampers) at (±a, 0, ±c), d = 0: A and D
     are diagonal, so x, y, z respond as one-DOF systems of mass m₁ + m₂."""
     d = {
         "tub": {"mass": 40.0, "inertia": [1.5, 2.0, 1.7]},

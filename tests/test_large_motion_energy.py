@@ -1,6 +1,6 @@
 """Energy of the large-motion model in time (``simulate(..., model="nonlinear")``).
 
-T and V are written here in NumPy from MODEL.md, independently of the Rust code and of the sympy
+T and V are written here in NumPy from docs/theory.md, independently of the Rust code and of the sympy
 module: with p(c) = r + R·c, the velocity of a point c moving in tub axes at ċ is ṙ + R(Ω × c + ċ),
 Ω = Rz(γ)ᵀRy(β)ᵀe_x·α̇ + Rz(γ)ᵀe_y·β̇ + e_z·γ̇ (tub axes);
   T = ½m₁|ṙ|² + ½ΩᵀJ₁Ω + ½m_rest|v(d)|² + ½(Ω + ωe_y)ᵀdiag(J_a, J_p, J_a)(Ω + ωe_y) + Σ½μₖ|v(cₖ(θ))|²,

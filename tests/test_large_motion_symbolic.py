@@ -1,7 +1,7 @@
 """The large-motion model against a sympy derivation from the Lagrangian (tests/large_motion_reference.py).
 
 - the derivation itself, against today's linear model: at g = 0 and no preload its Jacobian at the
-  drawn configuration q = 0 must be M, G + D and A + ω̇·K_ω̇ of ``m.matrices`` (MODEL.md: "with g = 0
+  drawn configuration q = 0 must be M, G + D and A + ω̇·K_ω̇ of ``m.matrices`` (docs/theory.md: "with g = 0
   and f₀ = 0 it is exactly the linear model"), and its generalized force at q = 0 the linear forcing;
 - the Rust right-hand side ``m.nonlinear_acceleration`` against it at random states and times, 1e-10
   relative;
@@ -9,7 +9,7 @@
   model) against ``m.matrices(speed, accel)`` with gravity, preload and tension, 1e-6 relative.
 
 The unbalance is removed wherever the linear matrices are compared: the linear model has the whole
-drum at d and drops the O(m₂·e) inertia terms (MODEL.md), the nonlinear one has the unbalance masses
+drum at d and drops the O(m₂·e) inertia terms (docs/theory.md), the nonlinear one has the unbalance masses
 at their rotating positions.
 """
 
@@ -72,7 +72,7 @@ def _rel(a, b):
 
 
 def test_angular_velocity_map():
-    """Ω from skew(Ω) = RᵀṘ (the derivation) equals MODEL.md's Ω = Rz(γ)ᵀRy(β)ᵀe_x·α̇ + Rz(γ)ᵀe_y·β̇ + e_z·γ̇."""
+    """Ω from skew(Ω) = RᵀṘ (the derivation) equals the theory manual's Ω = Rz(γ)ᵀRy(β)ᵀe_x·α̇ + Rz(γ)ᵀe_y·β̇ + e_z·γ̇."""
     rng = np.random.default_rng(3)
 
     def Ry(t):
@@ -178,7 +178,7 @@ def test_nonlinear_acceleration_free_fall():
 @pytest.mark.parametrize("name", ["reference", "asymmetric", "random"])
 @pytest.mark.parametrize("speed,accel", [(tubdrum.rpm(900.0), 0.0), (tubdrum.rpm(400.0), 6.3)])
 def test_jacobian_at_static_equilibrium(name, speed, accel):
-    """MODEL.md: at q_s the linear model is the Jacobian of the nonlinear one. With gravity, preload
+    """docs/theory.md: at q_s the linear model is the Jacobian of the nonlinear one. With gravity, preload
     and tension, the finite-difference Jacobian of the sympy model at Rust's q_s reproduces
     m.matrices(speed, accel): M, G + D = −∂F/∂q̇, A + ω̇·K_ω̇ = −∂F/∂q (1e-6 relative); the same for
     the Rust model (F = M_sympy(q)·q̈_rust(q)). Also q_s is an equilibrium of the sympy model."""
@@ -253,9 +253,9 @@ def test_forcing_at_static_equilibrium(name):
 
 @need_static
 def test_output_maps_at_static_equilibrium():
-    """The output maps about q_s (MODEL.md: "T(r) becomes ∂p(a)/∂q at q_s"): a linear run's .at(a)
+    """The output maps about q_s (docs/theory.md: "T(r) becomes ∂p(a)/∂q at q_s"): a linear run's .at(a)
     is ∂p(a)/∂q(q_s)·q (the Jacobian from the sympy kinematics), and a nonlinear run's .pose, .q,
-    .at(a) and .vibration_at(a) are the pose, pose − q_s, p(a) − a (MODEL.md) and p(a) at the pose −
+    .at(a) and .vibration_at(a) are the pose, pose − q_s, p(a) − a (docs/theory.md) and p(a) at the pose −
     p(a) at q_s."""
     d = L.asymmetric()
     m = tubdrum.Machine.from_dict(d)

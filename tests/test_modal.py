@@ -1,6 +1,6 @@
-"""Modal analysis against MODEL.md's closed forms and independent second methods.
+"""Modal analysis against the theory manual's closed forms and independent second methods.
 
-- Harris four-isolator case (MODEL.md validation case 1);
+- Harris four-isolator case (docs/theory.md validation case 1);
 - isotropic spinning rotor, forward/backward whirl and labels (case 2);
 - symmetric decoupled layout, f = √(a_jj/M_jj)/2π, ζ = d_jj/(2√(a_jj M_jj)) (case 3);
 - state-space modes vs the quadratic residual (λ²M + λ(G+D) + A)φ, both solvers;
@@ -24,7 +24,7 @@ TWO_PI = 2.0 * math.pi
 # ----------------------------------------------------------------------------- machines
 def harris_dict(m=60.0, rho=0.25, k=(3000.0, 2500.0, 8000.0), a=(0.2, 0.15, -0.1)):
     """Four identical diagonal isolators at (±a_x, ±a_y, a_z) under a rigid mass with J_yy = m ρ²
-    (MODEL.md case 1): drum mass 0, springs given by components."""
+    (docs/theory.md case 1): drum mass 0, springs given by components."""
     jyy = m * rho**2
     return {
         "name": "Harris four-isolator case",
@@ -42,7 +42,7 @@ def harris_closed_form(m=60.0, rho=0.25, k=(3000.0, 2500.0, 8000.0), a=(0.2, 0.1
     return [fz * math.sqrt(0.5 * (B - disc)), fz * math.sqrt(0.5 * (B + disc)), fz]
 
 
-# Isotropic rotor (MODEL.md case 2): J_t = 2 = tub 1.8 + drum 0.2, J_p = 0.8, k_t = 5000 from two
+# Isotropic rotor (docs/theory.md case 2): J_t = 2 = tub 1.8 + drum 0.2, J_p = 0.8, k_t = 5000 from two
 # springs at y = ±0.3 (C_x = C_z = k_A, 2 k_A 0.3² = k_t); translations and β are decoupled from
 # the tilts and have closed forms chosen to cross the whirl branches.
 KA, KAY, KBZ, L, C = 5000.0 / (2 * 0.09), 79942.5, 114345.0, 0.3, 0.3
@@ -76,7 +76,7 @@ def rotor_closed_form(coord, whirl, omega):
 
 def decoupled_dict():
     """Symmetric layout: eight identical springs and dampers at the corners (±a, ±b, ±c), drum at O:
-    A and D are diagonal (MODEL.md case 3)."""
+    A and D are diagonal (docs/theory.md case 3)."""
     k, h = (4000.0, 6000.0, 9000.0), (40.0, 70.0, 120.0)
     corners = [[sx * 0.25, sy * 0.18, sz * 0.3] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
     return {
@@ -114,7 +114,7 @@ def test_harris_four_isolators():
 def test_isotropic_rotor_whirl(solver):
     m = tubdrum.Machine.from_dict(rotor_dict())
     ff, fb = rotor_whirl(150.0)
-    assert abs(ff - 14.05490) < 5e-6 and abs(fb - 4.50560) < 5e-6  # MODEL.md's example
+    assert abs(ff - 14.05490) < 5e-6 and abs(fb - 4.50560) < 5e-6  # the theory manual's example
     for omega in (1.0, 20.0, 150.0, 333.0, 900.0):
         cm = m.modes(omega, solver=solver)
         tilt = [k for k in range(6) if cm.energy[3, k] + cm.energy[5, k] > 0.999]

@@ -43,7 +43,7 @@ def mujoco_runs():
 @pytest.mark.parametrize("case", ["reference", "tilted"])
 def test_mujoco_matches_sympy_reference(case, mujoco_runs):
     """MuJoCo against the sympy Lagrangian (tests/large_motion_reference.py) integrated by DOP853: the
-    two independent models of MODEL.md agree, which validates the multibody model used below."""
+    two independent models of docs/theory.md agree, which validates the multibody model used below."""
     d = C.machines()[case]
     mj = mujoco_runs[case]
     s = C.run_sympy(d, [(0.0, SPEED)], T_END, 1e-3, rtol=1e-10)

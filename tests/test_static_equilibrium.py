@@ -1,6 +1,6 @@
 """Static equilibrium under gravity and preload against an independent energy minimisation.
 
-The exact potential of MODEL.md ("Large motion, gravity and nonlinear elements") is written here in
+The exact potential of docs/theory.md ("Large motion, gravity and nonlinear elements") is written here in
 NumPy, with its analytic gradient, and minimised by scipy.optimize (BFGS from the drawn configuration
 q = 0, then Newton steps on the gradient with a central-difference Hessian, which also shows the
 minimum is stable). Then ``m.static_equilibrium()`` must give the same pose (1e-8 m / rad), the same
@@ -10,7 +10,7 @@ Potential, with p(a) = r + R(α, β, γ)·a, R = Rx(α)Ry(β)Rz(γ):
 - spring (axial): f₀(ℓ − ℓ₀) + ½k(ℓ − ℓ₀)², ℓ = |b − p(a)|, b = anchor or a ± ℓ₀n (the side away from O);
 - lateral stiffness: ½k_lat|(I − n₀n₀ᵀ)(p(a) − a)|²;  components: ½Σkᵢ(p(a) − a)ᵢ²;
 - gravity: g·Σ mⱼ·zⱼ with the tub at O and the drum with its unbalances "counted as part of the
-  balanced drum" (MODEL.md): the rest of the drum m₂ − Σμₖ at d and each unbalance mass μₖ on the axis
+  balanced drum" (docs/theory.md): the rest of the drum m₂ − Σμₖ at d and each unbalance mass μₖ on the axis
   at (x_D, yₖ, z_D) (eₖ → 0), so that the nonlinear model at rest with U = 0 stays at q_s. For the
   paper's single unbalance given by ``amount`` (μ = m₂ at y_D) that is m₂ at d.
 """
@@ -184,7 +184,7 @@ def _check(d):
     q = np.asarray(st.q, float)
     np.testing.assert_allclose(q, q_ref, rtol=0, atol=1e-8, err_msg=(
         "q_s differs from the minimum of the potential with the unbalance masses on the axis at their yₖ "
-        "(MODEL.md's rest of the drum at d): a q_s with the whole drum at d is not where the nonlinear "
+        "(the theory manual's rest of the drum at d): a q_s with the whole drum at d is not where the nonlinear "
         "model rests"))
     assert st.sag == pytest.approx(q[2], abs=0)
     P = Potential(d)
@@ -295,7 +295,7 @@ def test_pendulum_stiffness_of_hanging_springs():
 @pytest.mark.parametrize("which", ["reference", "asymmetric"])
 def test_static_equilibrium_is_at_rest_in_the_nonlinear_model(which):
     """q_s is where the nonlinear model rests: with the unbalances' eccentricities → 0 (radius × 1e-9,
-    the masses kept: MODEL.md's rest of the drum at d and each μₖ on the axis at yₖ) and the drum at
+    the masses kept: the theory manual's rest of the drum at d and each μₖ on the axis at yₖ) and the drum at
     rest, q̈(q_s, 0) = 0 to rounding (1e-9 of g). The asymmetric machine's unbalance masses sit at
     yₖ = 0.12 and −0.05 m, not at y_D = 0.04 m: a q_s computed with the whole drum at d is not at
     rest there (its first moment differs by Σμₖ(yₖ − y_D) = 0.019 kg·m)."""

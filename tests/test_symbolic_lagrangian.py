@@ -1,6 +1,6 @@
 """Independent symbolic check: the linearised equations of motion derived with sympy from the
 Lagrangian of a rigid tub carrying a spinning axisymmetric drum and an unbalance point mass, in the
-Cardan convention R = Rx(α)·Ry(β)·Rz(γ) of MODEL.md, compared with M, G, K_ω̇ and Q from Rust.
+Cardan convention R = Rx(α)·Ry(β)·Rz(γ) of docs/theory.md, compared with M, G, K_ω̇ and Q from Rust.
 
 The derivation knows nothing of the Rust code: kinetic energy from the exact rotation matrices,
 expanded to second order in q, then Lagrange's equations. (A and D are checked against the paper's
@@ -77,7 +77,7 @@ def _coeffs(eoms, qf, theta, t, syms, values):
     for i, ei in enumerate(eoms):
         # q = ε·f: T is expanded to ε², so the equations' ε² terms are linear in f and the ε¹
         # terms are independent of f (the forcing). The unbalance mass's own O(m_u·e·d) inertia
-        # terms are dropped, as MODEL.md says.
+        # terms are dropped, as docs/theory.md says.
         lin = sp.expand(ei.coeff(eps, 2)).subs(syms["mu"], 0)
         const = sp.expand(ei.coeff(eps, 1))
         for j, f in enumerate(qf):
@@ -111,7 +111,7 @@ def test_lagrangian_matches_rust(seed):
         "spring": [{"attach": [0.1, 0.0, 0.2], "components": [100.0, 100.0, 100.0]}],
     })
     # The unbalance is a point mass μ at radius e with U = μ·e fixed and e → 0: its own polar inertia
-    # μ·e² = U·e belongs to the drum's J_p (MODEL.md: the unbalance is part of the drum's mass).
+    # μ·e² = U·e belongs to the drum's J_p (docs/theory.md: the unbalance is part of the drum's mass).
     e_val = 1e-9
     values = {syms["m1"]: m1, syms["m2"]: m2, syms["Ja"]: Ja, syms["Jp"]: Jp, syms["xD"]: xD, syms["yD"]: yD,
               syms["zD"]: zD, syms["mu"]: U / e_val, syms["e"]: e_val, syms["yk"]: yk,

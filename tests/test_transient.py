@@ -1,7 +1,7 @@
 """Time integration: profiles, integrator orders, energy, steady state, SciPy agreement, errors.
 
 Every reference here is computed independently in the test from ``m.matrices(speed, accel)``,
-``m.forcing(speed)`` and ``m.forcing_at(theta, speed, accel)`` (MODEL.md's equations written out
+``m.forcing(speed)`` and ``m.forcing_at(theta, speed, accel)`` (the theory manual's equations written out
 again in NumPy), never from the transient code itself.
 """
 

@@ -1,4 +1,4 @@
-"""The run-up linearity warning (MODEL.md, "Run-up terms": K_ω̇ matters only when J_p·ω̇ approaches
+"""The run-up linearity warning (docs/theory.md, "Run-up terms": K_ω̇ matters only when J_p·ω̇ approaches
 the tilt stiffness, where the linear model itself loses accuracy)."""
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""The large-motion model (MODEL.md, "Large motion, gravity and nonlinear elements") in tubdrum against
+"""The large-motion model (docs/theory.md, "Gravity and large motion") in tubdrum against
 MuJoCo and Exudyn, on machines with real sag. Not a test: it prints agreement figures and wall times.
 
 Run:  python benches/multibody/compare_nonlinear.py [--quick] [--json FILE] [--cases a,b]
@@ -219,7 +219,7 @@ def main(argv=None):
                     R[f"tubdrum nonlinear {rtol:g}"] = run_tubdrum(d, table, t_end, sample, "nonlinear", rtol)
                 R["tubdrum linear"] = run_tubdrum(d, table, t_end, sample, "linear", 1e-10)
                 # the same nonlinear run started at the multibody models' static pose (their balanced
-                # drum has the unbalance masses on the axis, MODEL.md's rest of the drum at d): shows
+                # drum has the unbalance masses on the axis, the theory manual's rest of the drum at d): shows
                 # what is left when both start from one equilibrium
                 from multibody.elements import static_pose
 

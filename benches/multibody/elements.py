@@ -1,6 +1,6 @@
 """A scenario's springs and dampers as sets of one-dimensional elements (for the multibody models).
 
-Each element i of MODEL.md has a tensor Kᵢ (or Hᵢ) in tub axes. A multibody tool's spring is
+Each element i of docs/theory.md has a tensor Kᵢ (or Hᵢ) in tub axes. A multibody tool's spring is
 one-dimensional (a tendon, a spring-damper between two points), so each element becomes up to three
 orthogonal ones whose tensors add up to Kᵢ exactly:
 
@@ -104,7 +104,7 @@ def drum_mass_properties(d: dict, unbalance_scale: float = 1.0):
 
 
 # ----------------------------------------------------------------------------- the large-motion model
-# MODEL.md, "Large motion, gravity and nonlinear elements": every element joins the tub point a to a
+# docs/theory.md, "Gravity and large motion": every element joins the tub point a to a
 # world point b (an anchor, or a ± ℓ₀·n on the side away from O), with tension f₀ + k(ℓ − ℓ₀).
 # A one-dimensional tool element (tendon, spring-damper) between a and b is that element exactly.
 # The two other kinds are potentials on the point's displacement u = p(a) − a in fixed world
@@ -120,7 +120,7 @@ LONG = 1.0e4
 
 
 def world_end(e: dict) -> np.ndarray:
-    """b of MODEL.md: the anchor, or a + ℓ₀·n when n·a ≥ 0, else a − ℓ₀·n."""
+    """b of docs/theory.md: the anchor, or a + ℓ₀·n when n·a ≥ 0, else a − ℓ₀·n."""
     a = np.asarray(e["attach"], float)
     if "anchor" in e:
         return np.asarray(e["anchor"], float)
@@ -166,7 +166,7 @@ def large_motion_elements(d: dict, long_length: float = LONG):
 
 
 def drum_bodies(d: dict, unbalance_scale: float = 1.0):
-    """MODEL.md's drum as one rigid body on the axis (the drive's prescribed θ): the rest of the drum
+    """the theory manual's drum as one rigid body on the axis (the drive's prescribed θ): the rest of the drum
     (m₂ − Σμₖ, J_a, J_p at d) plus each unbalance as a point mass μₖ at (x_D + eₖcos φₖ, yₖ,
     z_D − eₖ sin φₖ) (the drum frame at θ = 0), eₖ = Uₖ/μₖ; a single unbalance at y_D given only by
     ``amount`` has μ = m₂. -> (m₂, centre of mass (3,) relative to the axis point d, inertia (3, 3)

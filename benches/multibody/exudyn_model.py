@@ -21,7 +21,7 @@
   stored in memory every ``sample_dt``.
 
 Like MuJoCo, Exudyn integrates the nonlinear multibody model, so against the linear model of
-MODEL.md it differs by spring geometry (≈ amplitude / spring length), by the drive reaction turning
+docs/theory.md it differs by spring geometry (≈ amplitude / spring length), by the drive reaction turning
 the tub (β ≈ J_p·ω̇/a₅₅), and by the rotating centre of mass / follower unbalance force; the
 diagnostics in compare.py separate them.
 """
@@ -122,9 +122,9 @@ class RunUp:
 
 # ============================================================================ large-motion model
 # The MuJoCo large-motion model's twin (mujoco_model.py, "large-motion model"; RunUp above is left as
-# it was): gravity on both bodies; each element a spring-damper between the tub point a and MODEL.md's
+# it was): gravity on both bodies; each element a spring-damper between the tub point a and the theory manual's
 # world point b with reference length ℓ₀ − f₀/k (so the drawn tension is the preload f₀); bellows and
-# lateral elements as long (elements.LONG) spring-dampers along fixed world directions; MODEL.md's
+# lateral elements as long (elements.LONG) spring-dampers along fixed world directions; the theory manual's
 # drum (rest + unbalance point masses, ``elements.drum_bodies``) as one body on the prescribed generic
 # joint, which is exact (no servo). Both bodies keep the drawn configuration as their reference and
 # start displaced to the static pose (the joint's frames come from the reference configuration, where

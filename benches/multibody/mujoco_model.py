@@ -2,7 +2,7 @@
 
 - the tub: a free body (``freejoint``) with m₁ and J₁ about its centre of mass at the origin;
 - the drum: a child body on a hinge about the tub's +Y at (x_D, y_D, z_D) (hinge angle = θ: a
-  positive rotation about +Y takes +X toward −Z, as in MODEL.md). Its mass m₂ carries the
+  positive rotation about +Y takes +X toward −Z, as in docs/theory.md). Its mass m₂ carries the
   unbalance physically: the centre of mass sits at Σ Uₖρₖ/m₂ off the axis and the couple part is
   a product of inertia, while its inertia about the spin axis is J_p and about the transverse axes
   J_a (parallel-axis terms subtracted), so it is the linear model's drum plus its unbalance;
@@ -16,7 +16,7 @@
 
 MuJoCo integrates the full nonlinear rigid-body dynamics, so against the linear model it differs
 by (i) tendon geometry (a tendon turns as the tub moves: relative size ≈ amplitude / tendon length)
-and (ii) the drum's rotating centre of mass (inertia terms of order m₂·e that MODEL.md drops, as
+and (ii) the drum's rotating centre of mass (inertia terms of order m₂·e that docs/theory.md drops, as
 the paper does), besides its own integration error. ``unbalance_scale`` shrinks the unbalance
 (and so both nonlinear effects) to show that.
 """
@@ -102,7 +102,7 @@ class RunUp:
                  integrator: str = "RK4", tendon_length: float = 0.5, unbalance_scale: float = 1.0,
                  unbalance_mass: bool = True):
         """``unbalance_mass=False``: a balanced drum, and the unbalance applied as the linear model's
-        forcing (MODEL.md, Q from θ(t)) on the tub at every Runge–Kutta stage, rotated with the tub."""
+        forcing (docs/theory.md, Q from θ(t)) on the tub at every Runge–Kutta stage, rotated with the tub."""
         import mujoco
         import sys, os
 
@@ -173,11 +173,11 @@ class RunUp:
 
 
 # ============================================================================ large-motion model
-# MODEL.md, "Large motion, gravity and nonlinear elements", in MuJoCo (the functions above, the
+# docs/theory.md, "Gravity and large motion", in MuJoCo (the functions above, the
 # linear benchmark's model with fixed 0.5 m tendons and no gravity, are left as they were):
 #
 # - gravity along −Z of the world (``[environment] gravity``);
-# - each axial spring a spatial tendon from the tub site a to the world site b of MODEL.md (the anchor,
+# - each axial spring a spatial tendon from the tub site a to the world site b of docs/theory.md (the anchor,
 #   or a ± ℓ₀·n on the side away from O) with ``springlength`` = ℓ₀ − f₀/k, the unstretched length,
 #   so that its tension in the drawn configuration is the preload f₀ and f = f₀ + k(ℓ − ℓ₀) after;
 #   each axial dashpot a tendon a → b with ``damping`` h (force h·ℓ̇ along the tendon);
@@ -186,7 +186,7 @@ class RunUp:
 #   (``elements.LONG`` = 10 km) along the fixed world directions (X, Y, Z; the two normals of n₀), a
 #   shear spring in the limit L → ∞; the error is ≈ |u|/L of the element's force (elements.py:
 #   5e-6 of the bellows' force at the reference's 46 mm sag, < 1e-6 of the response);
-# - the drum: MODEL.md's rest of the drum (m₂ − Σμₖ, J_a, J_p) plus the unbalance point masses as
+# - the drum: the theory manual's rest of the drum (m₂ − Σμₖ, J_a, J_p) plus the unbalance point masses as
 #   one rigid body on the hinge (``elements.drum_bodies``): its inertia about the axis is J_p + Σμₖeₖ²,
 #   and the drive's feed-forward uses that;
 # - the drive is still a PD servo (MuJoCo cannot prescribe a joint's motion in time), so the drum

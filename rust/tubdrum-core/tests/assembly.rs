@@ -1,4 +1,4 @@
-//! Assembly properties (MODEL.md "Equations of motion"): symmetry, definiteness, the paper's a_ij
+//! Assembly properties (docs/theory.md "Equations of motion"): symmetry, definiteness, the paper's a_ij
 //! formulas term by term, invariance under moving the reference point, symmetric layouts.
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
@@ -36,7 +36,7 @@ fn rel_close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
 }
 
-/// The paper's a_ij for diagonal element tensors diag(C_x, C_y, C_z) at r = (x, y, z) (MODEL.md).
+/// The paper's a_ij for diagonal element tensors diag(C_x, C_y, C_z) at r = (x, y, z) (docs/theory.md).
 fn paper_aij(elems: &[([f64; 3], [f64; 3])]) -> Matrix6<f64> {
     let mut a = Matrix6::zeros();
     for &([x, y, z], [cx, cy, cz]) in elems {

@@ -1,4 +1,4 @@
-//! Element tensors (MODEL.md "Element tensors") and core validation errors.
+//! Element tensors (docs/theory.md "Element tensors and projections") and core validation errors.
 
 use tubdrum_core::element::{element_tensor, ElementKind, ElementSpec, Projection};
 use tubdrum_core::model::{validate_inertia, DrumSpec, TubSpec, UnbalanceSpec};
@@ -69,7 +69,7 @@ fn paper_projection_is_the_papers_diagonal() {
             }
         }
     }
-    // The paper's claim C = √(Cx² + Cy² + Cz²) fails for φ ≠ 0 (MODEL.md): check it does.
+    // The paper's claim C = √(Cx² + Cy² + Cz²) fails for φ ≠ 0 (docs/theory.md): check it does.
     let norm = (expect[0].powi(2) + expect[1].powi(2) + expect[2].powi(2)).sqrt();
     assert!((norm - k).abs() > 1e-3 * k * (1.0 - phi.cos()));
 }

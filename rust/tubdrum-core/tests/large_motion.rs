@@ -1,5 +1,5 @@
 //! The large-motion model against closed forms, finite differences and the linear model
-//! (MODEL.md, "Large motion, gravity and nonlinear elements").
+//! (docs/theory.md, "Gravity and large motion").
 
 use tubdrum_core::element::ElementSpec;
 use tubdrum_core::large_motion::{
@@ -84,7 +84,7 @@ fn rotation_derivatives_match_finite_differences() {
 #[test]
 fn without_load_the_linearisation_is_the_linear_model() {
     // g = 0, f0 = 0: the Hessian of the exact potential, Bᵀ·M_b·B and the damping at q = 0 are the
-    // linear model's A, M, D (MODEL.md: "With g = 0 and f₀ = 0 it is exactly the linear model").
+    // linear model's A, M, D (docs/theory.md: "With g = 0 and f₀ = 0 it is exactly the linear model").
     let m = asymmetric(0.0, 0.0, 0.0);
     assert!(m.equilibrium.is_none());
     let mut lin = m;
@@ -148,7 +148,7 @@ fn generalized_force(m: &Machine<f64>, q: &Vec6<f64>, v: &Vec6<f64>, drive: &Dri
 
 #[test]
 fn jacobian_of_the_equations_at_equilibrium_is_the_linear_model() {
-    // MODEL.md: at q_s the linear M, G + D, A (with its geometric part) and K_ω̇ are the
+    // docs/theory.md: at q_s the linear M, G + D, A (with its geometric part) and K_ω̇ are the
     // derivatives of the exact equations, checked by finite differences to 1e-6. Residual form:
     // ∂f/∂q = −(A + ω̇·K_ω̇), ∂f/∂q̇ = −(G(ω) + D); M(q_s) = the linear M.
     let m = asymmetric(9.81, 100.0, 0.0);

@@ -136,7 +136,7 @@ fn second_order_against_rk4_on_the_hanging_machine() {
 #[test]
 fn small_motion_is_the_linear_stepper_about_q_s() {
     // With an unbalance ε·U the nonlinear response about q_s is ε·q₁ + ε²·q₂ + …, and the linear
-    // stepper (the same scheme on the Jacobian of the same equations at q_s, MODEL.md) produces
+    // stepper (the same scheme on the Jacobian of the same equations at q_s, docs/theory.md) produces
     // the discrete ε·q₁ exactly: the difference d(ε) is O(ε²). The quadratic term is the
     // amplitude A times A/L, L the geometry's length scale (the 0.22 m springs; rotations enter
     // as angles, A/L ~ the tilt), so d ≤ c·A²/L with c of order one; shown by d(ε)/d(ε/2) ≈ 4

@@ -1,4 +1,4 @@
-//! Ball balancers in time (tubdrum::balancer::simulate): the classical results of MODEL.md,
+//! Ball balancers in time (tubdrum::balancer::simulate): the classical results of docs/theory.md,
 //! "Self-balancing devices", each against a closed form.
 
 use tubdrum::balancer::{simulate, BalancedTransient};

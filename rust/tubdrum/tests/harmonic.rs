@@ -1,5 +1,5 @@
 //! Steady-state unbalance response: the batched kernel against the pivoted reference solve, the
-//! closed forms of MODEL.md (cases 3 and 4), linearity, support forces, errors.
+//! closed forms of docs/theory.md (cases 3 and 4), linearity, support forces, errors.
 use tubdrum::harmonic::{unbalance_response, point_amplitude};
 use tubdrum::Machine;
 use tubdrum_core::harmonic::{HarmonicSystem, SteadyStateKernel};
@@ -89,7 +89,7 @@ fn results_do_not_depend_on_how_speeds_are_grouped() {
     }
 }
 
-/// A symmetric decoupled layout (MODEL.md case 3): four identical diagonal springs and dampers at
+/// A symmetric decoupled layout (docs/theory.md case 3): four identical diagonal springs and dampers at
 /// (±a, 0, ±c) in the XZ plane, d = 0, J_p = 0. The vertical motion is then one DOF:
 /// z = U·ω² / (k_z − m·ω² + i·ω·h_z), m = m₁ + m₂, k_z = 4·c_z, h_z = 4·h_z1.
 fn decoupled(polar: f64, damping: f64) -> Machine {

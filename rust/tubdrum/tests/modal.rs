@@ -1,4 +1,4 @@
-//! Modal analysis against MODEL.md's closed forms and against second methods.
+//! Modal analysis against the theory manual's closed forms and against second methods.
 //!
 //! - isotropic spinning rotor: ω_f,b = (±J_p·Ω + √(J_p²·Ω² + 4·J_t·k_t))/(2·J_t), whirl labels;
 //! - state-space eigenvalues vs the quadratic residual ‖(λ²M + λ(G+D) + A)φ‖ ≤ 1e-10‖A‖‖φ‖;
@@ -11,7 +11,7 @@ use tubdrum::modal::{
 };
 use tubdrum::Machine;
 
-/// The isotropic rotor of MODEL.md case 2 (J_t = 2, J_p = 0.8, k_t = 5000) on supports that keep
+/// The isotropic rotor of docs/theory.md case 2 (J_t = 2, J_p = 0.8, k_t = 5000) on supports that keep
 /// every translation and β decoupled from the tilts, with closed-form frequencies chosen so that
 /// they cross the whirl branches: f_x = √(2k_A/m)/2π, f_y = √(2k_Ay/m)/2π, f_z = √(2(k_A+k_Bz)/m)/2π,
 /// f_β = √(2·k_Bz·c²/(J_yy + J_p))/2π.
@@ -67,7 +67,7 @@ fn rotor_closed_form(coord: usize, whirl: Whirl, omega: f64) -> f64 {
 fn isotropic_rotor_whirl_frequencies_and_labels() {
     let m = Machine::from_toml_str(ROTOR).unwrap();
     let sys = ModalSystem::new(&m).unwrap();
-    // MODEL.md's quoted example: 14.05490 Hz forward, 4.50560 Hz backward at Ω = 150.
+    // the theory manual's quoted example: 14.05490 Hz forward, 4.50560 Hz backward at Ω = 150.
     let (ff, fb) = whirl_closed_form(150.0);
     assert!((ff - 14.05490).abs() < 5e-6 && (fb - 4.50560).abs() < 5e-6, "{ff} {fb}");
     for solver in [Solver::Schur, Solver::Faer] {

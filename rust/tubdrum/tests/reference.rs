@@ -1,4 +1,4 @@
-//! The reference machine loads, and its matrices have the structure MODEL.md states.
+//! The reference machine loads, and its matrices have the structure docs/theory.md states.
 use tubdrum::Machine;
 
 #[test]
