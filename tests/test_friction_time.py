@@ -2,6 +2,8 @@
 mapping, and time runs against independent one-DOF integrators and Den Hartog's solution.
 """
 
+import re
+
 import numpy as np
 import pytest
 
@@ -239,3 +241,27 @@ def test_linear_run_names_how_it_took_the_sliders():
     assert m.simulate(p, 0.2).model == "nonlinear"
     with pytest.raises(tubdrum.ArgumentError, match="dopri5"):
         m.simulate(p, 0.2, method="dopri5")
+
+
+@pytest.mark.parametrize(
+    "edit, path, words",
+    [
+        (lambda d: d["damper"][0].update(friction="much"), r"damper\[0\]\.friction", "number"),
+        (lambda d: d["damper"][0].update(frictoin=3.0), r"damper\[0\]\.frictoin", "did you mean `friction`"),
+        (lambda d: d.update(stop=3), r"stop", "list of tables"),
+        (lambda d: d.update(stop={"attach": [0, 0, 0]}), r"stop", r"\[\[stop\]\]"),
+        (lambda d: d.update(stop=[{"attach": [0, 0, 0], "clearance": 0.01, "direction": ["a", "b", "c"],
+                                   "stiffness": 1e5}]), r"stop\[0\]\.direction\[0\]", "number"),
+    ],
+)
+def test_hostile_friction_and_stop_input_names_the_field(edit, path, words):
+    d = tubdrum.reference_machine().to_dict()
+    edit(d)
+    with pytest.raises(tubdrum.ScenarioError, match=path) as e:
+        tubdrum.Machine.from_dict(d)
+    assert re.search(words, str(e.value))
+
+
+def test_with_changes_on_a_viscous_damper_refuses_a_mount_alone():
+    with pytest.raises(tubdrum.ScenarioError, match=r"damper\[0\]\.mount_stiffness.*friction"):
+        tubdrum.reference_machine().with_changes({"damper[*].mount_stiffness": 1.0e4})
