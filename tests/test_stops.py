@@ -305,3 +305,19 @@ def test_audit_and_report_show_a_clearance_line_per_stop(tmp_path):
     page = write_report(m, tmp_path)
     html = page.read_text()
     assert "End stops and clearance" in html and "first contact [rpm]" in html
+
+
+def test_generalized_alpha_contacts_converge_to_dopri5():
+    """Two independent integrators of the same contact problem (the reference machine run up into
+    an 8 mm front ring): the fixed step (contact branches frozen per step, active-set) against the
+    adaptive dopri5 at rtol 1e-10. Measured: pose differences 7.3e-5, 1.1e-5, 1.9e-6 m at steps of
+    1, 0.25 and 0.0625 ms; the peak contact force 220.71 N to 4e-4 at 0.25 ms."""
+    m = with_stops({**RING, "clearance": 0.008})
+    p = tubdrum.Profile.ramp(3.0, tubdrum.rpm(300))
+    te = np.linspace(0.0, 3.0, 30001)
+    a = m.simulate(p, 3.0, t_eval=te, method="dopri5", rtol=1e-10)
+    b = m.simulate(p, 3.0, t_eval=te, method="generalized-alpha", step=2.5e-4)
+    assert a.stop_impacts[0] == b.stop_impacts[0] >= 5
+    assert b.stop_peak_forces[0] == pytest.approx(a.stop_peak_forces[0], rel=2e-3)
+    assert b.stop_min_gaps[0] == pytest.approx(a.stop_min_gaps[0], abs=2e-6)
+    assert np.max(np.abs(b.pose - a.pose)) < 3e-5
