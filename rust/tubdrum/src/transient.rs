@@ -955,7 +955,9 @@ pub fn contact_speed(machine: &Machine) -> f64 {
     use tubdrum_core::Mat3;
     let m = &machine.model;
     let mut a = m.stiffness_matrix();
-    for e in m.dampers() {
+    // a machine taken stuck has the mounts in A already
+    let slipping = m.friction_state == tubdrum_core::describing::FrictionState::Slipping;
+    for e in m.dampers().iter().filter(|_| slipping) {
         if let Some(k) = e.friction.and_then(|f| f.mount_stiffness) {
             let t = e.transfer;
             a += t.transpose() * (e.direction * e.direction.transpose() * k) * t;
