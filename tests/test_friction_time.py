@@ -200,6 +200,16 @@ def test_two_oscillators_match_an_independent_jenkins_integrator(beta, mount, da
     if damping == 0.0:
         assert np.max(np.abs(r.damper_forces)) <= Ff * (1 + 1e-9)
         assert np.max(np.abs(r.damper_forces)) >= 0.999 * Ff
+        # in the steady state the forcing's work per cycle is what the Masing loop of the elongation
+        # amplitude X dissipates, 4 F_f (X - F_f/k_m), and so is the damper force's (measured: 4e-5)
+        sel = r.t >= t_end - 10 * period
+        x, v = u[:, 0], r.velocity_at("O")[:, 0]
+        big_x = steady_amplitude(r.t, x, t_end - 10 * period)
+        loop = 4 * Ff * (big_x - Ff / mount)
+        w_force = np.trapezoid(F0 * np.cos(w * r.t[sel]) * v[sel], r.t[sel]) / 10
+        w_damper = np.trapezoid(r.damper_forces[sel, 0] * v[sel], r.t[sel]) / 10
+        assert w_force == pytest.approx(loop, rel=1e-3)
+        assert w_damper == pytest.approx(loop, rel=1e-3)
 
 
 def test_rigid_mount_matches_den_hartog():
