@@ -69,3 +69,63 @@ fn rigid_mount_slides_after_the_stated_preslide() {
     let r = none.map(0.01, 0.0);
     assert_eq!((r.force, r.slipping), (0.0, false));
 }
+
+mod stepper {
+    use tubdrum_core::element::{ElementSpec, FrictionSpec};
+    use tubdrum_core::model::{DrumSpec, TubSpec, UnbalanceSpec};
+    use tubdrum_core::nonlinear_stepper::NonlinearStepper;
+    use tubdrum_core::profile::Profile;
+    use tubdrum_core::stepper::Scheme;
+    use tubdrum_core::{Machine, MachineBuilder, Real, Vec6};
+
+    /// The one-DOF friction oscillators of tests/test_friction_time.py: six `components` springs at
+    /// (±1, 0, 0), (0, ±1, 0), (0, 0, ±1) (4000 N/m each axis), friction dampers along x and z at
+    /// O (F_f 30 N, k_m 5e4 N/m, world ends 10 m away), 60 kg, unbalance U at O.
+    fn oscillators<T: Real>(unbalance: f64) -> Machine<T> {
+        let tub = TubSpec { mass: 50.0, inertia: [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]] };
+        let drum = DrumSpec { mass: 10.0, transverse_inertia: 0.1, polar_inertia: 0.2, axis: [0.0; 2], center: 0.0, radius: None };
+        let mut b = MachineBuilder::<T>::new(&tub, &drum).unwrap();
+        b.add_unbalance(&UnbalanceSpec { amount: Some(unbalance), ..Default::default() }).unwrap();
+        for p in [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]] {
+            b.add_spring(&ElementSpec { attach: p, components: Some([4000.0; 3]), ..Default::default() }).unwrap();
+        }
+        for anchor in [[-10.0, 0.0, 0.0], [0.0, 0.0, -10.0]] {
+            let spec = ElementSpec { attach: [0.0; 3], anchor: Some(anchor), ..Default::default() };
+            b.add_friction_damper(&spec, &FrictionSpec { friction: 30.0, mount_stiffness: Some(5.0e4) }).unwrap();
+        }
+        b.build().unwrap()
+    }
+
+    /// The x amplitude over the last 10 of 40 forcing periods at 0.6 of the natural frequency.
+    fn amplitude<T: Real>() -> f64 {
+        let w = 0.6 * (24000.0f64 / 60.0).sqrt();
+        let m = oscillators::<T>(100.0 / (w * w));
+        let p = Profile::<T>::constant(w).unwrap();
+        let period = 2.0 * std::f64::consts::PI / w;
+        let n = 400;
+        let h: T = nalgebra::convert(period / n as f64);
+        let mut st = NonlinearStepper::new(&m, &p, Scheme::generalized_alpha(nalgebra::convert(0.9)).unwrap(), h).unwrap();
+        let mut s = st.initial_state(T::zero(), Vec6::zeros(), Vec6::zeros()).unwrap();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for i in 0..40 * n {
+            st.step(&mut s).unwrap();
+            if i >= 30 * n {
+                let x: f64 = nalgebra::try_convert(s.q[0]).unwrap();
+                lo = lo.min(x);
+                hi = hi.max(x);
+            }
+        }
+        0.5 * (hi - lo)
+    }
+
+    #[test]
+    fn the_f32_stepper_with_friction_sliders_follows_the_f64_one() {
+        let a64 = amplitude::<f64>();
+        let a32 = amplitude::<f32>();
+        // the one-DOF steady amplitude of tests/test_friction_time.py's independent event-located
+        // integrator, 5.45696 mm (60 periods); measured here 5.45660 mm in f64 and 5.45660 mm in f32
+        // (4e-7 apart: f32 rounding and its looser Newton tolerance)
+        assert!((a64 / 5.45696e-3 - 1.0).abs() < 2e-4, "{a64}");
+        assert!((a32 / a64 - 1.0).abs() < 1e-5, "f32 {a32} against f64 {a64}");
+    }
+}
