@@ -378,3 +378,89 @@ def test_report_has_a_friction_section(tmp_path):
     page = write_report(tubdrum.shipped_machine("friction"), tmp_path)
     html = page.read_text(encoding="utf-8")
     assert "Friction dampers</h2>" in html and "linear, friction stuck" in html and "Brent" in html
+
+
+# ---------------------------------------------------------------- a fold, followed both ways
+#
+# Neither the friction machine nor a one-DOF Jenkins oscillator has a fold: the Jenkins element
+# softens, but it dissipates as much as it softens (k_q ≈ the loss of k_eq; a parameter search over
+# k, k_m, F_f, U and h found no multi-valued amplitude). An end stop stiffens, and the harmonic
+# balance includes stops by the first harmonic of their contact force: two stops at O along ±x with
+# clearance c make x a one-DOF Jenkins oscillator with a symmetric dead-band spring k_c, whose
+# describing function is k_c·[1 − (2/π)(asin(c/A) + (c/A)·√(1 − c²/A²))] for A > c. The resonance
+# then bends to the right and folds. (z keeps a heavy friction damper and stays clear of both.)
+
+C_STOP, K_STOP, U_FOLD = 0.005, 1.0e4, 0.03
+
+
+def dead_band_machine():
+    m = oscillators(friction=(10.0, 40.0), mount=(3.0e4, 3.0e4), damping=(5.0, 5.0), unbalance=U_FOLD)
+    d = m.to_dict()
+    d["stop"] = [{"name": f"stop {s:+g}x", "attach": [0.0, 0.0, 0.0], "clearance": C_STOP, "direction": [s, 0.0, 0.0],
+                  "stiffness": K_STOP} for s in (1.0, -1.0)]
+    return tubdrum.Machine.from_dict(d)
+
+
+def dead_band_df(a):
+    if a <= C_STOP:
+        return 0.0
+    r = C_STOP / a
+    return K_STOP * (1 - 2 / np.pi * (np.arcsin(r) + r * np.sqrt(1 - r * r)))
+
+
+def x_equation(a, w):
+    """|X|·|K − mω² + iωh + K_f(|X|) + k_db(|X|)| − U ω² for the x oscillator."""
+    return a * abs(K - MASS * w * w + 5j * w + df_closed_form(10.0, 3.0e4, a) + dead_band_df(a)) - U_FOLD * w * w
+
+
+def n_roots(w):
+    grid = np.geomspace(1e-6, 0.2, 20000)
+    g = np.array([x_equation(a, w) for a in grid])
+    return int(np.count_nonzero(np.diff(np.sign(g))))
+
+
+def test_a_fold_is_followed_both_ways_and_time_runs_jump_there():
+    m = dead_band_machine()
+    speeds = np.linspace(15.03, 30.0, 300)  # misses 20 rad/s, where the undamped y mode makes R_X singular
+    r = m.unbalance_response(speeds)
+    assert r.model == "harmonic-balance" and len(r.folds) == 2
+    w_up, w_down = r.folds  # the path meets the upper fold first, then turns back at the lower one
+    assert w_up > w_down
+    # every path point, on all three branches, solves the one-DOF describing-function equation
+    for w, x in zip(r.path_speeds, r.q[:, 0]):
+        assert abs(x_equation(abs(x), w)) <= 1e-6 * U_FOLD * w * w, (w, x)
+    # the path turns back: between the folds each requested speed is visited three times
+    inside = speeds[(speeds > w_down) & (speeds < w_up)]
+    for w in inside[::10]:
+        assert np.count_nonzero(r.path_speeds == w) == 3
+        assert n_roots(w) == 3
+    # outside the fold range the closed form has one amplitude: the folds are where roots merge
+    assert n_roots(w_up * 1.01) == 1 and n_roots(w_down * 0.99) == 1
+    # the middle branch (between the two folds along the path) is unstable, the others stable
+    i_up, i_down = np.nonzero(r.is_fold)[0]
+    mid = np.zeros(len(r.path_speeds), bool)
+    mid[i_up + 1:i_down] = True
+    assert np.all(~r.stable[mid]) and np.all(r.stable[~mid & ~r.is_fold])
+
+    # time runs (exact model, stops as contacts): from either branch's state at a speed inside the
+    # range the run stays on its branch; beyond the upper fold the upper state falls to the lower
+    w_in = inside[len(inside) // 2]
+    at = np.nonzero(r.path_speeds == w_in)[0]
+    amps = np.abs(r.q[at, 0])
+    lower, upper = r.q[at[np.argmin(amps)]], r.q[at[np.argmax(amps)]]
+
+    def settle(w, x0, t_end=30.0):
+        n_per = 8
+        tr = m.simulate(tubdrum.Profile.constant(w), t_end, model="nonlinear", q0=x0.real, qdot0=(1j * w * x0).real,
+                        t_eval=np.linspace(t_end - n_per * 2 * np.pi / w, t_end, 800))
+        return first_harmonic_amplitude(tr.t, tr.at("O")[:, 0], w)
+
+    a_low, a_up = settle(w_in, lower), settle(w_in, upper)
+    assert abs(a_low / abs(lower[0]) - 1) < 0.05, (a_low, abs(lower[0]))
+    assert abs(a_up / abs(upper[0]) - 1) < 0.05, (a_up, abs(upper[0]))
+    w_out = 1.05 * w_up
+    single = m.unbalance_response(np.append(speeds[speeds < w_out], w_out))
+    x_out = abs(single.q[-1, 0])
+    assert n_roots(w_out) == 1 and x_out < 0.5 * abs(r.q[i_up, 0])
+    a_jump = settle(w_out, r.q[i_up])
+    assert abs(a_jump / x_out - 1) < 0.05, (a_jump, x_out)

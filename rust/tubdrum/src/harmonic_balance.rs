@@ -65,6 +65,51 @@ pub struct FrictionElement {
     pub direction: Vec3<f64>,
 }
 
+/// An end stop as the harmonic balance sees it (docs/theory.md, "End stops and clearance"): a
+/// tub point whose displacement is u = u_s + ∂p/∂q·q (u_s its static displacement from the drawn
+/// configuration), closing a gap c radially in the world XZ plane (`normal` None) or along a unit
+/// normal towards the wall; contact force max(0, k_c·δ + c_c·δ̇) while the penetration δ > 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopElement {
+    /// ∂p(a)/∂q at q_s (or T(a)).
+    pub map: nalgebra::Matrix3x6<f64>,
+    /// u_s, m.
+    pub offset: Vec3<f64>,
+    /// `None`: radial; else the unit normal towards the wall.
+    pub normal: Option<Vec3<f64>>,
+    /// c, m.
+    pub clearance: f64,
+    /// k_c, N/m.
+    pub stiffness: f64,
+    /// c_c, N·s/m.
+    pub damping: f64,
+}
+
+/// The machine's end stops for the harmonic balance.
+pub fn stop_elements(model: &tubdrum_core::Machine<f64>) -> Vec<StopElement> {
+    model
+        .stops()
+        .iter()
+        .map(|st| {
+            let offset = match &model.equilibrium {
+                Some(eq) => tubdrum_core::large_motion::point_position(&eq.pose, &st.attach) - st.attach,
+                None => Vec3::zeros(),
+            };
+            StopElement {
+                map: model.point_map(&st.attach),
+                offset,
+                normal: st.normal,
+                clearance: st.clearance,
+                stiffness: st.stiffness,
+                damping: st.damping,
+            }
+        })
+        .collect()
+}
+
+/// Gap samples per revolution that locate a stop's contact arcs on the 1× orbit.
+pub const STOP_SAMPLES: usize = 64;
+
 /// Each damper's Jenkins chain (`None`: an ordinary damper), in file order.
 pub fn chains(model: &tubdrum_core::Machine<f64>) -> Vec<Option<Jenkins<f64>>> {
     model
@@ -137,6 +182,8 @@ pub struct HarmonicBalance {
     forcing_static: CVec6<f64>,
     /// The friction dampers.
     pub friction: Vec<FrictionElement>,
+    /// The end stops (their contact force's first harmonic by sampling the orbit).
+    pub stops: Vec<StopElement>,
 }
 
 /// Newton's convergence: the step's norm below this fraction of the solution's.
@@ -168,7 +215,136 @@ impl HarmonicBalance {
             forcing_shape: sys.forcing_shape,
             forcing_static: fs,
             friction,
+            stops: Vec::new(),
         }
+    }
+
+    /// The same balance with end stops: each stop's contact force enters by the first harmonic of
+    /// its time history over a revolution of the 1× orbit (integrated over the contact arcs). A radial stop
+    /// on a circular orbit pushes with a constant force and the first harmonic is exact
+    /// (k_c·(1 − c/|u|) on u); on an elliptical orbit, and for a one-sided stop along a normal
+    /// (whose mean force the first harmonic leaves out), it is the harmonic balance's approximation.
+    pub fn with_stops(mut self, stops: Vec<StopElement>) -> Self {
+        self.stops = stops;
+        self
+    }
+
+    /// Σ over the stops of ∂p/∂qᵀ·F̂ (real form): the first harmonic of the contact forces, as the
+    /// restoring generalized force. F̂ = (1/π)·∫ f(τ)·n(τ)·e^{−iτ} dτ over the contact arcs of the
+    /// 1× orbit: the gap g(τ) is sampled at [`STOP_SAMPLES`] angles, each sign change refined by
+    /// bisection to the contact's entry or exit, and every arc integrated by 5-point Gauss–Legendre
+    /// on pieces no longer than the sampling step: smooth in X, so Newton converges.
+    fn stop_term(&self, x: &V12, w: f64) -> V12 {
+        let mut out = V12::zeros();
+        if self.stops.is_empty() {
+            return out;
+        }
+        let xc = to_complex(x);
+        let zero = Complex::new(0.0, 0.0);
+        let n = STOP_SAMPLES;
+        let two_pi = 2.0 * std::f64::consts::PI;
+        for st in &self.stops {
+            let u = mapped_amplitude(&xc, &st.map);
+            // position, velocity, gap and the unit normal at angle τ
+            let state = |tau: f64| -> (f64, Vec3<f64>, Vec3<f64>) {
+                let e = Complex::new(tau.cos(), tau.sin());
+                let p = st.offset + Vec3::new((u[0] * e).re, (u[1] * e).re, (u[2] * e).re);
+                let ie = Complex::new(0.0, w) * e;
+                let v = Vec3::new((u[0] * ie).re, (u[1] * ie).re, (u[2] * ie).re);
+                match st.normal {
+                    Some(nv) => (p.dot(&nv) - st.clearance, nv, v),
+                    None => {
+                        let r = Vec3::new(p.x, 0.0, p.z);
+                        let d = r.norm();
+                        let nrm = if d > 0.0 { r / d } else { Vec3::zeros() };
+                        (d - st.clearance, nrm, v)
+                    }
+                }
+            };
+            let gap = |tau: f64| state(tau).0;
+            let h = two_pi / n as f64;
+            let g: Vec<f64> = (0..=n).map(|k| gap(k as f64 * h)).collect();
+            // contact arcs [a, b] where g > 0
+            let mut arcs: Vec<(f64, f64)> = Vec::new();
+            let mut open: Option<f64> = if g[0] > 0.0 { Some(0.0) } else { None };
+            for k in 0..n {
+                let (ga, gb) = (g[k], g[k + 1]);
+                if (ga > 0.0) != (gb > 0.0) {
+                    let (mut lo, mut hi) = (k as f64 * h, (k + 1) as f64 * h);
+                    let lo_in = ga > 0.0;
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        if (gap(mid) > 0.0) == lo_in {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    let t = 0.5 * (lo + hi);
+                    if lo_in {
+                        arcs.push((open.take().unwrap_or(0.0), t));
+                    } else {
+                        open = Some(t);
+                    }
+                }
+            }
+            if let Some(a) = open {
+                arcs.push((a, two_pi));
+            }
+            if arcs.is_empty() {
+                continue;
+            }
+            const GL_X: [f64; 5] = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
+            const GL_W: [f64; 5] = [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
+            let mut fh = CVec3::new(zero, zero, zero);
+            for (a, b) in arcs {
+                let pieces = ((b - a) / h).ceil().max(1.0) as usize;
+                let len = (b - a) / pieces as f64;
+                for j in 0..pieces {
+                    let c0 = a + (j as f64 + 0.5) * len;
+                    for (xi, wi) in GL_X.iter().zip(GL_W.iter()) {
+                        let tau = c0 + 0.5 * len * xi;
+                        let (pen, nrm, v) = state(tau);
+                        if pen <= 0.0 {
+                            continue;
+                        }
+                        let f = st.stiffness * pen + st.damping * nrm.dot(&v);
+                        if f <= 0.0 {
+                            continue;
+                        }
+                        let c = Complex::new(tau.cos(), -tau.sin()) * (f * wi * 0.5 * len / std::f64::consts::PI);
+                        fh += CVec3::new(c * nrm.x, c * nrm.y, c * nrm.z);
+                    }
+                }
+            }
+            for j in 0..6 {
+                let gj = fh[0] * st.map[(0, j)] + fh[1] * st.map[(1, j)] + fh[2] * st.map[(2, j)];
+                out[j] += gj.re;
+                out[j + 6] += gj.im;
+            }
+        }
+        out
+    }
+
+    /// Central differences of [`Self::stop_term`] in X (12 columns) and ω.
+    fn stop_jacobian(&self, x: &V12, w: f64) -> (M12, V12) {
+        let mut jx = M12::zeros();
+        if self.stops.is_empty() {
+            return (jx, V12::zeros());
+        }
+        let scale = x.amax().max(self.stops.iter().map(|s| s.clearance).fold(0.0, f64::max) * 1e-3).max(1e-12);
+        let h = 1e-6 * scale;
+        for j in 0..12 {
+            let mut p = *x;
+            let mut m = *x;
+            p[j] += h;
+            m[j] -= h;
+            let col = (self.stop_term(&p, w) - self.stop_term(&m, w)) / (2.0 * h);
+            jx.set_column(j, &col);
+        }
+        let hw = 1e-6 * w.max(1.0);
+        let jw = (self.stop_term(x, w + hw) - self.stop_term(x, w - hw)) / (2.0 * hw);
+        (jx, jw)
     }
 
     /// F(ω) = ω²·F₁ + F_g (N, N·m).
@@ -211,7 +387,7 @@ impl HarmonicBalance {
             out[i] = rr[i] - f[i].re;
             out[i + 6] = ri[i] - f[i].im;
         }
-        out
+        out + self.stop_term(x, w)
     }
 
     /// (R_X (12×12), ∂R/∂ω (12)) at (X, ω).
@@ -253,6 +429,11 @@ impl HarmonicBalance {
         for i in 0..6 {
             jw[i] = a[i] - 2.0 * w * self.forcing_shape[i].re;
             jw[i + 6] = b[i] - 2.0 * w * self.forcing_shape[i].im;
+        }
+        if !self.stops.is_empty() {
+            let (sx, sw) = self.stop_jacobian(x, w);
+            jx += sx;
+            jw += sw;
         }
         (jx, jw)
     }
@@ -405,7 +586,7 @@ impl Tracer<'_> {
     /// Corrector from the predicted (unscaled) point on the hyperplane ⟂ `t` through it.
     fn correct(&mut self, pred: &V13, t: &V13) -> Option<(V13, usize)> {
         let mut y = *pred;
-        for it in 1..=12 {
+        for it in 1..=40 {
             let (m, r) = self.bordered(&y, t);
             let mut d = V13::zeros();
             let dyu = {
@@ -759,7 +940,7 @@ pub fn response(
 ) -> Result<HbResponse> {
     let own = chains(model);
     let friction = friction_elements(model, chains_override.unwrap_or(&own));
-    let hb = HarmonicBalance::new(model, friction.clone());
+    let hb = HarmonicBalance::new(model, friction.clone()).with_stops(stop_elements(model));
     let path = continue_path(&hb, speeds, cancel)?;
     Ok(HbResponse { path, model: *model, friction })
 }
