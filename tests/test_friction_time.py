@@ -179,23 +179,27 @@ def steady_amplitude(t, x, t_from):
     return 0.5 * (np.max(x[sel]) - np.min(x[sel]))
 
 
+@pytest.mark.parametrize("method", ["auto", "generalized-alpha"])
 @pytest.mark.parametrize("beta, mount, damping", [(0.6, 5.0e4, 0.0), (1.4, 2.0e4, 30.0)])
-def test_two_oscillators_match_an_independent_jenkins_integrator(beta, mount, damping):
+def test_two_oscillators_match_an_independent_jenkins_integrator(beta, mount, damping, method):
+    """Both integrators of the sliders: "auto" (dopri5 with the stick/slip switches as events on
+    the dense output) and generalized-alpha (return mapping at every step)."""
     w = beta * WN
     F0, Ff = 100.0, 30.0
     m = oscillators(Ff, mount, F0 / w**2, damping)
     period = 2 * np.pi / w
     t_end = 60 * period
-    r = m.simulate(tubdrum.Profile.constant(w), t_end, t_eval=np.linspace(0.0, t_end, 24001))
-    assert r.model == "nonlinear" and r.method == "generalized-alpha"
+    r = m.simulate(tubdrum.Profile.constant(w), t_end, t_eval=np.linspace(0.0, t_end, 24001), method=method)
+    assert r.model == "nonlinear" and r.method == ("dopri5" if method == "auto" else method)
     u = r.at("O")
     x_ref = jenkins_1dof(MASS, K, damping, F0, w, Ff, mount, t_end)
     z_ref = jenkins_1dof(MASS, K, damping, F0, w, Ff, mount, t_end, phase=np.pi / 2)
     for j, (t_ref, ref) in ((0, x_ref), (2, z_ref)):
         a = steady_amplitude(r.t, u[:, j], t_end - 10 * period)
         a_ref = steady_amplitude(t_ref, ref, t_end - 10 * period)
-        # measured: 4e-5 (beta 0.6) and 1.5e-5 (beta 1.4) at the default step; the brief's bound is 1 %
-        assert abs(a / a_ref - 1) < 2e-3, (j, a, a_ref)
+        # measured (the maximum over the samples, 400 per period, is itself good to 3e-5):
+        # dopri5 3.3e-5 and 7e-7, generalized-alpha 4e-5 and 1.8e-5 (beta 0.6, 1.4)
+        assert abs(a / a_ref - 1) < 2e-4, (j, a, a_ref)
     # the dampers' axial forces: without a dashpot the chain's, |f| <= F_f, reached while slipping
     if damping == 0.0:
         assert np.max(np.abs(r.damper_forces)) <= Ff * (1 + 1e-9)
@@ -212,17 +216,19 @@ def test_two_oscillators_match_an_independent_jenkins_integrator(beta, mount, da
         assert w_damper == pytest.approx(loop, rel=1e-3)
 
 
-def test_rigid_mount_matches_den_hartog():
+@pytest.mark.parametrize("method", ["auto", "generalized-alpha"])
+def test_rigid_mount_matches_den_hartog(method):
     """k_m -> infinity: a rigidly mounted slider (taken as k_m = F_f / 0.1 um) against Den Hartog's
-    exact continuous-motion amplitude; measured at the default step: -0.13 % (beta 0.6), +0.47 %
-    (beta 1.5; the stiff mount's bounce at each reversal costs amplitude as sqrt(F_f/k_m))."""
+    exact continuous-motion amplitude; measured: dopri5 -0.12 %, +0.41 %, generalized-alpha at its
+    default step -0.13 %, +0.47 % (beta 0.6, 1.5; the stiff mount's bounce at each reversal costs
+    amplitude as sqrt(F_f/k_m): an independent integrator with k_m = 3e8 N/m gives +0.4 %)."""
     F0, Ff = 100.0, 30.0
     for beta in (0.6, 1.5):
         w = beta * WN
         m = oscillators(Ff, None, F0 / w**2)
         period = 2 * np.pi / w
         t_end = 60 * period
-        r = m.simulate(tubdrum.Profile.constant(w), t_end, t_eval=np.linspace(0.0, t_end, 24001))
+        r = m.simulate(tubdrum.Profile.constant(w), t_end, t_eval=np.linspace(0.0, t_end, 24001), method=method)
         u = r.at("O")
         x_dh = den_hartog(F0, K, MASS, Ff, w)
         for j in (0, 2):
@@ -249,8 +255,21 @@ def test_linear_run_names_how_it_took_the_sliders():
     expected = -50.0 * st.velocity_at(a) @ n - 2.0e4 * st.at(a) @ n
     np.testing.assert_allclose(st.damper_forces[:, 0], expected, rtol=1e-10, atol=1e-10)
     assert m.simulate(p, 0.2).model == "nonlinear"
-    with pytest.raises(tubdrum.ArgumentError, match="dopri5"):
-        m.simulate(p, 0.2, method="dopri5")
+
+
+def test_the_two_slider_integrators_agree_on_a_run_up():
+    """The reference machine with friction dampers (F_f 40 N, k_m 2e4 N/m, h 50 N s/m) run up to
+    600 rpm in 6 s: dopri5 with the switches as events and generalized-alpha with the return
+    mapping are independent methods; measured: poses 9.3e-8 m apart, damper forces 9e-4 N (of 51.6 N)."""
+    m = friction_machine(friction=40.0, mount=2.0e4, damping=50.0)
+    p = tubdrum.Profile.ramp(6.0, tubdrum.rpm(600))
+    te = np.linspace(0.0, 6.0, 6001)
+    a = m.simulate(p, 6.0, t_eval=te, rtol=1e-10)
+    b = m.simulate(p, 6.0, t_eval=te, method="generalized-alpha", step=1e-4)
+    assert (a.method, b.method) == ("dopri5", "generalized-alpha")
+    assert np.max(np.abs(a.pose - b.pose)) < 1e-6
+    np.testing.assert_allclose(a.damper_forces[:, :2], b.damper_forces[:, :2], atol=1e-2)
+    assert np.max(np.abs(a.damper_forces[:, :2])) > 40.0  # they slip (friction plus the dashpot)
 
 
 @pytest.mark.parametrize(

@@ -545,10 +545,11 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         plane, each unbalance's ``mass``) with "dopri5"; "auto" is "nonlinear" for a machine with
         ``[[balancer]]`` devices (their balls are degrees of freedom of the exact model only), friction
         dampers or ``[[stop]]`` entries (their laws exist in the exact model only) and "linear"
-        otherwise. With friction dampers the nonlinear model runs generalized-α (method "auto"
-        takes it, ρ∞ = 0.9; "dopri5" is refused): each slider is an internal state return-mapped
-        at every step. A linear run of such a machine takes the sliders slipping (only the
-        dashpots) and sees no stop (``model`` says "linear (friction slipping)").
+        otherwise. Each friction slider is an internal state: "dopri5" (and "auto") integrate
+        the machine as a switching system, stick/slip switches located as events on the dense
+        output; "newmark" and "generalized-alpha" return-map the sliders at every step. A linear
+        run of such a machine takes the sliders slipping (only the dashpots; or stuck, on a
+        machine taken so) and sees no stop (``model`` says "linear (friction slipping)").
 
     Returns
     -------

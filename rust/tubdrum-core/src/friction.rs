@@ -209,6 +209,37 @@ impl<T: Real> Contacts<T> {
         &self.laws
     }
 
+    /// Each friction damper's elongation Δℓ and its rate Δℓ̇ (m, m/s; zeros for viscous dampers)
+    /// and each stop's penetration δ and its rate δ̇ (m, m/s), at pose q and rate q̇: what an
+    /// event-locating integrator watches.
+    #[allow(clippy::type_complexity)]
+    pub fn kinematics(&self, m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>) -> ([(T, T); MAX_DAMPERS], [(T, T); MAX_STOPS]) {
+        let mut dampers = [(T::zero(), T::zero()); MAX_DAMPERS];
+        let mut stops = [(T::zero(), T::zero()); MAX_STOPS];
+        let r = q.fixed_rows::<3>(0).into_owned();
+        let ang = q.fixed_rows::<3>(3).into_owned();
+        let rdot = qdot.fixed_rows::<3>(0).into_owned();
+        let rot = rotation_matrix(&ang);
+        let w = omega_map(&ang) * qdot.fixed_rows::<3>(3).into_owned();
+        for (i, (e, out)) in m.dampers().iter().zip(dampers.iter_mut()).enumerate() {
+            if let (Some(Some(_)), Some(&(p_s, l_s)), Some(b)) = (self.laws.get(i), self.reference.get(i), e.world_end()) {
+                let p = r + rot * e.attach;
+                let pdot = rdot + rot * w.cross(&e.attach);
+                let (l, ehat) = axis(e, &p);
+                let den = l + l_s;
+                let dl = if den > T::zero() { (p_s - p).dot(&((b - p) + (b - p_s))) / den } else { T::zero() };
+                *out = (dl, -ehat.dot(&pdot));
+            }
+        }
+        for (s, out) in m.stops().iter().zip(stops.iter_mut()) {
+            let p = r + rot * s.attach;
+            let pdot = rdot + rot * w.cross(&s.attach);
+            let (d, n) = stop_approach(s, &(p - s.attach));
+            *out = (d - s.clearance, n.dot(&pdot));
+        }
+        (dampers, stops)
+    }
+
     /// The sliders, stops and damper forces at pose q (m, rad) and rate q̇, with each slider
     /// return-mapped from `sliders` (its state at the step's start).
     pub fn evaluate(&self, m: &Machine<T>, q: &Vec6<T>, qdot: &Vec6<T>, sliders: &Sliders<T>) -> ContactForces<T> {

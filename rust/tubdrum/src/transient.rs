@@ -12,10 +12,14 @@
 //! - `Newmark` / `GeneralizedAlpha`: the core's fixed-step stepper
 //!   ([`tubdrum_core::stepper`]; for [`Model::Nonlinear`] [`tubdrum_core::nonlinear_stepper`]),
 //!   order 2, outputs by cubic Hermite interpolation between steps;
-//! - `Auto`: `Exact` when the profile is constant, else `Dopri5`; for the nonlinear model of a
-//!   machine with friction dampers `GeneralizedAlpha(`[`AUTO_RHO_INF`]`)`: the sliders are internal
-//!   states the fixed step return-maps ([`tubdrum_core::friction`]), which the adaptive explicit
-//!   method does not carry (`Dopri5` is refused for them). End stops run with either.
+//! - `Auto`: `Exact` when the profile is constant, else `Dopri5`.
+//!
+//! Friction sliders are internal states. `Dopri5` integrates a machine with friction dampers as a
+//! switching system ([`hybrid`]): each slider sticks (s constant) or slips (s following Δℓ), the
+//! switches are located as events on the dense output and the step restarts there, so nothing
+//! chatters; the fixed-step methods return-map the sliders at every step
+//! ([`tubdrum_core::nonlinear_stepper`]). The two agree (tests/test_friction_time.py). End stops
+//! run with every method (with friction dampers as events too).
 //!
 //! Friction dampers and end stops ([`ContactOutputs`]): each damper's axial force, each stop's
 //! contact force, impacts, peak force and smallest gap. The linear model takes friction sliders
@@ -27,6 +31,7 @@
 
 pub mod dopri;
 pub mod exact;
+pub mod hybrid;
 pub mod rhs;
 
 use crate::cancel::Cancel;
@@ -46,9 +51,6 @@ pub const MAX_OUTPUT_BYTES: f64 = 2.0 * 1024.0 * 1024.0 * 1024.0;
 pub const SAMPLES_PER_PERIOD: f64 = 64.0;
 /// Steps (or output samples) between two checks of the [`Cancel`] flag: about a millisecond.
 pub const CANCEL_EVERY: u64 = 4096;
-
-/// ρ∞ of the generalized-α step `Auto` takes for the nonlinear model with friction dampers.
-pub const AUTO_RHO_INF: f64 = 0.9;
 
 /// Default steps per period of the fastest motion for the fixed-step methods.
 pub const STEPS_PER_PERIOD: f64 = 64.0;
@@ -563,14 +565,6 @@ fn simulate_nonlinear(
     tubdrum_core::large_motion::require_large_motion(model)?;
     let friction = model.has_friction();
     let method = match opts.method {
-        Method::Auto if friction => Method::GeneralizedAlpha(AUTO_RHO_INF),
-        Method::Dopri5 if friction => {
-            return Err(Error::argument(
-                "method",
-                "a machine with friction dampers runs with \"generalized-alpha\" (or \"auto\", which takes it) or \"newmark\": \
-                 the sliders are internal states the fixed step return-maps, which \"dopri5\" does not carry",
-            ))
-        }
         Method::Auto | Method::Dopri5 => Method::Dopri5,
         Method::Newmark => Method::Newmark,
         Method::GeneralizedAlpha(r) if r.is_finite() && (0.0..=1.0).contains(&r) => Method::GeneralizedAlpha(r),
@@ -635,10 +629,16 @@ fn simulate_nonlinear(
                     dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                 }
             };
-            let mut emit = |i: usize, t: f64, z: &SVector<f64, 12>| emit_fixed(i, t, z, &[0.0; MAX_DAMPERS]);
-            let st = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
             impacts.sampled = true;
-            st
+            if friction {
+                // the sliders' branches as events on the dense output (transient::hybrid)
+                let sys = hybrid::Hybrid::new(model, profile, contacts, &z0);
+                let mut emit = |i: usize, t: f64, z: &SVector<f64, 12>| emit_fixed(i, t, z, &sys.sliders());
+                dopri::integrate_with_events(&sys, Some(&sys), z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
+            } else {
+                let mut emit = |i: usize, t: f64, z: &SVector<f64, 12>| emit_fixed(i, t, z, &[0.0; MAX_DAMPERS]);
+                dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
+            }
         }
     };
     let (theta, speed, accel) = drum_states(profile, &t_eval);

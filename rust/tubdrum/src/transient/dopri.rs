@@ -88,10 +88,40 @@ fn f<R: SecondOrder>(rhs: &R, t: f64, z: &Z, left: bool) -> Z {
     out
 }
 
+/// A system whose right-hand side switches between smooth branches (friction sliders sticking or
+/// slipping, stops pushing or not): after each accepted step the integrator asks for the first
+/// switch inside it, on the step's dense output, and restarts there on the new branch.
+pub trait Events {
+    /// The earliest switch time in [t₀, t₁] of an accepted step, given the dense output z(τ);
+    /// `None`: the branches hold over the step.
+    fn locate(&self, t0: f64, t1: f64, dense: &dyn Fn(f64) -> Z) -> Option<f64>;
+    /// Switches the branch that ends at (t, z).
+    fn switch(&self, t: f64, z: &Z);
+}
+
 /// Integrates from (0, z0) to `t_end` and calls `emit(t, z)` at every `t_eval` (sorted, in [0, t_end]).
 #[allow(clippy::too_many_arguments)]
 pub fn integrate<R: SecondOrder>(
     rhs: &R,
+    z0: Z,
+    t_end: f64,
+    breaks: &[f64],
+    t_eval: &[f64],
+    control: Control,
+    max_steps: u64,
+    emit: &mut dyn FnMut(usize, f64, &Z),
+    cancel: crate::Cancel<'_>,
+) -> Result<Stats> {
+    integrate_with_events(rhs, None, z0, t_end, breaks, t_eval, control, max_steps, emit, cancel)
+}
+
+/// [`integrate`] of a switching system ([`Events`]): each accepted step is cut at its first switch,
+/// the outputs up to it come from the dense output, and the integration restarts there (the
+/// first-same-as-last stage recomputed on the new branch), so no step straddles a switch.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_with_events<R: SecondOrder>(
+    rhs: &R,
+    events: Option<&dyn Events>,
     z0: Z,
     t_end: f64,
     breaks: &[f64],
@@ -181,6 +211,40 @@ pub fn integrate<R: SecondOrder>(
                 continue;
             }
             stats.n_steps += 1;
+            if let Some(ev) = events {
+                let ydiff = z1 - z;
+                let bspl = k1 * hs - ydiff;
+                let r4 = ydiff - k7 * hs - bspl;
+                let r5 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * hs;
+                let (t0, z0s) = (t, z);
+                let dense = |te: f64| {
+                    let th = ((te - t0) / hs).clamp(0.0, 1.0);
+                    let th1 = 1.0 - th;
+                    if te >= t1 {
+                        z1
+                    } else {
+                        z0s + (ydiff + (bspl + (r4 + r5 * th1) * th) * th1) * th
+                    }
+                };
+                if let Some(ts) = ev.locate(t0, t1, &dense) {
+                    let ts = ts.clamp(t0, t1);
+                    while next < t_eval.len() && t_eval[next] <= ts {
+                        emit(next, t_eval[next], &dense(t_eval[next]));
+                        next += 1;
+                    }
+                    let zs = dense(ts);
+                    ev.switch(ts, &zs);
+                    t = ts;
+                    z = zs;
+                    k1 = f(rhs, t, &z, false);
+                    stats.n_rhs += 1;
+                    last = false;
+                    if let Control::Fixed(hf) = control {
+                        h = hf;
+                    }
+                    continue;
+                }
+            }
             if next < t_eval.len() && t_eval[next] <= t1 {
                 // dense output coefficients (Hairer's contd5)
                 let ydiff = z1 - z;
