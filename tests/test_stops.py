@@ -321,3 +321,12 @@ def test_generalized_alpha_contacts_converge_to_dopri5():
     assert b.stop_peak_forces[0] == pytest.approx(a.stop_peak_forces[0], rel=2e-3)
     assert b.stop_min_gaps[0] == pytest.approx(a.stop_min_gaps[0], abs=2e-6)
     assert np.max(np.abs(b.pose - a.pose)) < 3e-5
+
+
+def test_a_balanced_run_refuses_stops_and_friction_it_does_not_model():
+    d = tubdrum.reference_machine().to_dict()
+    d["balancer"] = [{"kind": "ball", "mass": 1.0, "radius": 0.2, "drag": 0.01, "count": 2, "ball_diameter": 0.03}]
+    d["stop"] = [RING]
+    m = tubdrum.Machine.from_dict(d)
+    with pytest.raises(tubdrum.ArgumentError, match="stop"):
+        m.simulate(tubdrum.Profile.constant(30.0), 0.5)
