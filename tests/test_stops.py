@@ -330,3 +330,14 @@ def test_a_balanced_run_refuses_stops_and_friction_it_does_not_model():
     m = tubdrum.Machine.from_dict(d)
     with pytest.raises(tubdrum.ArgumentError, match="stop"):
         m.simulate(tubdrum.Profile.constant(30.0), 0.5)
+
+
+def test_plot_contacts_draws_dampers_and_stops():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    m = with_stops({**RING, "clearance": 0.008})
+    tr = m.simulate(tubdrum.Profile.ramp(2.0, 30.0), 2.0)
+    fig = tr.plot_contacts()
+    assert len(fig.axes) == 2 and len(fig.axes[1].lines) == 1
+    assert "impacts" in fig.axes[1].lines[0].get_label()

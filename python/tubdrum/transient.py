@@ -486,6 +486,29 @@ class TransientResult:
         """The envelope against rpm with the steady-state amplitude overlaid: see :meth:`Envelope.plot`."""
         return self.envelope(point).plot(steady_state=steady_state)
 
+    def plot_contacts(self):
+        """Friction dampers' axial forces (N) and end stops' contact forces (N) against time, one
+        line each (dampers without an axis left out)."""
+        from .plotting import COLORS, new_figure, title
+
+        fig, axes = new_figure(2, 1, height=6.0, sharex=True)
+        names = list(self.support_names[self._machine.n_springs:])
+        for i, name in enumerate(names):
+            if self.damper_forces.shape[1] > i and not np.all(np.isnan(self.damper_forces[:, i])):
+                axes[0].plot(self.t, self.damper_forces[:, i], color=COLORS[i % len(COLORS)], lw=0.7, label=name)
+        axes[0].set_ylabel("damper axial force [N]\n(+ tension)")
+        if names:
+            axes[0].legend(fontsize=8, loc="upper right")
+        for j, name in enumerate(self.stop_names):
+            axes[1].plot(self.t, self.stop_forces[:, j], color=COLORS[j % len(COLORS)], lw=0.8,
+                         label=f"{name}: {int(self.stop_impacts[j])} impacts, smallest gap {1e3 * self.stop_min_gaps[j]:.2f} mm")
+        axes[1].set_ylabel("stop contact force [N]")
+        axes[1].set_xlabel("time [s]")
+        if self.stop_names:
+            axes[1].legend(fontsize=8, loc="upper right")
+        title(fig, self.machine_name, f"friction dampers and end stops ({self.model}, {self.method})")
+        return fig
+
     def plot_orbit(self, point=None, t_range=None):
         """Orbit of a point in the plane normal to the spin axis (u_x against u_z, mm), coloured by rpm."""
         from matplotlib.collections import LineCollection
