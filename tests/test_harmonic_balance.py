@@ -422,8 +422,9 @@ def n_roots(w):
 def test_a_fold_is_followed_both_ways_and_time_runs_jump_there():
     m = dead_band_machine()
     speeds = np.linspace(15.03, 30.0, 300)  # misses 20 rad/s, where the undamped y mode makes R_X singular
-    r = m.unbalance_response(speeds)
+    r = m.unbalance_response(speeds, stops=True)
     assert r.model == "harmonic-balance" and len(r.folds) == 2
+    assert len(m.unbalance_response(speeds).folds) == 0  # without the stops' forces: no fold
     w_up, w_down = r.folds  # the path meets the upper fold first, then turns back at the lower one
     assert w_up > w_down
     # every path point, on all three branches, solves the one-DOF describing-function equation
@@ -459,7 +460,7 @@ def test_a_fold_is_followed_both_ways_and_time_runs_jump_there():
     assert abs(a_low / abs(lower[0]) - 1) < 0.05, (a_low, abs(lower[0]))
     assert abs(a_up / abs(upper[0]) - 1) < 0.05, (a_up, abs(upper[0]))
     w_out = 1.05 * w_up
-    single = m.unbalance_response(np.append(speeds[speeds < w_out], w_out))
+    single = m.unbalance_response(np.append(speeds[speeds < w_out], w_out), stops=True)
     x_out = abs(single.q[-1, 0])
     assert n_roots(w_out) == 1 and x_out < 0.5 * abs(r.q[i_up, 0])
     a_jump = settle(w_out, r.q[i_up])

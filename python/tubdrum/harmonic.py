@@ -483,14 +483,17 @@ MODELS = ("linear", "harmonic-balance", "auto")
 
 
 def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "auto",
-                       friction: str | None = None) -> UnbalanceResponse:
+                       friction: str | None = None, stops: bool = False) -> UnbalanceResponse:
     """Steady-state response of ``machine`` at ``speeds`` (rad/s, finite, ≥ 0).
 
     ``model``: "linear" (the linear steady state; friction dampers taken ``friction`` = "slipping",
     the default, or "stuck"), "harmonic-balance" (first-harmonic balance with each friction
     damper's describing function, continued through folds: a :class:`HarmonicBalanceResponse`;
     needs increasing speeds and a friction damper) or "auto" (harmonic balance when the machine
-    has friction dampers and no ``friction`` state is asked for, else linear).
+    has friction dampers and no ``friction`` state is asked for, else linear). ``stops=True`` puts
+    the end stops' contact forces into the harmonic balance (the first harmonic over the orbit's
+    contact arcs: a stiffening that can fold the resonance); by default stops, as in the linear
+    response, only set the clearance margins (:meth:`Machine.clearance`).
 
     ``unbalances`` replaces the machine's ``[[unbalance]]`` list: a list of dicts with ``amount``
     (kg·m, or ``mass`` kg and ``radius`` m), ``axial`` (m, default the drum's centre) and
@@ -513,7 +516,10 @@ def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "au
         if unbalances is not None:
             raise ArgumentError("unbalances: the harmonic balance uses the machine's own unbalances; change them "
                                 "with m.with_changes(...)")
-        return harmonic_balance(machine, speeds)
+        return harmonic_balance(machine, speeds, stops=stops)
+    if stops:
+        raise ArgumentError("stops: only the harmonic balance takes the stops' contact forces; a linear response "
+                            "gives their clearance margins (m.clearance)")
     # q (k, 6) complex is built twice in Rust and once in numpy, with the speeds: ≈ 300 B per speed
     # (the support forces, ≈ 48 B per support and speed, are checked when first read); checked
     # before the speeds are copied
@@ -626,10 +632,11 @@ class HarmonicBalanceResponse(UnbalanceResponse):
                 for i, w in enumerate(self.path_speeds)]
 
 
-def harmonic_balance(machine, speeds) -> HarmonicBalanceResponse:
+def harmonic_balance(machine, speeds, stops: bool = False) -> HarmonicBalanceResponse:
     """The harmonic-balance steady state of a machine with friction dampers over ``speeds``
     (rad/s, strictly increasing), continued through folds: :class:`HarmonicBalanceResponse`.
-    One Rust call for the whole path (GIL released).
+    One Rust call for the whole path (GIL released). ``stops``: include the end stops' contact
+    forces (see :func:`unbalance_response`).
 
     Examples
     --------
@@ -645,8 +652,10 @@ def harmonic_balance(machine, speeds) -> HarmonicBalanceResponse:
                             "machine is linear, use model=\"linear\"")
     k = w.size
     check_result_bytes(600.0 * k, "speeds", f"a harmonic-balance path over {k} speeds")
-    d = _core.harmonic_balance(machine._native, w)
-    return HarmonicBalanceResponse(machine, d)
+    d = _core.harmonic_balance(machine._native, w, bool(stops))
+    r = HarmonicBalanceResponse(machine, d)
+    r.with_stops = bool(stops)
+    return r
 
 
 __all__ = [

@@ -372,13 +372,14 @@ class Machine:
 
         return connectivity(self, threshold=threshold)
 
-    def unbalance_response(self, speeds, unbalances=None, model: str = "auto", friction: str | None = None):
+    def unbalance_response(self, speeds, unbalances=None, model: str = "auto", friction: str | None = None,
+                           stops: bool = False):
         """Steady-state unbalance response over ``speeds`` (rad/s): see
         :func:`tubdrum.harmonic.unbalance_response` (``model`` "linear", "harmonic-balance" or
         "auto"; ``friction`` "stuck" or "slipping" for the linear one)."""
         from .harmonic import unbalance_response
 
-        return unbalance_response(self, speeds, unbalances, model=model, friction=friction)
+        return unbalance_response(self, speeds, unbalances, model=model, friction=friction, stops=stops)
 
     def clearance(self, speeds=None, model: str = "auto", response=None, friction: str | None = None):
         """The end stops' clearance margins of a steady response: see :func:`tubdrum.clearance.clearance`

@@ -25,12 +25,19 @@ fn with_friction_state(py: Python<'_>, machine: &PyMachine, state: String) -> Py
     Ok(PyMachine { inner: Arc::new(out) })
 }
 
-/// Harmonic balance continued over `speeds` (rad/s, increasing): dict with path_speeds (k,),
+/// Harmonic balance continued over `speeds` (rad/s, increasing; `stops`: the end stops' contact
+/// forces in the balance): dict with path_speeds (k,),
 /// q (k, 6) complex, stable (k,) bool, growth (k,) 1/s, fold (k,) bool, elongations (k, n_f) m,
 /// friction_dampers (n_f,) damper indices, support_forces (k, n, 3), total_force (k, 3),
 /// total_moment (k, 3) complex, steps, rejected, newton_iterations.
 #[pyfunction]
-fn harmonic_balance<'py>(py: Python<'py>, machine: &PyMachine, speeds: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (machine, speeds, stops=false))]
+fn harmonic_balance<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    speeds: PyReadonlyArray1<'py, f64>,
+    stops: bool,
+) -> PyResult<Bound<'py, PyDict>> {
     let w: Vec<f64> = speeds.as_array().to_vec();
     let m = machine.inner.clone();
     let long = w.len() >= 1 << 12;
@@ -46,7 +53,7 @@ fn harmonic_balance<'py>(py: Python<'py>, machine: &PyMachine, speeds: PyReadonl
         (usize, usize, usize),
     );
     let out: Out = run_cancellable(py, long, move |cancel| {
-        let r = tubdrum::harmonic_balance::machine_response(&m, &w, cancel)?;
+        let r = tubdrum::harmonic_balance::machine_response(&m, &w, stops, cancel)?;
         let k = r.path.points.len();
         let mut flat = Vec::with_capacity(k * 6);
         for p in &r.path.points {

@@ -85,6 +85,22 @@ pub struct StopElement {
     pub damping: f64,
 }
 
+impl StopElement {
+    /// `false` when the orbit of complex amplitude `u` cannot reach the gap even grown by `margin`:
+    /// |u_s| + Σ|u_i| bounds the displacement along any axis.
+    pub fn may_touch(&self, u: &CVec3<f64>, margin: f64) -> bool {
+        let reach = match self.normal {
+            Some(n) => self.offset.dot(&n).abs() + (0..3).map(|i| u[i].norm() * n[i].abs()).sum::<f64>(),
+            None => {
+                let ax = self.offset.x.abs() + u[0].norm();
+                let az = self.offset.z.abs() + u[2].norm();
+                (ax * ax + az * az).sqrt()
+            }
+        };
+        reach * margin > self.clearance
+    }
+}
+
 /// The machine's end stops for the harmonic balance.
 pub fn stop_elements(model: &tubdrum_core::Machine<f64>) -> Vec<StopElement> {
     model
@@ -245,6 +261,9 @@ impl HarmonicBalance {
         let two_pi = 2.0 * std::f64::consts::PI;
         for st in &self.stops {
             let u = mapped_amplitude(&xc, &st.map);
+            if !st.may_touch(&u, 1.0) {
+                continue;
+            }
             // position, velocity, gap and the unit normal at angle τ
             let state = |tau: f64| -> (f64, Vec3<f64>, Vec3<f64>) {
                 let e = Complex::new(tau.cos(), tau.sin());
@@ -272,7 +291,7 @@ impl HarmonicBalance {
                 if (ga > 0.0) != (gb > 0.0) {
                     let (mut lo, mut hi) = (k as f64 * h, (k + 1) as f64 * h);
                     let lo_in = ga > 0.0;
-                    for _ in 0..60 {
+                    for _ in 0..44 {
                         let mid = 0.5 * (lo + hi);
                         if (gap(mid) > 0.0) == lo_in {
                             lo = mid;
@@ -329,7 +348,8 @@ impl HarmonicBalance {
     /// Central differences of [`Self::stop_term`] in X (12 columns) and ω.
     fn stop_jacobian(&self, x: &V12, w: f64) -> (M12, V12) {
         let mut jx = M12::zeros();
-        if self.stops.is_empty() {
+        let xc = to_complex(x);
+        if !self.stops.iter().any(|st| st.may_touch(&mapped_amplitude(&xc, &st.map), 1.01)) {
             return (jx, V12::zeros());
         }
         let scale = x.amax().max(self.stops.iter().map(|s| s.clearance).fold(0.0, f64::max) * 1e-3).max(1e-12);
@@ -477,6 +497,31 @@ impl HarmonicBalance {
             }
         }
         None
+    }
+
+    /// [`Self::solve_at`], and when it fails on a machine with stops, a homotopy in the stops'
+    /// stiffness (k_c·λ, λ = 0, 1/64, 1/16, 1/4, 1/2, 1, each solve starting from the last): a
+    /// stiff stop closing turns the residual sharply, and Newton from afar can miss it.
+    pub fn solve_at_robust(&self, w: f64, guess: &V12, scale: f64) -> Option<(V12, usize)> {
+        if let Some(r) = self.solve_at(w, guess, scale) {
+            return Some(r);
+        }
+        if self.stops.is_empty() {
+            return None;
+        }
+        let mut x = *guess;
+        let mut total = 0;
+        for lam in [0.0, 1.0 / 64.0, 1.0 / 16.0, 0.25, 0.5, 1.0] {
+            let mut hb = self.clone();
+            for st in &mut hb.stops {
+                st.stiffness *= lam;
+                st.damping *= lam;
+            }
+            let (xn, its) = hb.solve_at(w, &x, scale)?;
+            x = xn;
+            total += its;
+        }
+        Some((x, total))
     }
 
     /// The first-harmonic Hill stability of a point: (stable, the largest real part of the 24
@@ -688,7 +733,17 @@ pub fn continue_path(hb: &HarmonicBalance, speeds: &[f64], cancel: Cancel<'_>) -
             )));
         }
         let pred = y + tr.unscale(&(t * ds));
-        let res = tr.correct(&pred, &t);
+        let mut res = tr.correct(&pred, &t);
+        if res.is_none() && ds < 1e-5 {
+            // at a corner of the path (a stiff stop closing, a slider starting to slip) the
+            // corrector's plane can miss the new branch: a step in speed alone, solved by Newton at
+            // that speed, gets round it when the branch beyond is a function of speed
+            let dw = t[12].signum() * (1e-5 * tr.sw).max(ds * tr.sw);
+            if let Some((x1, its)) = hb.solve_at_robust(y[12] + dw, &x_of(&y), tr.sx * 1e-6) {
+                tr.newton += its;
+                res = Some((y_of(&x1, y[12] + dw), its));
+            }
+        }
         let Some((y1, its)) = res else {
             ds *= 0.5;
             rejected += 1;
@@ -764,7 +819,7 @@ fn initial_solution(hb: &HarmonicBalance, w: f64) -> Option<(V12, usize)> {
     for re in tries {
         let Ok(x) = tubdrum_core::harmonic::solve_complex6(&re, &zi, &f) else { continue };
         let g = to_real(&x);
-        if let Some(s) = hb.solve_at(w, &g, scale.max(g.norm() * 1e-6)) {
+        if let Some(s) = hb.solve_at_robust(w, &g, scale.max(g.norm() * 1e-6)) {
             return Some(s);
         }
     }
@@ -793,7 +848,7 @@ fn crossings(tr: &mut Tracer<'_>, ya: &V13, yb: &V13, speeds: &[f64], out: &mut 
     for w in ordered {
         let s = (w - wa) / (wb - wa);
         let guess = x_of(&(ya + (yb - ya) * s));
-        let (x, its) = tr.hb.solve_at(w, &guess, tr.sx * 1e-6).ok_or_else(|| no_solution(w))?;
+        let (x, its) = tr.hb.solve_at_robust(w, &guess, tr.sx * 1e-6).ok_or_else(|| no_solution(w))?;
         tr.newton += its;
         let (st, g) = tr.hb.stability(&x, w);
         out.push(PathPoint { speed: w, q: to_complex(&x), stable: st, growth: g, fold: false });
@@ -931,16 +986,21 @@ impl HbResponse {
 }
 
 /// The harmonic-balance response of a model (its friction dampers' chains from the model, or
-/// `chains` instead) over `speeds`.
+/// `chains` instead) over `speeds`; with `stops`, the end stops' contact forces are part of the
+/// balance (else, as in the linear analyses, they only set the clearance margins).
 pub fn response(
     model: &tubdrum_core::Machine<f64>,
     chains_override: Option<&[Option<Jenkins<f64>>]>,
     speeds: &[f64],
+    stops: bool,
     cancel: Cancel<'_>,
 ) -> Result<HbResponse> {
     let own = chains(model);
     let friction = friction_elements(model, chains_override.unwrap_or(&own));
-    let hb = HarmonicBalance::new(model, friction.clone()).with_stops(stop_elements(model));
+    let mut hb = HarmonicBalance::new(model, friction.clone());
+    if stops {
+        hb = hb.with_stops(stop_elements(model));
+    }
     let path = continue_path(&hb, speeds, cancel)?;
     Ok(HbResponse { path, model: *model, friction })
 }
@@ -976,7 +1036,7 @@ pub fn with_friction_state(machine: &crate::Machine, state: &str) -> Result<crat
 
 /// The harmonic-balance response of a host machine over `speeds` (see [`response`]). Errors when
 /// the machine has no friction damper (its linear response is exact then).
-pub fn machine_response(machine: &crate::Machine, speeds: &[f64], cancel: Cancel<'_>) -> Result<HbResponse> {
+pub fn machine_response(machine: &crate::Machine, speeds: &[f64], stops: bool, cancel: Cancel<'_>) -> Result<HbResponse> {
     if !machine.model.has_friction() {
         return Err(Error::argument(
             "model",
@@ -984,7 +1044,7 @@ pub fn machine_response(machine: &crate::Machine, speeds: &[f64], cancel: Cancel
         ));
     }
     let model = machine.model.with_friction_state(tubdrum_core::describing::FrictionState::Slipping);
-    response(&model, None, speeds, cancel)
+    response(&model, None, speeds, stops, cancel)
 }
 
 /// What a batch of harmonic-balance paths reports per path.
@@ -1038,7 +1098,7 @@ pub fn batch(machines: &[crate::Machine], speeds: &[f64], output: BatchOutput, c
         .enumerate()
         .map(|(i, m)| {
             cancel.check()?;
-            let r = machine_response(m, speeds, cancel).map_err(|e| match e {
+            let r = machine_response(m, speeds, false, cancel).map_err(|e| match e {
                 Error::Numerical(s) => Error::Numerical(format!("variant {i}: {s}")),
                 Error::Argument { name, message } => Error::Argument { name, message: format!("variant {i}: {message}") },
                 other => other,
