@@ -37,7 +37,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("modal/campbell_1000");
     g.sample_size(20);
     for (name, solver) in [("schur", Solver::Schur), ("faer", Solver::Faer)] {
-        let opts = CampbellOptions { harmonics: vec![1.0], solver };
+        let opts = CampbellOptions { harmonics: vec![1.0], solver, ..Default::default() };
         g.bench_function(name, |b| b.iter(|| campbell(&m, black_box(&speeds), &opts)));
     }
     g.finish();

@@ -78,7 +78,7 @@ fn campbell<'py>(
     let long = speeds.len() >= 4096; // ~40 ms and more answer Ctrl-C
     let cb = run_with_progress(py, long, progress.as_ref(), move |cancel| {
         let solver = Solver::parse(&solver)?;
-        modal::campbell_with(&m, &speeds, &CampbellOptions { harmonics, solver }, cancel)
+        modal::campbell(&m, &speeds, &CampbellOptions { harmonics, solver, cancel })
     })?;
     let k = cb.speeds.len();
     let n = cb.n_branches;

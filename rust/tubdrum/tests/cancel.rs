@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use std::sync::atomic::AtomicBool;
 use toml::Value;
-use tubdrum::modal::{campbell, campbell_with, CampbellOptions};
+use tubdrum::modal::{campbell, CampbellOptions};
 use tubdrum::sweep::{sweep, sweep_with, Output, Reduce, Variants, DEFAULT_MAX_BYTES};
 use tubdrum::transient::{simulate, simulate_with, Method, Options};
 use tubdrum::{audit, harmonic, Cancel, Error, Machine};
@@ -26,7 +26,7 @@ fn a_set_flag_stops_every_long_analysis() {
     let paths = vec!["drum.center".to_string()];
     let grid = Variants::Grid(vec![vec![Value::Float(0.0), Value::Float(0.05)]]);
     interrupted(sweep_with(&m, &paths, &grid, &speeds, &Output::Q, Reduce::Max, 0, None, DEFAULT_MAX_BYTES, stop));
-    interrupted(campbell_with(&m, &speeds, &CampbellOptions::default(), stop));
+    interrupted(campbell(&m, &speeds, &CampbellOptions { cancel: stop, ..Default::default() }));
     interrupted(harmonic::unbalance_response_with(&m, &speeds, None, stop));
     let probe = [Vector3::new(0.0, 0.175, 0.30)];
     interrupted(audit::evaluate_layouts_with(&m, &paths, &[vec![0.0], vec![0.02]], &probe, &speeds, false, false, stop));
@@ -50,7 +50,7 @@ fn an_unset_flag_changes_nothing() {
     let b = sweep_with(&m, &paths, &grid, &speeds, &Output::Q, Reduce::Max, 0, None, DEFAULT_MAX_BYTES, go).unwrap();
     assert_eq!(a.values, b.values);
     let a = campbell(&m, &speeds, &CampbellOptions::default()).unwrap();
-    let b = campbell_with(&m, &speeds, &CampbellOptions::default(), go).unwrap();
+    let b = campbell(&m, &speeds, &CampbellOptions { cancel: go, ..Default::default() }).unwrap();
     assert_eq!(format!("{:?}", a.eigenvalues), format!("{:?}", b.eigenvalues));
     let ramp = Profile::<f64>::ramp(2.0, 0.0, 60.0).unwrap();
     let a = simulate(&m, &ramp, 2.0, &Options::default()).unwrap();

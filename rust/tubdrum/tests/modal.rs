@@ -173,7 +173,7 @@ fn critical_speeds_match_the_hermitian_problem_without_damping() {
     let _ = m;
     let speeds: Vec<f64> = (0..=400).map(|i| 0.5 * i as f64).collect();
     for h in [1.0, 2.0] {
-        let cb = campbell(&m0, &speeds, &CampbellOptions { harmonics: vec![h], solver: Solver::Schur }).unwrap();
+        let cb = campbell(&m0, &speeds, &CampbellOptions { harmonics: vec![h], solver: Solver::Schur, ..Default::default() }).unwrap();
         let found: Vec<f64> = cb.critical_speeds.iter().map(|c| c.speed).collect();
         let exact: Vec<f64> = undamped_critical_speeds(&m0, h).unwrap().into_iter().filter(|w| *w < 200.0).collect();
         assert_eq!(found.len(), exact.len(), "{found:?} vs {exact:?}");

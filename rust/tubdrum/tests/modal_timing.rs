@@ -1,7 +1,7 @@
 //! Not a benchmark (criterion: `benches/benches/modal.rs`): best-of-batches timings of the modal
 //! pipeline's parts, printed with `cargo test --release -p tubdrum --test modal_timing -- --nocapture --ignored`.
 use std::time::Instant;
-use tubdrum::modal::{campbell_of, CampbellOptions, ModalSystem, Solver};
+use tubdrum::modal::{CampbellOptions, ModalSystem, Solver};
 
 fn best<F: FnMut() -> f64>(batches: usize, mut f: F) -> f64 {
     let mut b = f64::INFINITY;
@@ -27,8 +27,8 @@ fn timing_breakdown() {
     let t_modes = best(20, || speeds.iter().map(|w| sys.modes(*w, Solver::Schur).expect("modes").modes[0].eigenvalue.re).sum());
     let opts = CampbellOptions::default();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
-    let t_cb1 = pool.install(|| best(10, || campbell_of(&sys, &speeds, &opts).expect("cb").speeds[0]));
-    let t_cb = best(10, || campbell_of(&sys, &speeds, &opts).expect("cb").speeds[0]);
+    let t_cb1 = pool.install(|| best(10, || sys.campbell(&speeds, &opts).expect("cb").speeds[0]));
+    let t_cb = best(10, || sys.campbell(&speeds, &opts).expect("cb").speeds[0]);
     println!(
         "per speed: eigenvalues {:.2} µs (nalgebra Schur {:.2}), modes {:.2} µs; campbell 1000: {:.2} ms (1 thread), {:.2} ms (all)",
         t_eig / n * 1e6,

@@ -11,18 +11,21 @@ use rayon::prelude::*;
 use tubdrum_core::{CVec6, Mat6, NDOF};
 
 
-/// Options of [`campbell`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct CampbellOptions {
+/// Options of [`campbell`] and [`ModalSystem::campbell`].
+#[derive(Clone, Debug)]
+pub struct CampbellOptions<'a> {
     /// Excitation orders k of the lines f = k·ω/2π whose crossings are critical speeds (default \[1\]).
     pub harmonics: Vec<f64>,
     /// Eigen solver.
     pub solver: Solver,
+    /// Cancellation and progress (checked before every speed's eigen-solve and every
+    /// critical-speed refinement; progress counts speeds). Default: [`Cancel::NEVER`].
+    pub cancel: Cancel<'a>,
 }
 
-impl Default for CampbellOptions {
+impl Default for CampbellOptions<'_> {
     fn default() -> Self {
-        CampbellOptions { harmonics: vec![1.0], solver: Solver::Schur }
+        CampbellOptions { harmonics: vec![1.0], solver: Solver::Schur, cancel: Cancel::NEVER }
     }
 }
 
@@ -173,38 +176,29 @@ pub(super) fn assign(refs: &[Option<Tracked>; NDOF], modes: &[Tracked]) -> ([usi
 
 /// Campbell diagram of `machine` over `speeds` (rad/s, ascending): eigen solves in parallel,
 /// sequential MAC tracking, then every sign change of f_d,branch − k·ω/2π refined (Brent) on the
-/// tracked branch to [`CRITICAL_SPEED_RTOL`].
-pub fn campbell(machine: &Machine, speeds: &[f64], options: &CampbellOptions) -> Result<Campbell> {
+/// tracked branch to [`CRITICAL_SPEED_RTOL`]. Stops with [`Error::Interrupted`] when
+/// `options.cancel` is set. For many diagrams of one machine, prepare the [`ModalSystem`] once and
+/// call [`ModalSystem::campbell`].
+pub fn campbell(machine: &Machine, speeds: &[f64], options: &CampbellOptions<'_>) -> Result<Campbell> {
     SpeedGrid::new("speeds", speeds)?;
+    let sys = ModalSystem::new(machine)?;
+    sys.campbell(speeds, options)
+}
+
+impl ModalSystem {
+    /// The Campbell diagram of this prepared system (see [`campbell`]).
+    pub fn campbell(&self, speeds: &[f64], options: &CampbellOptions<'_>) -> Result<Campbell> {
+        campbell_of_system(self, speeds, options)
+    }
+}
+
+fn campbell_of_system(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions<'_>) -> Result<Campbell> {
     for (i, h) in options.harmonics.iter().enumerate() {
         if !(h.is_finite() && *h > 0.0) {
             return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h:?})")));
         }
     }
-    let sys = ModalSystem::new(machine)?;
-    campbell_of(&sys, speeds, options)
-}
-
-/// [`campbell`] that stops with [`Error::Interrupted`] when `cancel` is set (checked before every
-/// speed's eigen-solve and every critical-speed refinement).
-pub fn campbell_with(machine: &Machine, speeds: &[f64], options: &CampbellOptions, cancel: Cancel<'_>) -> Result<Campbell> {
-    SpeedGrid::new("speeds", speeds)?;
-    for (i, h) in options.harmonics.iter().enumerate() {
-        if !(h.is_finite() && *h > 0.0) {
-            return Err(Error::argument(format!("harmonics[{i}]"), format!("must be a finite number > 0 (got {h:?})")));
-        }
-    }
-    let sys = ModalSystem::new(machine)?;
-    campbell_of_with(&sys, speeds, options, cancel)
-}
-
-/// [`campbell`] on a prepared [`ModalSystem`].
-pub fn campbell_of(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions) -> Result<Campbell> {
-    campbell_of_with(sys, speeds, options, Cancel::NEVER)
-}
-
-/// [`campbell_of`] with cancellation (see [`campbell_with`]).
-pub fn campbell_of_with(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptions, cancel: Cancel<'_>) -> Result<Campbell> {
+    let cancel = options.cancel;
     SpeedGrid::new("speeds", speeds)?;
     let solver = options.solver;
     // Per speed: the modes (no heap on the default path; chunks continued by Newton steps) and
