@@ -39,7 +39,7 @@ fn measurements<T: Real>() -> Vec<Measurement<T>> {
 }
 
 fn bench_precision<T: Real>(cr: &mut Criterion, name: &str) {
-    let model = reference_builder::<T>().expect("builder").build();
+    let model = reference_builder::<T>().expect("builder").build().expect("reference machine");
     let meas = measurements::<T>();
     let cfg = EstimateConfig::drum_ends(&model, c(DRUM_LENGTH));
     cr.bench_function(&format!("firmware/{name}/estimate_16_measurements"), |b| {
