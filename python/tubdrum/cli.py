@@ -519,6 +519,8 @@ def cmd_simulate(args) -> int:
                    [tr.t, units.from_rad_s(tr.speed)] + [q[:, j] * 1e3 for j in range(3)])
     if args.plot:
         _save_plot(tr.plot(point), args.plot, "simulation", args.svg)
+        if tr.stop_names or m.has_friction:
+            _save_plot(tr.plot_contacts(), args.plot, "contacts", args.svg)
         _save_plot(tr.plot_envelope(point), args.plot, "envelope", args.svg)
     return 0
 
