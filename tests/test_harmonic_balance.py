@@ -370,6 +370,11 @@ def test_cli_frf_harmonic_balance_and_friction_study(capsys, tmp_path):
     assert (tmp_path / "friction_tradeoff.png").exists()
     assert main(["friction", "reference"]) == 2
     assert "no friction damper" in capsys.readouterr().err
+    assert main(["modes", "friction", "--friction", "stuck", "--speed", "300", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["friction"] == "stuck"
+    assert main(["campbell", "friction", "--friction", "stuck", "--speeds", "0:600:31"]) == 0
+    assert "friction dampers stuck" in capsys.readouterr().out
+    assert main(["modes", "friction", "--friction", "sticky"]) == 2
 
 
 def test_report_has_a_friction_section(tmp_path):

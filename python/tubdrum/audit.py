@@ -600,7 +600,9 @@ class AuditResult:
 
     def __repr__(self) -> str:
         fails = [r.id for r in self.rules if not r.passed]
-        return f"<AuditResult {self.machine.name!r}: {len(self.rules) - len(fails)}/{len(self.rules)} rules met{', misses ' + ' '.join(fails) if fails else ''}>"
+        fr = f", friction dampers {self.friction}" if getattr(self, "friction", None) else ""
+        return (f"<AuditResult {self.machine.name!r}: {len(self.rules) - len(fails)}/{len(self.rules)} rules met"
+                f"{', misses ' + ' '.join(fails) if fails else ''}{fr}>")
 
     def to_json(self) -> dict:
         """A JSON-ready dict (units in the key names); values that are not finite (an undefined

@@ -234,11 +234,11 @@ def cmd_check(args) -> int:
 def cmd_modes(args) -> int:
     m = _machine(args.file)
     units = Units(args)
-    um = m.undamped_modes()
+    um = m.undamped_modes(friction=args.friction)
     speed = None if args.speed is None else check_speeds(args.speed, "--speed", units.label, units.factor)
-    cm = m.modes(speed) if speed is not None else None
+    cm = m.modes(speed, friction=args.friction) if speed is not None else None
     if args.json:
-        out = {"name": m.name, "undamped": {"frequencies_hz": um.frequencies_hz, "rigid_body": um.rigid_body,
+        out = {"name": m.name, "friction": um.friction, "undamped": {"frequencies_hz": um.frequencies_hz, "rigid_body": um.rigid_body,
                                              "dominant": um.dominant_coordinates(), "shapes": um.shapes}}
         if cm is not None:
             out["at_speed"] = {units.key("speed"): args.speed, "frequencies_hz": cm.frequencies_hz,
@@ -246,7 +246,8 @@ def cmd_modes(args) -> int:
                                "eigenvalues_re_per_s": np.real(cm.eigenvalues), "eigenvalues_im_rad_s": np.imag(cm.eigenvalues)}
         _emit_json(out)
     else:
-        print(f"{m.name}\n\nUndamped modes at rest (A φ = λ M φ):")
+        fr = f" (friction dampers {um.friction})" if um.friction else ""
+        print(f"{m.name}\n\nUndamped modes at rest (A φ = λ M φ){fr}:")
         print(um.table())
         if cm is not None:
             print(f"\nDamped gyroscopic modes at {args.speed:g} {units.label}:")
@@ -269,14 +270,15 @@ def cmd_campbell(args) -> int:
     except ValueError:
         raise errors.ArgumentError(f"--harmonics: expected excitation orders such as 1,2, got {args.harmonics!r}") from None
     harmonics = tuple(int(h) if h.is_integer() else h for h in harmonics)
-    cb = m.campbell(speeds, harmonics=harmonics)
+    cb = m.campbell(speeds, harmonics=harmonics, friction=args.friction)
     crit = _critical_rows(cb, units)
     if args.json:
-        _emit_json({"name": m.name, units.key("speeds"): units.from_rad_s(cb.speeds), "frequencies_hz": cb.frequencies_hz,
-                    "critical_speeds": crit})
+        _emit_json({"name": m.name, "friction": cb.friction, units.key("speeds"): units.from_rad_s(cb.speeds),
+                    "frequencies_hz": cb.frequencies_hz, "critical_speeds": crit})
     else:
         print(f"{m.name}\nCampbell diagram over {units.from_rad_s(speeds[0]):.0f}–{units.from_rad_s(speeds[-1]):.0f} {units.label}, "
-              f"{len(speeds)} speeds, harmonics {harmonics}\n")
+              f"{len(speeds)} speeds, harmonics {harmonics}"
+              + (f", friction dampers {cb.friction}" if cb.friction else "") + "\n")
         print(f"Critical speeds ({len(crit)}):")
         for r in crit:
             print(f"  {fmt.num(r[units.key('speed')], 2):>9} {units.label}  mode {r['mode']:<2} {r.get('whirl', ''):<8} ζ = {fmt.num(r.get('damping_ratio', float('nan')), 3)}"
@@ -584,10 +586,12 @@ def cmd_balance(args) -> int:
 
 def cmd_audit(args) -> int:
     m = _machine(args.file)
-    au = m.audit()
+    au = m.audit(friction=args.friction)
     if args.json:
-        _emit_json(au.to_json())
+        _emit_json({**au.to_json(), "friction": au.friction})
     else:
+        if au.friction:
+            print(f"(friction dampers {au.friction})")
         print(au.summary())
     if args.plot:
         _save_plot(au.plot(), args.plot, "audit", args.svg)
@@ -815,9 +819,13 @@ def build_parser() -> argparse.ArgumentParser:
     s = add("modes", cmd_modes, "undamped modes, and damped gyroscopic modes at --speed",
             "tubdrum modes reference --speed 1200", [common, speed_units, outputs])
     s.add_argument("--speed", type=float, help="drum speed for the gyroscopic modes (chosen unit)")
+    s.add_argument("--friction", choices=["stuck", "slipping"],
+                   help="friction dampers stuck (k_m in place of the slider) or slipping (default)")
     s = add("campbell", cmd_campbell, "Campbell diagram with tracked branches and critical speeds",
             "tubdrum campbell reference --speeds 0:1200:401 --plot out/", [common, speed_units, outputs, speeds])
     s.add_argument("--harmonics", default="1", help="excitation orders, e.g. 1,2 (default 1)")
+    s.add_argument("--friction", choices=["stuck", "slipping"],
+                   help="friction dampers stuck (k_m in place of the slider) or slipping (default)")
     s = add("frf", cmd_frf, "steady-state unbalance response at the probes and the support forces",
             "tubdrum frf reference --point 'front edge top' --ptp", [common, speed_units, outputs, speeds])
     s.add_argument("--point", help="a probe name or x,y,z in m (default: every probe)")
@@ -853,6 +861,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = add("audit", cmd_audit, "check the paper's five layout requirements and what each miss costs",
             "tubdrum audit reference", [common, outputs])
     s.add_argument("--strict", action="store_true", help="exit 1 when a rule fails")
+    s.add_argument("--friction", choices=["stuck", "slipping"],
+                   help="friction dampers stuck (k_m in place of the slider) or slipping (default)")
     s = add("optimize", cmd_optimize, "optimise the suspension layout within bounds",
             "tubdrum optimize reference --vary 'spring[*].angle_deg=60:85' --vary 'damper[*].attach[1]=-0.1:0.1'",
             [common, outputs])
