@@ -671,7 +671,8 @@ def cmd_montecarlo(args) -> int:
             client.close()
     vals = np.asarray(mc.values)
     pct = {p: np.percentile(vals, p, axis=0) for p in (5, 50, 95, 99)}
-    out = {"name": m.name, "samples": args.samples, "seed": args.seed,
+    model = "harmonic-balance" if m.has_friction else "linear"  # the sweep engine's "auto"
+    out = {"name": m.name, "model": model, "samples": args.samples, "seed": args.seed,
            "percentiles_mm": {str(p): _mm(v).tolist() for p, v in pct.items()}}
     if args.limit_mm is not None:
         out["limit_mm"] = args.limit_mm
@@ -679,7 +680,8 @@ def cmd_montecarlo(args) -> int:
     if args.json:
         _emit_json(out)
     else:
-        print(f"{m.name}\nMonte Carlo: {args.samples} samples, seed {args.seed}, peak 0-peak amplitude over the speed range")
+        print(f"{m.name}\nMonte Carlo: {args.samples} samples, seed {args.seed}, peak 0-peak amplitude over the speed range "
+              f"({model})")
         cols = "xyz" if vals.shape[1] == 3 else ["x", "y", "z", "α", "β", "γ"]
         print("  percentile " + "".join(f"{c:>10}" for c in cols) + "   (mm or mrad)")
         for p, v in pct.items():

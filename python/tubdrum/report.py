@@ -406,6 +406,16 @@ def _friction_section(m, warnings) -> str:
     out.append(_table(["F_f [N]", "resonance [mm]", "at [rpm]", "force at top speed [N]", "amplitude / ref",
                        "force / ref"], trows, 0))
     out.append(_img(st.plot(), "friction trade-off"))
+    # production scatter: each friction damper's F_f drawn independently, uniform within ±20 %
+    dists = {f"damper[{i}].friction": ("uniform", 0.8 * f[0], 1.2 * f[0])
+             for i, f in enumerate(m.damper_friction) if f is not None}
+    mc = m.monte_carlo(64, dists, w, output=probe, seed=0, model="harmonic-balance")
+    worst = np.asarray(mc.values).max(axis=1)
+    p5, p50, p95 = np.percentile(worst, [5, 50, 95])
+    out.append(f"<p>Production scatter (64 machines, each friction damper's F_f drawn independently and uniformly "
+               f"within ±20 % of the file's, harmonic balance, seed 0): the largest single-direction 0-peak amplitude "
+               f"at {_esc(str(probe))} has median {fmt.num(p50 * 1e3, 3)} mm, 5–95 % range {fmt.num(p5 * 1e3, 3)}–"
+               f"{fmt.num(p95 * 1e3, 3)} mm.</p>")
     return "".join(out)
 
 
