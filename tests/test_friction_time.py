@@ -294,3 +294,17 @@ def test_hostile_friction_and_stop_input_names_the_field(edit, path, words):
 def test_with_changes_on_a_viscous_damper_refuses_a_mount_alone():
     with pytest.raises(tubdrum.ScenarioError, match=r"damper\[0\]\.mount_stiffness.*friction"):
         tubdrum.reference_machine().with_changes({"damper[*].mount_stiffness": 1.0e4})
+
+
+@pytest.mark.parametrize("mount", [None, 2.0e4])
+def test_zero_friction_is_the_viscous_damper_bit_for_bit(mount):
+    """F_f = 0: the chain carries no force on any branch, so both integrators give the reference
+    machine's viscous run exactly (dopri5 with events, and generalized-alpha at a given step)."""
+    ref = tubdrum.reference_machine()
+    m = friction_machine(friction=0.0, mount=mount, damping=175.0)
+    p = tubdrum.Profile.ramp(2.0, 60.0)
+    np.testing.assert_array_equal(m.simulate(p, 2.0).pose, ref.simulate(p, 2.0, model="nonlinear").pose)
+    a = m.simulate(p, 2.0, method="generalized-alpha", step=2e-3)
+    b = ref.simulate(p, 2.0, model="nonlinear", method="generalized-alpha", step=2e-3)
+    # the Newton scale counts the mount's force at 0.1 mm: the same states to the Newton tolerance
+    np.testing.assert_allclose(a.pose, b.pose, rtol=0, atol=1e-14)

@@ -88,6 +88,10 @@ impl<T: Real> Jenkins<T> {
     /// against [`map`](Self::map) (an active-set iteration: each frozen problem is smooth).
     #[inline]
     pub fn on_branch(&self, elongation: T, slider: T, mode: i8) -> JenkinsResponse<T> {
+        if self.friction == T::zero() {
+            // no friction: the slider follows the elongation on either branch, no force
+            return JenkinsResponse { force: T::zero(), slider: elongation, tangent: T::zero(), slipping: true };
+        }
         match mode {
             0 => JenkinsResponse {
                 force: self.stiffness * (elongation - slider),
