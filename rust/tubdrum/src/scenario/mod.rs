@@ -1,4 +1,4 @@
-//! Scenario files: the TOML schema of INTERFACE.md, parsed into validated core specs.
+//! Scenario files: the TOML schema (docs/scenario.md), parsed into validated core specs.
 //!
 //! A [`Scenario`] keeps its source table verbatim (so `to_toml`/`to_dict` round-trip exactly) next
 //! to the parsed specs. Errors name the TOML path (`spring[1].stiffness`), say what is allowed,
