@@ -52,6 +52,7 @@ class MachineInfo(TypedDict):
     profile: list[tuple[float, float]]
     tub_mass: float
     drum_mass: float
+    drum_polar_inertia: float  # J_p, kg·m²
     total_mass: float
     center_of_mass: list[float]
     drum_center: list[float]

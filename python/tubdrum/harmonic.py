@@ -195,9 +195,7 @@ class UnbalanceResponse:
 
         T(r)·X = u + ψ × r.
         """
-        r = self.machine.point(point)
-        u, psi = self.q[:, :3], self.q[:, 3:]
-        return u + np.cross(psi, r[None, :])
+        return self.machine.linear_point_motion(self.q, point)
 
     def _curves(self, output) -> tuple[np.ndarray, list[str], str]:
         """Complex curves (k, m), their direction names and the output's label."""
@@ -592,9 +590,9 @@ class HarmonicBalanceResponse(UnbalanceResponse):
             if kind == "coordinate":
                 c = self.q[:, idx]
             elif kind == "direction":
-                c = (self.q[:, :3] + np.cross(self.q[:, 3:], np.asarray(point)[None, :]))[:, idx]
+                c = self.machine.linear_point_motion(self.q, point)[:, idx]
             elif kind == "orbit":
-                u = self.q[:, :3] + np.cross(self.q[:, 3:], np.asarray(point)[None, :])
+                u = self.machine.linear_point_motion(self.q, point)
                 c = np.array([np.linalg.svd(np.stack([x.real, x.imag], axis=1), compute_uv=False)[0] for x in u])
             elif kind == "total_force":
                 c = self.total_force[:, idx]

@@ -275,6 +275,22 @@ class Machine:
         return float(self._info["gravity"])
 
     @property
+    def drum_polar_inertia(self) -> float:
+        """J_p, kg·m²: the drum's polar moment of inertia about its spin axis."""
+        return float(self._info["drum_polar_inertia"])
+
+    def linear_point_motion(self, q, point) -> np.ndarray:
+        """The linear model's motion (k, 3) of a tub point from the coordinates q (k, 6) (complex
+        amplitudes, displacements or velocities; a cabinet's six further columns are ignored):
+        T(r)·q = u + ψ × r, or about a static equilibrium ∂p/∂q there (the core's point map).
+        The one place every linear result's ``.at`` goes through."""
+        r = self.point(point)
+        q = np.asarray(q)
+        if self.has_static_load:
+            return q[:, :6] @ np.asarray(self._native.point_map([float(v) for v in r])).T
+        return q[:, :3] + np.cross(q[:, 3:6], r[None, :])
+
+    @property
     def has_static_load(self) -> bool:
         """True when gravity or a spring preload is modelled: the linear analyses then linearise
         about :meth:`static_equilibrium` instead of the drawn configuration."""

@@ -281,7 +281,7 @@ def steady_state_at(machine, speeds, point) -> np.ndarray:
         return np.asarray(machine.unbalance_response(w).at(r))
     except (ImportError, AttributeError, NotImplementedError, TypeError):
         x = _core.transient_steady_state(machine._native, w)
-        return x[:, :3] + np.cross(x[:, 3:], r)
+        return machine.linear_point_motion(x, r)
 
 
 @dataclass(frozen=True)
@@ -381,9 +381,7 @@ class TransientResult:
         native = self._machine._native
         if self.model == "nonlinear":
             return native.point_motion(np.ascontiguousarray(self.pose), r.tolist())
-        if self._machine.has_static_load:
-            return self.q @ native.point_map(r.tolist()).T
-        return self.q[:, :3] + np.cross(self.q[:, 3:], r)
+        return self._machine.linear_point_motion(self.q, r)
 
     def vibration_at(self, point) -> np.ndarray:
         """Displacement (k, 3) of a tub point from its static position, m: what the linear model's
@@ -413,9 +411,7 @@ class TransientResult:
         native = self._machine._native
         if self.model == "nonlinear":
             return native.point_motion(np.ascontiguousarray(self.pose), r.tolist(), np.ascontiguousarray(self.qdot))
-        if self._machine.has_static_load:
-            return self.qdot @ native.point_map(r.tolist()).T
-        return self.qdot[:, :3] + np.cross(self.qdot[:, 3:], r)
+        return self._machine.linear_point_motion(self.qdot, r)
 
     def envelope(self, point=None) -> Envelope:
         """Vibration amplitude per drum revolution against the speed in that revolution (default point:
@@ -671,7 +667,7 @@ def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
     other warnings of a run-up (:mod:`tubdrum.diagnostics`): rigid-body motion, lightly damped
     modes crossed, an under-resolved fixed step, amplitudes beyond the linear range."""
     mat = machine.matrices()
-    jp = float(-machine.matrices(accel=1.0).A[3, 5] + mat.A[3, 5])  # K_ω̇[α,γ] = −J_p
+    jp = machine.drum_polar_inertia
     tilt = float(min(mat.A[3, 3], mat.A[5, 5]))
     wdot = float(np.max(np.abs(accel))) if np.size(accel) else 0.0
     ratio = jp * wdot / tilt if tilt > 0 else (np.inf if jp * wdot > 0 else 0.0)
@@ -700,7 +696,7 @@ def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
             pts = dict(machine.probes) or {"the tub's centre of mass": np.zeros(3)}
             trans = {}
             for n, r in pts.items():
-                u = q[:, :3] + np.cross(q[:, 3:], r)
+                u = machine.linear_point_motion(q, r)
                 trans[repr(n) if n in machine.probes else n] = float(np.max(np.abs(u)))
             warnings += amplitude_warnings(machine, trans, float(np.max(np.abs(q[:, 3:]))), "excursion")
     return {"linearity_ratio": float(ratio), "warnings": warnings}

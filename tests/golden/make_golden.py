@@ -5,7 +5,8 @@ of structure (moving code between modules, between Rust and Python, merging entr
 meant to leave every number alone is shown to do so. Regenerate only when a result is meant to
 change, and say in the commit which and why:
 
-    .venv/bin/python tests/golden/make_golden.py
+    .venv/bin/python tests/golden/make_golden.py             # every array
+    .venv/bin/python tests/golden/make_golden.py KEY [KEY ...]   # only these, the rest kept as stored
 """
 
 from __future__ import annotations
@@ -85,12 +86,22 @@ def outputs() -> dict[str, np.ndarray]:
     return out
 
 
-def main() -> None:
+def main(keys: list[str]) -> None:
     data = outputs()
     meta = {"cpu": cpu_fingerprint(), "tubdrum": getattr(tubdrum, "__version__", "?")}
+    if keys:
+        stored = np.load(OUT)
+        unknown = [k for k in keys if k not in data]
+        if unknown:
+            raise SystemExit(f"unknown keys {unknown}")
+        if json.loads(str(stored["__meta__"]))["cpu"] != meta["cpu"]:
+            raise SystemExit("stored on another CPU: regenerate every array instead")
+        data = {k: (data[k] if k in keys else stored[k]) for k in stored.files if k != "__meta__"}
     np.savez_compressed(OUT, __meta__=np.array(json.dumps(meta)), **data)
-    print(f"{OUT}: {len(data)} arrays; {meta}")
+    print(f"{OUT}: {len(data)} arrays, {len(keys) or 'all'} recomputed; {meta}")
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(sys.argv[1:])

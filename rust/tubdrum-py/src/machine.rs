@@ -220,6 +220,7 @@ impl PyMachine {
         d.set_item("profile", s.operation.profile.clone())?;
         d.set_item("tub_mass", m.model.tub_mass)?;
         d.set_item("drum_mass", m.model.drum_mass)?;
+        d.set_item("drum_polar_inertia", m.model.drum_polar_inertia)?;
         d.set_item("total_mass", m.model.total_mass())?;
         d.set_item("center_of_mass", m.center_of_mass().to_vec())?;
         d.set_item("drum_center", vec![m.model.drum_center.x, m.model.drum_center.y, m.model.drum_center.z])?;

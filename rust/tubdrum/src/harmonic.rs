@@ -138,6 +138,31 @@ pub fn point_amplitude(x: &CVec6<f64>, r: &Vec3<f64>) -> CVec3<f64> {
     CVec3::new(u + b * r.z - g * r.y, v + g * r.x - a * r.z, w + a * r.y - b * r.x)
 }
 
+/// The linear output map of one tub point: T(r)·X = u + ψ × r in the paper's model, and about a
+/// static equilibrium J·X with J = ∂p/∂q there (the exact point position's derivative). Every
+/// linear result's point amplitude goes through this one map.
+#[derive(Clone, Copy, Debug)]
+pub struct PointMap {
+    r: Vec3<f64>,
+    map: Option<nalgebra::Matrix3x6<f64>>,
+}
+
+impl PointMap {
+    /// The map of tub point `r` (m) in `model`'s linearisation.
+    pub fn new(model: &tubdrum_core::Machine<f64>, r: Vec3<f64>) -> Self {
+        PointMap { r, map: model.equilibrium.as_ref().map(|_| model.point_map(&r)) }
+    }
+
+    /// The point's complex amplitude (m) from the coordinates' X.
+    #[inline]
+    pub fn amplitude(&self, x: &CVec6<f64>) -> CVec3<f64> {
+        match &self.map {
+            Some(j) => mapped_amplitude(x, j),
+            None => point_amplitude(x, &self.r),
+        }
+    }
+}
+
 /// The amplitude J·X of a point whose map from q is J (3×6: T(r), or ∂p/∂q at a static equilibrium).
 pub fn mapped_amplitude(x: &CVec6<f64>, map: &nalgebra::Matrix3x6<f64>) -> CVec3<f64> {
     let zero = Complex::new(0.0, 0.0);
@@ -153,12 +178,8 @@ pub fn mapped_amplitude(x: &CVec6<f64>, map: &nalgebra::Matrix3x6<f64>) -> CVec3
 impl UnbalanceResponse {
     /// Complex amplitude of tub point r (m) at every speed.
     pub fn at(&self, r: [f64; 3]) -> Vec<CVec3<f64>> {
-        let r = Vec3::new(r[0], r[1], r[2]);
-        if self.model.equilibrium.is_some() {
-            let map = self.model.point_map(&r);
-            return self.q.iter().map(|x| mapped_amplitude(x, &map)).collect();
-        }
-        self.q.iter().map(|x| point_amplitude(x, &r)).collect()
+        let map = PointMap::new(&self.model, Vec3::new(r[0], r[1], r[2]));
+        self.q.iter().map(|x| map.amplitude(x)).collect()
     }
 
     /// Support-force amplitudes, speed-major: entry `k·n + i` is element i (springs first, then

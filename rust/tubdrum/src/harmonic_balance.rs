@@ -38,7 +38,7 @@
 
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
-use crate::harmonic::{check_speeds, mapped_amplitude, point_amplitude, UnbalanceResponse};
+use crate::harmonic::{check_speeds, mapped_amplitude, PointMap, UnbalanceResponse};
 use nalgebra::{RowVector6, SMatrix, SVector};
 use tubdrum_core::describing::Jenkins;
 use tubdrum_core::harmonic::HarmonicSystem;
@@ -709,7 +709,7 @@ pub fn continue_path(hb: &HarmonicBalance, speeds: &[f64], cancel: Cancel<'_>) -
         return Ok(Path { points, steps: 0, rejected: 0, newton_iterations: tr.newton });
     }
     let min_gap = speeds.windows(2).skip(i0).filter_map(|p| if let [a, b] = p { Some(b - a) } else { None }).fold(f64::INFINITY, f64::min);
-    let ds_max = (2.0 * min_gap / tr.sw).clamp(1e-4, 0.02);
+    let ds_max = (6.0 * min_gap / tr.sw).clamp(1e-4, 0.05);
     let ds_min = 1e-9;
     let mut ds = ds_max;
     let mut y = y_of(&x0, w0);
@@ -931,12 +931,8 @@ impl HbResponse {
 
     /// Complex amplitude of tub point r (m) at every path point.
     pub fn at(&self, r: [f64; 3]) -> Vec<CVec3<f64>> {
-        let r = Vec3::new(r[0], r[1], r[2]);
-        if self.model.equilibrium.is_some() {
-            let map = self.model.point_map(&r);
-            return self.path.points.iter().map(|p| mapped_amplitude(&p.q, &map)).collect();
-        }
-        self.path.points.iter().map(|p| point_amplitude(&p.q, &r)).collect()
+        let map = PointMap::new(&self.model, Vec3::new(r[0], r[1], r[2]));
+        self.path.points.iter().map(|p| map.amplitude(&p.q)).collect()
     }
 
     /// Each friction damper's elongation amplitude |a_j| (m) per path point, point-major.

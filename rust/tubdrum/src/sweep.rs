@@ -19,7 +19,7 @@
 
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
-use crate::harmonic::{check_speeds, point_amplitude, solve_error, with_best_simd, LanesOp};
+use crate::harmonic::{check_speeds, solve_error, with_best_simd, LanesOp, PointMap};
 use crate::machine::Machine;
 use crate::scenario::{parse_path, PathSeg, Scenario};
 use rayon::prelude::*;
@@ -631,10 +631,11 @@ impl LanesOp for ChunkOp<'_, '_> {
             let i = first + v;
             let model = plan.build(i, &mut scratch)?;
             let kernel = SteadyStateKernel::new(&model);
+            // the variant's own map: about its own static equilibrium when it has one
             let point = match output {
                 Output::Q => None,
-                Output::Probe(p) => Some(model.probes().get(*p).copied().unwrap_or_else(Vec3::zeros)),
-                Output::Point(r) => Some(Vec3::new(r[0], r[1], r[2])),
+                Output::Probe(p) => Some(PointMap::new(&model, model.probes().get(*p).copied().unwrap_or_else(Vec3::zeros))),
+                Output::Point(r) => Some(PointMap::new(&model, Vec3::new(r[0], r[1], r[2]))),
             };
             let mut best = [-1.0f64; 6];
             let mut best_w = [0.0f64; 6];
@@ -644,8 +645,8 @@ impl LanesOp for ChunkOp<'_, '_> {
                     let mut amp = [Complex::new(0.0, 0.0); 6];
                     match &point {
                         None => amp.copy_from_slice(x.as_slice()),
-                        Some(r) => {
-                            let u = point_amplitude(x, r);
+                        Some(map) => {
+                            let u = map.amplitude(x);
                             amp[..3].copy_from_slice(u.as_slice());
                         }
                     }
