@@ -523,6 +523,20 @@ impl<T: Real> SteadyStateKernel<T> {
         })
     }
 
+    /// [`SteadyStateKernel::solve_into_lanes`] into a flat buffer: X at speed i goes to
+    /// `out[6i..6i + 6]` (row-major (k, 6), the layout of a NumPy array), so a caller can write
+    /// straight into the array it returns. Same values, bit for bit; entries past 6·len untouched.
+    #[inline(always)]
+    pub fn solve_into_flat_lanes<const L: usize>(&self, speeds: &[T], out: &mut [Complex<T>]) -> Result<()> {
+        let mut rows = out.chunks_exact_mut(NDOF);
+        self.for_each_lanes::<L, _>(speeds, |_, _, x| {
+            if let Some(o) = rows.next() {
+                o.copy_from_slice(x.as_slice());
+            }
+            Ok(())
+        })
+    }
+
     /// How many of `speeds` the unpivoted elimination hands over to the pivoted solve (a
     /// diagnostic for tests and benchmarks; 0 is the fast case).
     pub fn fallback_count(&self, speeds: &[T]) -> usize {

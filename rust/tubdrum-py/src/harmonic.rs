@@ -7,7 +7,7 @@ use crate::machine::PyMachine;
 use crate::{run_cancellable, run_with_progress};
 use num_complex::Complex64;
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tubdrum::sweep::{Output, Reduce, Variants};
@@ -32,14 +32,28 @@ fn unbalance_response<'py>(
     unbalances: Option<Vec<UnbalanceTuple>>,
     supports: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let w: Vec<f64> = speeds.as_array().to_vec();
     let m = machine.inner.clone();
     let specs: Option<Vec<UnbalanceSpec>> = unbalances.map(|u| {
         u.into_iter()
             .map(|(amount, mass, radius, axial, phase_deg)| UnbalanceSpec { amount, mass, radius, axial, phase_deg })
             .collect()
     });
-    let long = w.len() >= 1 << 16;
+    let long = speeds.len() >= 1 << 16;
+    if !supports {
+        // q only: solved straight into the array returned (no intermediate copy), GIL released
+        let k = speeds.len();
+        let q = PyArray2::<Complex64>::zeros(py, [k, 6], false);
+        {
+            let mut qw = q.readwrite();
+            let out = qw.as_slice_mut().map_err(|_| crate::to_py_err(py, shape_err("q")))?;
+            let w = speeds.as_slice().map_err(|_| crate::to_py_err(py, shape_err("speeds")))?;
+            run_cancellable(py, long, move |cancel| tubdrum::harmonic::unbalance_response_into(&m, w, specs.as_deref(), out, cancel))?;
+        }
+        let d = PyDict::new(py);
+        d.set_item("q", q)?;
+        return Ok(d);
+    }
+    let w: Vec<f64> = speeds.as_array().to_vec();
     let (q, s) = run_cancellable(py, long, move |cancel| {
         let r = tubdrum::harmonic::unbalance_response_with(&m, &w, specs.as_deref(), cancel)?;
         let s = if supports { Some(support_arrays(&r)?) } else { None };

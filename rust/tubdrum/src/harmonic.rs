@@ -105,6 +105,57 @@ pub fn solve_speeds_with(kernel: &SteadyStateKernel<f64>, speeds: &[f64], cancel
     Ok(out)
 }
 
+/// [`solve_speeds_with`] into a flat buffer of `6·speeds.len()` complex values (row-major (k, 6),
+/// q = [x, y, z, α, β, γ] per speed): the binding passes the NumPy array it returns, so the
+/// result is written once, in place. Same values as [`solve_speeds_with`], bit for bit.
+pub fn solve_speeds_flat_with(kernel: &SteadyStateKernel<f64>, speeds: &[f64], out: &mut [Complex<f64>], cancel: Cancel<'_>) -> Result<()> {
+    if out.len() != 6 * speeds.len() {
+        return Err(Error::Numerical(format!(
+            "internal error: an output buffer of {} values for {} speeds (need 6 per speed)",
+            out.len(),
+            speeds.len()
+        )));
+    }
+    let results: Vec<Result<()>> = speeds
+        .par_chunks(SPEED_CHUNK)
+        .zip(out.par_chunks_mut(6 * SPEED_CHUNK))
+        .map(|(w, o)| {
+            cancel.check()?;
+            struct Solve<'a>(&'a SteadyStateKernel<f64>, &'a [f64], &'a mut [Complex<f64>]);
+            impl LanesOp for Solve<'_> {
+                type Output = std::result::Result<(), ModelError>;
+                #[inline(always)]
+                fn run<const L: usize>(self) -> Self::Output {
+                    self.0.solve_into_flat_lanes::<L>(self.1, self.2)
+                }
+            }
+            with_best_simd(Solve(kernel, w, o)).map_err(solve_error)
+        })
+        .collect();
+    for r in results {
+        r?;
+    }
+    Ok(())
+}
+
+/// The steady-state amplitudes of `machine` (its unbalances, or `unbalances` in their place) at
+/// `speeds`, written into `out` (6 complex values per speed, row-major): what
+/// [`unbalance_response_with`] computes as `.q`, without building the response.
+pub fn unbalance_response_into(
+    machine: &Machine,
+    speeds: &[f64],
+    unbalances: Option<&[UnbalanceSpec]>,
+    out: &mut [Complex<f64>],
+    cancel: Cancel<'_>,
+) -> Result<()> {
+    check_speeds("speeds", speeds)?;
+    let kernel = match unbalances {
+        Some(u) => SteadyStateKernel::new(&model_with_unbalances(machine, u)?),
+        None => SteadyStateKernel::new(&machine.model),
+    };
+    solve_speeds_flat_with(&kernel, speeds, out, cancel)
+}
+
 /// The core model of `machine` with its unbalances replaced by `unbalances` (static: one entry in
 /// the drum's plane; couple: two entries 180° apart in different planes; dynamic: any set).
 /// Errors name `unbalances[i].field`.

@@ -89,6 +89,34 @@ fn results_do_not_depend_on_how_speeds_are_grouped() {
     }
 }
 
+#[test]
+fn flat_in_place_solve_equals_the_response_bit_for_bit() {
+    // the binding writes q straight into its NumPy array through unbalance_response_into: the
+    // values must be those of unbalance_response (every speed, chunk boundaries included), with
+    // and without replaced unbalances, and the errors the same
+    let m = Machine::reference().unwrap();
+    let speeds: Vec<f64> = (0..2500).map(|i| i as f64 * 0.052).collect();
+    let u = [UnbalanceSpec { amount: Some(0.2), mass: None, radius: None, axial: Some(0.05), phase_deg: 30.0 }];
+    for unb in [None, Some(&u[..])] {
+        let r = unbalance_response(&m, &speeds, unb).unwrap().q;
+        let mut flat = vec![Complex::new(f64::NAN, f64::NAN); 6 * speeds.len()];
+        tubdrum::harmonic::unbalance_response_into(&m, &speeds, unb, &mut flat, tubdrum::Cancel::NEVER).unwrap();
+        for (i, x) in r.iter().enumerate() {
+            for k in 0..6 {
+                let (a, b) = (flat[6 * i + k], x[k]);
+                assert!(a.re.to_bits() == b.re.to_bits() && a.im.to_bits() == b.im.to_bits(), "speed {i}, dof {k}");
+            }
+        }
+    }
+    let mut short = vec![Complex::new(0.0, 0.0); 6 * speeds.len() - 1];
+    assert!(tubdrum::harmonic::unbalance_response_into(&m, &speeds, None, &mut short, tubdrum::Cancel::NEVER).is_err());
+    let mut one = vec![Complex::new(0.0, 0.0); 6];
+    for bad in [f64::NAN, -1.0, f64::INFINITY] {
+        let e = tubdrum::harmonic::unbalance_response_into(&m, &[bad], None, &mut one, tubdrum::Cancel::NEVER).unwrap_err();
+        assert!(e.to_string().contains("speeds"), "{e}");
+    }
+}
+
 /// A symmetric decoupled layout (docs/theory.md case 3): four identical diagonal springs and dampers at
 /// (±a, 0, ±c) in the XZ plane, d = 0, J_p = 0. The vertical motion is then one DOF:
 /// z = U·ω² / (k_z − m·ω² + i·ω·h_z), m = m₁ + m₂, k_z = 4·c_z, h_z = 4·h_z1.
