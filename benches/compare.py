@@ -223,6 +223,11 @@ def bench_ross(repeat, n_campbell, n_unb):
 
 
 # ----------------------------------------------------------------------------- run-up
+# adaptive methods besides dopri5 that the run-up's "fastest run within 1e-6" search tries (skipped
+# when `simulate` does not know the name)
+EXTRA_ADAPTIVE_METHODS = ("dop853",)
+
+
 def bench_runup(m, repeat, quick):
     print("run-up 0 -> 1200 rpm in 20 s, reference machine (error: front-edge probe, every 1 ms, "
           "max |u - u_ref| / max |u_ref|):")
@@ -246,9 +251,19 @@ def bench_runup(m, repeat, quick):
                        min_s=_LAST.get("min") if tool == "tubdrum" else None))
         print(f"  {tool:<10} {setting:<40} {1e3 * t:11.2f} ms  error {e:8.1e}  {note}", flush=True)
 
-    for rtol in (1e-6, 1e-8, 1e-10):
+    # the ladder, plus the rtols between 1e-8 and 1e-7 where the fastest run within 1e-6 of the peak
+    # lies (the error is ≈ 30·rtol here): the search for it sees every method and setting tubdrum offers
+    for rtol in (1e-6, 1e-7, 5e-8, 3e-8, 2e-8, 1e-8, 1e-10):
         t, tr = median_time(lambda rtol=rtol: m.simulate(prof, T_END, t_eval=te, method="dopri5", rtol=rtol), fast)
-        rec("tubdrum", f"dopri5 rtol={rtol:g}", t, err(tr.at(probe)), fast)
+        rec("tubdrum", f"dopri5 rtol={rtol:g}", t, err(tr.at(probe)), fast, note=f"{tr.n_rhs} RHS")
+    for meth in EXTRA_ADAPTIVE_METHODS:  # further adaptive methods, when the build has them
+        for rtol in (1e-6, 1e-7, 1e-8):
+            try:
+                t, tr = median_time(lambda meth=meth, rtol=rtol: m.simulate(prof, T_END, t_eval=te, method=meth,
+                                                                              rtol=rtol), fast)
+            except tubdrum.ArgumentError:
+                break
+            rec("tubdrum", f"{meth} rtol={rtol:g}", t, err(tr.at(probe)), fast, note=f"{tr.n_rhs} RHS")
     t, tr = median_time(lambda: m.simulate(prof, T_END, t_eval=te), fast)
     rec("tubdrum", f"auto (picked {tr.method})", t, err(tr.at(probe)), fast)
     for meth in ("newmark", "generalized-alpha"):
@@ -691,6 +706,7 @@ def write_markdown(path, crit_log, wall):
         L += ["", f"`unbalance_response(speeds)` costs {fmt_t(b['ur_intercept_s'])} per call plus "
               f"{b['ur_per_speed_s'] * 1e9:.0f} ns per speed (from the 1-speed and 10⁴-speed calls, all cores; "
               "q only: support forces and totals are computed when first read).", ""]
+    L += _goals_text(R)
     sections = [("unbalance", "Unbalance response (reference machine, 10⁴ speeds)"),
                 ("campbell", "Campbell diagram (reference machine, 1000 speeds)"),
                 ("ross", "ROSS: rigid rotor on two elastic bearings"),
@@ -770,6 +786,49 @@ def write_markdown(path, crit_log, wall):
     if R["errors"]:
         L += ["## Problems", ""] + [f"- {e}" for e in R["errors"]] + [""]
     Path(path).write_text("\n".join(L) + "\n")
+
+
+# the performance goals: (what, goal, how it is read off this run's figures)
+GOALS = [
+    ("`m.unbalance_response(speeds)`, 10⁴ speeds, all cores: ns per speed", "≤ 70 ns", "le", 70.0,
+     lambda R: R["unbalance"]["tubdrum"] / R["unbalance"]["n"] * 1e9),
+    ("same vs NumPy stacked `linalg.solve` (N,6,6)", "≥ 20×", "ge", 20.0,
+     lambda R: R["unbalance"]["numpy"] / R["unbalance"]["tubdrum"]),
+    ("same vs numba per-speed elimination, 1 thread", "≥ 5×", "ge", 5.0,
+     lambda R: R["unbalance"]["numba"] / R["unbalance"]["tubdrum"]),
+    ("same vs numba per-speed elimination, prange", "≥ 5×", "ge", 5.0,
+     lambda R: R["unbalance"]["numba_par"] / R["unbalance"]["tubdrum"]),
+    ("Campbell 1000 speeds vs a NumPy `eigvals` loop", "≥ 15×", "ge", 15.0,
+     lambda R: R["campbell"]["numpy_eig"] / R["campbell"]["tubdrum"]),
+    ("run-up, fastest run within 1e-6 of the peak, vs SciPy DOP853", "≥ 1000×", "ge", 1000.0,
+     lambda R: _fastest_ratio(R, "scipy")),
+    ("run-up, fastest run within 1e-6 of the peak, vs numba RK4", "≥ 5×", "ge", 5.0,
+     lambda R: _fastest_ratio(R, "numba")),
+]
+
+
+def _fastest_ratio(R, tool):
+    for r in R["rows"]:
+        if r["section"] == "run-up" and r["name"].startswith(f"{tool} fastest run within 1e-6"):
+            return r["ratio"]
+    return None
+
+
+def _goals_text(R):
+    out = ["## Performance goals", "", "| what | goal | this run | met |", "|---|---|---|---|"]
+    for what, goal, kind, bound, get in GOALS:
+        try:
+            v = get(R)
+        except (KeyError, TypeError, ZeroDivisionError):
+            v = None
+        if v is None:
+            out.append(f"| {what} | {goal} | not measured in this run | |")
+            continue
+        met = v <= bound if kind == "le" else v >= bound
+        shown = f"{v:.1f} ns" if kind == "le" else f"{v:.2f}×"
+        out.append(f"| {what} | {goal} | {shown} | {'yes' if met else 'no'} |")
+    return out + ["", "Ratios from the tables below (same process, back to back); with the load recorded above, "
+                  "an all-cores figure on a busy second core is pessimistic.", ""]
 
 
 def _linearity_text(keyed):
