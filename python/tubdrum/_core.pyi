@@ -18,6 +18,7 @@ WHIRL_TOLERANCE: float
 STABILITY_TOLERANCE: float
 MAX_SPEED: float
 MAX_LENGTH: float
+AUDIT_DEFAULT_LIMITS: dict[str, float]
 
 FloatArray = npt.NDArray[np.float64]
 ComplexArray = npt.NDArray[np.complex128]
@@ -59,7 +60,7 @@ class MachineInfo(TypedDict):
     paper_projection: bool
     gravity: float
     static_load: bool
-    unbalances: list[UnbalanceTuple]
+    unbalances: list[tuple[float, float, float]]  # (U kg·m, axial m, phase rad)
     damper_friction: list[Optional[tuple[float, Optional[float]]]]  # (F_f N, k_m N/m or None) per damper
     stops: list[Any]
 
@@ -249,10 +250,23 @@ class AuditCorrectionDict(TypedDict):
     metrics: AuditMetricsDict
     machine: "Machine"
 
+class AuditRuleDict(TypedDict):
+    id: str
+    name: str
+    unit: str  # "m" or "deg"
+    limit_name: str
+    value: float  # inf where undefined (no centre), NaN where the rule does not apply
+    limit: float
+    applies: bool
+    passed: bool
+    terms: list[tuple[str, float, str, str]]  # (symbol, SI value, unit, what it couples)
+
 class AuditRunDict(TypedDict):
     geometry: AuditGeometryDict
     base: AuditMetricsDict
     corrections: list[AuditCorrectionDict]
+    rules: list[AuditRuleDict]
+    centrifugal: list[tuple[str, float, str, str]]
 
 class LayoutsDict(TypedDict):
     peak_amplitude: FloatArray  # (layouts, points) m; NaN where a layout failed
@@ -375,7 +389,7 @@ def balancer_simulate(machine: Machine, kind: str, points: Sequence[tuple[float,
                       angles0: Optional[Sequence[float]] = None) -> BalancerTransientDict: ...
 def audit_geometry(machine: Machine, meet_tol: float = 1e-6) -> AuditGeometryDict: ...
 def audit_run(machine: Machine, points: FloatArray, speeds: FloatArray, meet_tol: float = 1e-6,
-              refine: bool = True) -> AuditRunDict: ...
+              refine: bool = True, limits: Sequence[tuple[str, float]] = ...) -> AuditRunDict: ...
 def evaluate_layouts(machine: Machine, paths: Sequence[str], values: FloatArray, points: FloatArray,
                      speeds: FloatArray, refine: bool = False, with_modes: bool = False) -> LayoutsDict: ...
 def response_curves(machine: Machine, point: FloatArray, speeds: FloatArray) -> tuple[ComplexArray, ComplexArray]: ...

@@ -57,34 +57,11 @@ import numpy as np
 from . import _core, fmt
 from .errors import ArgumentError
 
-#: Default limits of :func:`audit` (distances in m, angles in degrees).
-DEFAULT_LIMITS: dict[str, float] = {
-    "axis_offset_m": 0.005,
-    "principal_axis_deg": 2.0,
-    "drum_offset_m": 0.010,
-    "stiffness_center_m": 0.010,
-    "stiffness_axes_deg": 2.0,
-    "damping_center_m": 0.020,
-    "damping_axes_deg": 5.0,
-}
+#: Default limits of :func:`audit` (distances in m, angles in degrees), read from the core, which
+#: evaluates the rules.
+DEFAULT_LIMITS: dict[str, float] = dict(_core.AUDIT_DEFAULT_LIMITS)
 
-_RULES = [
-    # id, limit key, unit, name
-    ("1", "axis_offset_m", "m", "spin axis through the tub's centre of mass"),
-    ("2", "principal_axis_deg", "deg", "spin axis is a principal axis of the tub's inertia"),
-    ("3", "drum_offset_m", "m", "drum's centre of mass at the tub's centre of mass"),
-    ("4a", "stiffness_center_m", "m", "centre of stiffness at the centre of mass"),
-    ("4b", "stiffness_axes_deg", "deg", "principal stiffness axes along the principal inertia axes"),
-    ("5a", "damping_center_m", "m", "centre of damping at the centre of mass"),
-    ("5b", "damping_axes_deg", "deg", "principal damping axes along the principal inertia axes"),
-]
-
-_Q = ("x", "y", "z", "α", "β", "γ")
 _AXES = ("X", "Y", "Z")
-# paper indices (1-based) of the static moments of stiffness, and of the translational products
-_STATIC_MOMENTS = [(0, 4), (0, 5), (1, 3), (1, 5), (2, 3), (2, 4), (0, 3), (1, 4), (2, 5)]
-_TRANSLATIONAL = [(0, 1), (0, 2), (1, 2)]
-_CENTRIFUGAL = [(3, 4), (3, 5), (4, 5)]
 
 
 def _mm(v: float) -> str:
@@ -278,25 +255,6 @@ def _probe(machine, probe):
     return "point " + _vec_mm(machine.point(probe)), machine.point(probe)
 
 
-def _check_limits(limits: dict) -> dict:
-    out = dict(DEFAULT_LIMITS)
-    for k, v in limits.items():
-        if k not in DEFAULT_LIMITS:
-            import difflib
-
-            near = difflib.get_close_matches(k, list(DEFAULT_LIMITS), n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise ArgumentError(f"{k}: unknown limit{hint}. Known limits: {', '.join(DEFAULT_LIMITS)}.")
-        try:
-            x = float(v)
-        except (TypeError, ValueError):
-            raise ArgumentError(f"{k}: expected a number, got {v!r}") from None
-        if not (math.isfinite(x) and x >= 0.0):
-            raise ArgumentError(f"{k}: a limit must be a finite number >= 0 (got {v!r})")
-        out[k] = x
-    return out
-
-
 def _json_clean(o):
     """NaN and ±inf -> None, recursively (JSON has no such numbers)."""
     if isinstance(o, dict):
@@ -310,53 +268,6 @@ def _json_clean(o):
 
 def _pct(x: float) -> str:
     return "n/a" if not math.isfinite(x) else f"{fmt.num(x, 1) if x < 0 else '+' + fmt.num(x, 1)} %"
-
-
-def _significant(mat, pairs, rel=1e-9):
-    scale = max(float(np.max(np.abs(mat))), 1e-300)
-    return [(i, j, float(mat[i, j])) for i, j in pairs if abs(mat[i, j]) > rel * scale]
-
-
-def _terms(rid, machine, mats, geo) -> tuple:
-    info = machine._info
-    m2 = float(info["drum_mass"])
-    xd, yd, zd = geo["drum_center"]
-    top = machine.speed_range[1]
-    unb = info["unbalances"]
-    out = []
-    if rid == "1":
-        if xd or zd:
-            out += [
-                Term("M_βx = m₂·z_D", m2 * zd, "kg·m", "β with x"),
-                Term("M_αy = −m₂·z_D", -m2 * zd, "kg·m", "α with y"),
-                Term("M_βz = −m₂·x_D", -m2 * xd, "kg·m", "β with z"),
-                Term("M_γy = m₂·x_D", m2 * xd, "kg·m", "γ with y"),
-            ]
-            out = [t for t in out if t.value != 0.0]
-            qb = sum(u[0] for u in unb) * top**2 * math.hypot(xd, zd)
-            if qb:
-                out.append(Term("|Q_β| ≤ ΣU·ω²·√(x_D²+z_D²) at top speed", qb, "N·m", "the unbalance with the drum's own axis (torsion about Y)"))
-    elif rid == "2":
-        J = np.asarray(geo["tub_inertia"])
-        for (i, j, name) in ((0, 1, "α"), (1, 2, "γ")):
-            if J[i, j] != 0.0:
-                out.append(Term(f"J_{'xy' if i == 0 else 'yz'} (in M_αβ/M_βγ)", float(J[i, j]), "kg·m²", f"β with {name}"))
-    elif rid == "3":
-        if yd:
-            out += [
-                Term("M_αz = m₂·y_D", m2 * yd, "kg·m", "α with z"),
-                Term("M_γx = −m₂·y_D", -m2 * yd, "kg·m", "γ with x"),
-            ]
-        for k, (U, y, _phi) in enumerate(unb):
-            if y and U:
-                out.append(Term(f"Q_α, Q_γ of unbalance[{k}] = U·ω²·y at top speed", U * top**2 * y, "N·m", "the unbalance with the tilts α and γ (moment unbalance)"))
-    elif rid in ("4a", "4b", "5a", "5b"):
-        mat, letter = (mats.A, "a") if rid[0] == "4" else (mats.D, "d")
-        pairs = _STATIC_MOMENTS if rid[1] == "a" else _TRANSLATIONAL
-        unit = {"a": ("N", "N/m"), "d": ("N·s", "N·s/m")}[letter][0 if rid[1] == "a" else 1]
-        for i, j, v in _significant(mat, pairs):
-            out.append(Term(f"{letter}{i + 1}{j + 1}", v, unit, f"{_Q[i]} with {_Q[j]}"))
-    return tuple(out)
 
 
 def _explain(rid, value, limit, passed, geo, el) -> str:
@@ -409,9 +320,9 @@ class AuditResult:
     tub_principal_moments, system_principal_moments : (3,) ndarray, kg·m²
     """
 
-    def __init__(self, machine, raw, limits, probe_name, probe_point, speeds, meet_tol):
+    def __init__(self, machine, raw, probe_name, probe_point, speeds, meet_tol):
         self.machine = machine
-        self.limits = dict(limits)
+        self.limits = {r["limit_name"]: float(r["limit"]) for r in raw["rules"]}
         self.probe = probe_name
         self.probe_point = np.asarray(probe_point)
         self.speeds = speeds
@@ -438,29 +349,16 @@ class AuditResult:
         self.peak_force_n = float(base["peak_force"])
         self.peak_force_speed = float(base["peak_force_speed"])
         self.top_speed_amplitude_m = float(base["top_speed_amplitude"][0])
-        mats = machine.matrices()
-        self.matrices = mats
+        self.matrices = machine.matrices()
+        self._centrifugal = [Term(*t) for t in raw["centrifugal"]]
         corr = {c["rule"]: c for c in raw["corrections"]}
         self.corrected = corr
-        values = {
-            "1": g["axis_offset"],
-            "2": g["spin_axis_angle_deg"],
-            "3": g["drum_offset"],
-            "4a": self.l_c if self.stiffness.center is not None else math.inf,
-            "4b": float(np.max(self.stiffness.principal_angles_deg)),
-            "5a": (float(np.linalg.norm(self.damping.center)) if self.damping and self.damping.center is not None else (math.nan if self.damping is None else math.inf)),
-            "5b": float(np.max(self.damping.principal_angles_deg)) if self.damping else math.nan,
-        }
         self.rules: list[Rule] = []
-        for rid, key, unit, name in _RULES:
-            v = float(values[rid])
-            lim = self.limits[key]
+        # value, limit, verdict and terms come from the core's rule checks; here they are formatted
+        for r in raw["rules"]:
+            rid, v, lim, passed = r["id"], float(r["value"]), float(r["limit"]), bool(r["passed"])
             el = self.stiffness if rid[0] == "4" else (self.damping if rid[0] == "5" else None)
-            if math.isnan(v):  # no dampers: the damping rules do not apply
-                passed, expl = True, "No dampers: the rule does not apply."
-            else:
-                passed = v <= lim
-                expl = _explain(rid, v, lim, passed, g, el)
+            expl = _explain(rid, v, lim, passed, g, el) if r["applies"] else "No dampers: the rule does not apply."
             c = corr.get(rid)
             cost = None
             if c is not None:
@@ -481,13 +379,13 @@ class AuditResult:
             self.rules.append(
                 Rule(
                     id=rid,
-                    name=f"{rid}: {name}",
-                    passed=bool(passed),
+                    name=f"{rid}: {r['name']}",
+                    passed=passed,
                     value=v,
                     limit=lim,
-                    unit=unit,
+                    unit=r["unit"],
                     explanation=expl,
-                    terms=_terms(rid, machine, mats, g),
+                    terms=tuple(Term(*t) for t in r["terms"]),
                     cost=cost,
                     correction=c["how"] if c else "",
                     corrected_machine=cm_machine,
@@ -589,11 +487,10 @@ class AuditResult:
         if self.warnings:
             L.append("Warnings:")
             L += [f"  ! {w}" for w in self.warnings]
-        cf = _significant(self.matrices.A, _CENTRIFUGAL)
-        if cf:
+        if self._centrifugal:
             L.append(
                 "  note: centrifugal moments of stiffness "
-                + ", ".join(f"a{i + 1}{j + 1} = {v:.4g} N m" for i, j, v in cf)
+                + ", ".join(f"{t.symbol} = {t.value:.4g} N m" for t in self._centrifugal)
                 + " remain; no rule above removes them (mirror-symmetric layouts do)."
             )
         return "\n".join(L)
@@ -695,7 +592,14 @@ def audit(
         if not isinstance(limits, dict):
             raise ArgumentError(f"limits: expected a dict of limit name -> value, got {type(limits).__name__}")
         given.update(limits)
-    lim = _check_limits(given)
+    pairs = []
+    for k, v in given.items():
+        if not isinstance(k, str):
+            raise ArgumentError(f"limits: limit names must be strings, got {k!r}")
+        try:
+            pairs.append((k, float(v)))
+        except (TypeError, ValueError):
+            raise ArgumentError(f"{k}: expected a number, got {v!r}") from None
     try:
         tol = float(meet_tol_m)
     except (TypeError, ValueError):
@@ -705,8 +609,8 @@ def audit(
     name, point = _probe(machine, probe)
     s = _speed_grid(machine, speeds)
     machine, state = machine._friction_view(friction)
-    raw = _core.audit_run(machine._native, np.asarray([point], dtype=float), s, tol, True)
-    out = AuditResult(machine, raw, lim, name, point, s, tol)
+    raw = _core.audit_run(machine._native, np.asarray([point], dtype=float), s, tol, True, pairs)
+    out = AuditResult(machine, raw, name, point, s, tol)
     out.friction = state  # the friction dampers' state the audit took ("stuck", "slipping", None)
     # the end stops' margins of the same linear response (None without [[stop]] entries)
     out.clearance = machine.clearance(s, model="linear") if machine.stop_names else None

@@ -95,7 +95,7 @@ fn points_from(points: &PyReadonlyArray2<'_, f64>) -> Result<Vec<Vec3<f64>>, tub
 /// Geometry, corrected machines (one per rule) and their metrics in one call:
 /// dict(geometry, base, corrections=[dict(rule, how, machine, M, A, D, metrics)]).
 #[pyfunction]
-#[pyo3(signature = (machine, points, speeds, meet_tol=1e-6, refine=true))]
+#[pyo3(signature = (machine, points, speeds, meet_tol=1e-6, refine=true, limits=Vec::new()))]
 fn audit_run<'py>(
     py: Python<'py>,
     machine: &Bound<'py, PyMachine>,
@@ -103,14 +103,35 @@ fn audit_run<'py>(
     speeds: PyReadonlyArray1<'py, f64>,
     meet_tol: f64,
     refine: bool,
+    limits: Vec<(String, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = machine.get().inner.clone();
     let pts = points_from(&points).map_err(|e| crate::to_py_err(py, e))?;
     let sp = speeds.as_array().to_vec();
+    let lim = audit::rules::Limits::with(&limits).map_err(|e| crate::to_py_err(py, e))?;
     let mm = m.clone();
     let (geo, corr, base, cm) = run(py, move || audit::audit_with_metrics(&mm, &pts, &sp, meet_tol, refine))?;
     let d = PyDict::new(py);
     d.set_item("geometry", geometry_dict(py, &m, &geo)?)?;
+    let rules = PyList::empty(py);
+    for r in audit::rules::rules(&m, &geo, &lim) {
+        let rd = PyDict::new(py);
+        rd.set_item("id", r.id)?;
+        rd.set_item("name", r.name)?;
+        rd.set_item("unit", r.unit)?;
+        rd.set_item("limit_name", r.limit_name)?;
+        rd.set_item("value", r.value)?;
+        rd.set_item("limit", r.limit)?;
+        rd.set_item("applies", r.applies)?;
+        rd.set_item("passed", r.passed)?;
+        let terms: Vec<(String, f64, &str, String)> = r.terms.into_iter().map(|t| (t.symbol, t.value, t.unit, t.couples)).collect();
+        rd.set_item("terms", terms)?;
+        rules.append(rd)?;
+    }
+    d.set_item("rules", rules)?;
+    let cf: Vec<(String, f64, &str, String)> =
+        audit::rules::centrifugal_moments(&m).into_iter().map(|t| (t.symbol, t.value, t.unit, t.couples)).collect();
+    d.set_item("centrifugal", cf)?;
     d.set_item("base", metrics_dict(py, &base)?)?;
     let list = PyList::empty(py);
     for (c, me) in corr.into_iter().zip(cm.iter()) {

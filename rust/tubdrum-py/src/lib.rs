@@ -159,6 +159,20 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("STABILITY_TOLERANCE", tubdrum::modal::STABILITY_TOLERANCE)?;
     m.add("MAX_SPEED", tubdrum_core::error::MAX_SPEED)?;
     m.add("MAX_LENGTH", tubdrum_core::error::MAX_LENGTH)?;
+    let limits = pyo3::types::PyDict::new(m.py());
+    let defaults = tubdrum::audit::rules::Limits::default();
+    for (k, v) in tubdrum::audit::rules::LIMIT_NAMES.iter().zip([
+        defaults.axis_offset_m,
+        defaults.principal_axis_deg,
+        defaults.drum_offset_m,
+        defaults.stiffness_center_m,
+        defaults.stiffness_axes_deg,
+        defaults.damping_center_m,
+        defaults.damping_axes_deg,
+    ]) {
+        limits.set_item(*k, v)?;
+    }
+    m.add("AUDIT_DEFAULT_LIMITS", limits)?;
     machine::register(m)?;
     modal::register(m)?;
     harmonic::register(m)?;

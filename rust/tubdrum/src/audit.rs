@@ -21,6 +21,7 @@
 //! degenerate tensor never reports a spurious angle.
 
 pub mod evaluate;
+pub mod rules;
 
 pub use evaluate::{
     audit_machine, audit_with_metrics, corrections, evaluate_layouts, evaluate_layouts_with, metrics, orbit_peak, refined_peaks, response_curves, Correction, LayoutMetrics,
