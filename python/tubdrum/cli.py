@@ -378,7 +378,7 @@ def _hb_path(r, point, units, scale, quiet) -> dict:
     path = {units.key("speed"): w.tolist(), "amplitude_mm": (amp * 1e3).tolist(), "stable": r.stable.tolist(),
             "fold": r.is_fold.tolist(), "folds_" + units.key("speed"): units.from_rad_s(r.folds).tolist(),
             "steps": r.steps, "newton_iterations": r.newton_iterations,
-            "stability": "first-harmonic Hill method (eigenvalues with |Im| < speed)"}
+            "stability": "slow flow of the first harmonic (first-order averaging; agrees with Hill's method)"}
     if quiet:
         return path
     n = len(w)
@@ -390,7 +390,7 @@ def _hb_path(r, point, units, scale, quiet) -> dict:
     folds = ", ".join(f"{fmt.num(v, 1)}" for v in units.from_rad_s(r.folds))
     folds = f"folds at {folds} {units.label}" if folds else "no folds"
     print(f"  harmonic-balance path: {n} points ({r.steps} continuation steps, {r.newton_iterations} Newton "
-          f"iterations); {folds}; {uns.size} unstable points (first-harmonic Hill)")
+          f"iterations); {folds}; {uns.size} unstable points (slow-flow stability)")
     print(f"    {'speed [' + units.label + ']':>14} {name + ' x, y, z [mm]':>34}  stable  fold")
     for i in sorted(show):
         a = amp[i] * 1e3

@@ -543,8 +543,9 @@ class HarmonicBalanceResponse(UnbalanceResponse):
     path_speeds : (k,) float, rad/s — may turn back at folds (then a speed appears up to three times)
     speeds : the same array (so the linear response's methods apply)
     q : (k, 6) complex, 0-peak first-harmonic amplitudes (m, rad)
-    stable : (k,) bool — first-harmonic Hill stability of each point
-    growth : (k,) float, 1/s — the largest real part of the Hill eigenvalues (< 0 stable)
+    stable : (k,) bool — slow-flow stability of each point (first-order averaging of the first
+        harmonic; it agrees with the first-harmonic Hill method on the tests' paths)
+    growth : (k,) float, 1/s — the largest real part of the slow-flow eigenvalues (< 0 stable)
     is_fold : (k,) bool — the point is a turning point of the path
     folds : (n,) float, rad/s — speeds of the turning points (jumps of a slow sweep)
     elongations : (k, n_f) float, m — amplitude of each friction damper's axial elongation
@@ -617,7 +618,7 @@ class HarmonicBalanceResponse(UnbalanceResponse):
         if np.any(~self.stable):
             w = self.path_speeds[~self.stable] * RPM_PER_RAD_S
             out.append(f"{int(np.count_nonzero(~self.stable))} path points between {w.min():.0f} and {w.max():.0f} rpm "
-                       "are unstable (first-harmonic Hill method): a slow sweep jumps across them at the folds")
+                       "are unstable (slow flow of the first harmonic): a slow sweep jumps across them at the folds")
         return out
 
     def table(self) -> list[dict]:

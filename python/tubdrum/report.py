@@ -381,7 +381,7 @@ def _friction_section(m, warnings) -> str:
     out = [f"<p>Each friction damper is a Jenkins element (slider F_f in series with its mount k_m, the dashpot beside "
            f"it). The harmonic balance replaces it by its describing function on the damper's elongation amplitude and "
            f"follows the path in speed by pseudo-arc-length continuation ({len(hb.path_speeds)} points, "
-           f"{folds}, {int(np.count_nonzero(~hb.stable))} points unstable by the first-harmonic Hill test). The "
+           f"{folds}, {int(np.count_nonzero(~hb.stable))} points unstable by the slow flow of the first harmonic). The "
            f"linear analyses take the sliders stuck (k_m in place of the slider) or slipping (slider absent): the two "
            f"bounds the friction damper moves between.</p>",
            _table([f"{probe}", "largest 0-peak [mm]", "direction, at [rpm]", "at top speed [mm]"], rows, 1)]

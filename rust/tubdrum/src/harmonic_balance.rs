@@ -25,15 +25,19 @@
 //! the points are exactly the requested speeds; through a fold the path visits the speeds between
 //! the two folds three times (up, back, up).
 //!
-//! **Stability** (per point): Hill's method truncated to the first harmonic. A perturbation of the
-//! slowly varying amplitude, q = Re((X + δX(t))·e^{iωt}), obeys
-//! M·δẌ + (2iω·M + G(ω) + D)·δẊ + R_X·δX = 0 in real form (the friction forces' dependence on δẊ
-//! neglected, as the describing function is rate independent). A mode of the machine with
-//! eigenvalue s = −σ + iΩ (Ω > 0) appears four times among the 24 eigenvalues of the real form:
-//! s − iω and its conjugate, with |Im λ| = |Ω − ω| < ω, which Hill's method keeps, and the copies
-//! from s̄, with |Im λ| = Ω + ω > ω, which the truncation gets wrong (a hysteretic describing
-//! function i·k_q even gives them negative damping; Lazarus & Thomas 2010 discuss this selection).
-//! The point is stable when every eigenvalue with |Im λ| < ω has Re λ < 1e-9·ω. At a fold det R_X = 0 and a real eigenvalue crosses zero, so the branch between
+//! **Stability** (per point): the slow flow of the first harmonic. A perturbation of the slowly
+//! varying amplitude, q = Re((X + δX(t))·e^{iωt}), obeys M·δẌ + (2iω·M + G(ω) + D)·δẊ + R_X·δX = 0
+//! in real form (the friction forces' dependence on δẊ neglected, as the describing function is
+//! rate independent): Hill's method truncated to the first harmonic ([`HarmonicBalance::stability`],
+//! 24 eigenvalues, of which those with |Im λ| < ω are kept: a mode s = −σ + iΩ appears as s − iω
+//! and its conjugate, |Im λ| = |Ω − ω|, while the copies from s̄ at |Im λ| = Ω + ω are the
+//! truncation's artefacts, and a hysteretic describing function i·k_q even gives them negative
+//! damping). The paths report the slow flow ([`HarmonicBalance::slow_flow_stability`]): the same
+//! problem with M·δẌ left out (first-order averaging), the 12 eigenvalues of −B⁻¹·R_X with B the
+//! real form of 2iω·M + G + D, a quarter of the cost, and on the linear part always stable
+//! (Re λ = −c·(k + mω²)/|B|² for one DOF). The two agree point by point on the tests' paths, folds
+//! included (`tests/harmonic_balance.rs`). A point is stable when every eigenvalue has
+//! Re λ < 1e-9·ω; at a fold det R_X = 0 and a real eigenvalue crosses zero, so the branch between
 //! two folds is unstable.
 
 use crate::cancel::Cancel;
@@ -543,6 +547,16 @@ impl HarmonicBalance {
         let top = ev.iter().filter(|z| z.im.abs() < w).map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
         (top < 1e-9 * w.max(1.0), top)
     }
+    /// The slow-flow (first-order averaging) stability of a point: the 12 eigenvalues of
+    /// −B⁻¹·R_X, B the real form of 2iω·M + G(ω) + D (Hill's problem with M·δẌ left out):
+    /// (stable, the largest real part, 1/s).
+    pub fn slow_flow_stability(&self, x: &V12, w: f64) -> (bool, f64) {
+        let (jx, _) = self.jacobian(x, w);
+        let b = real_form(&(self.gyro * w + self.damping), &(self.mass * (2.0 * w)));
+        let Some(a) = b.lu().solve(&(-jx)) else { return (false, f64::NAN) };
+        let top = a.complex_eigenvalues().iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        (top < 1e-9 * w.max(1.0), top)
+    }
 }
 
 /// The amplitude floor for a rigid mount (whose describing function is singular at 0): 1e-12 m.
@@ -650,7 +664,9 @@ impl Tracer<'_> {
             if !y.iter().all(|v| v.is_finite()) {
                 return None;
             }
-            if du.norm() < 1e-10 {
+            // the path between requested speeds only carries the predictor: each requested speed
+            // is re-solved to full accuracy by Newton at that speed
+            if du.norm() < 1e-8 {
                 return Some((y, it));
             }
         }
@@ -703,9 +719,9 @@ pub fn continue_path(hb: &HarmonicBalance, speeds: &[f64], cancel: Cancel<'_>) -
     tr.newton += x0.1;
     let x0 = x0.0;
     tr.sx = x0.norm().max(1e-9);
-    let (st, g) = hb.stability(&x0, w0);
-    points.push(PathPoint { speed: w0, q: to_complex(&x0), stable: st, growth: g, fold: false });
+    points.push(PathPoint { speed: w0, q: to_complex(&x0), stable: true, growth: f64::NAN, fold: false });
     if speeds.len() == i0 + 1 {
+        assess_stability(hb, &mut points, i0);
         return Ok(Path { points, steps: 0, rejected: 0, newton_iterations: tr.newton });
     }
     let min_gap = speeds.windows(2).skip(i0).filter_map(|p| if let [a, b] = p { Some(b - a) } else { None }).fold(f64::INFINITY, f64::min);
@@ -774,8 +790,7 @@ pub fn continue_path(hb: &HarmonicBalance, speeds: &[f64], cancel: Cancel<'_>) -
             let (yf, tf) = locate_fold(&mut tr, &y, &t, ds, t1[12]).unwrap_or((y1, t1));
             crossings(&mut tr, &y, &yf, speeds, &mut points)?;
             let xf = x_of(&yf);
-            let (st, g) = hb.stability(&xf, yf[12]);
-            points.push(PathPoint { speed: yf[12], q: to_complex(&xf), stable: st, growth: g, fold: true });
+            points.push(PathPoint { speed: yf[12], q: to_complex(&xf), stable: true, growth: f64::NAN, fold: true });
             crossings(&mut tr, &yf, &y1, speeds, &mut points)?;
             let _ = tf;
         } else {
@@ -794,7 +809,21 @@ pub fn continue_path(hb: &HarmonicBalance, speeds: &[f64], cancel: Cancel<'_>) -
         }
         ds = if its <= 3 { (ds * 1.5).min(ds_max) } else if its >= 7 { ds * 0.5 } else { ds };
     }
+    assess_stability(hb, &mut points, i0);
     Ok(Path { points, steps, rejected, newton_iterations: tr.newton })
+}
+
+/// The Hill stability of every path point from `first` on (the points are independent: in
+/// parallel; a point at speed 0 keeps its placeholder).
+fn assess_stability(hb: &HarmonicBalance, points: &mut [PathPoint], first: usize) {
+    use rayon::prelude::*;
+    if let Some(tail) = points.get_mut(first..) {
+        tail.par_iter_mut().with_min_len(64).for_each(|p| {
+            let (st, g) = hb.slow_flow_stability(&to_real(&p.q), p.speed);
+            p.stable = st;
+            p.growth = g;
+        });
+    }
 }
 
 /// The solution at the first speed: Newton from the stuck linear solution (every friction damper
@@ -850,8 +879,7 @@ fn crossings(tr: &mut Tracer<'_>, ya: &V13, yb: &V13, speeds: &[f64], out: &mut 
         let guess = x_of(&(ya + (yb - ya) * s));
         let (x, its) = tr.hb.solve_at_robust(w, &guess, tr.sx * 1e-6).ok_or_else(|| no_solution(w))?;
         tr.newton += its;
-        let (st, g) = tr.hb.stability(&x, w);
-        out.push(PathPoint { speed: w, q: to_complex(&x), stable: st, growth: g, fold: false });
+        out.push(PathPoint { speed: w, q: to_complex(&x), stable: true, growth: f64::NAN, fold: false });
     }
     Ok(())
 }
