@@ -585,8 +585,13 @@ class HarmonicBalanceResponse(UnbalanceResponse):
         return a[i, np.arange(a.shape[1])], self.path_speeds[i]
 
     def _refined(self, measures, speeds=None):
-        """The path's own largest values (no re-solve between points: the path is the result)."""
+        """The path's own largest values (no re-solve between points: the path is the result);
+        with ``speeds``, over the path points within their range only (a local peak)."""
         vals, at = [], []
+        sel = np.ones(len(self.path_speeds), bool)
+        if speeds is not None:
+            s = np.asarray(speeds, dtype=float)
+            sel = (self.path_speeds >= s.min()) & (self.path_speeds <= s.max())
         for kind, idx, point in measures:
             if kind == "coordinate":
                 c = self.q[:, idx]
@@ -605,11 +610,28 @@ class HarmonicBalanceResponse(UnbalanceResponse):
                 c = np.linalg.norm(self.support_forces[:, idx, :], axis=1)
             else:
                 raise ArgumentError(f"measure {kind!r} is not available on a harmonic-balance path")
-            a = np.abs(c)
+            a = np.where(sel, np.abs(c), -np.inf)
             j = int(np.argmax(a))
             vals.append(float(a[j]))
             at.append(float(self.path_speeds[j]))
         return np.asarray(vals), np.asarray(at)
+
+    def peaks(self, output="q", min_prominence: float = 0.05) -> list[Peak]:
+        """Local maxima of each direction's 0-peak amplitude along the path (in path order, so the
+        branches of a fold are not mixed), ignoring bumps smaller than ``min_prominence`` × that
+        curve's largest value; the path's own points, not refined."""
+        c, names, label = self._curves(output)
+        a = np.abs(c)
+        out = []
+        for j, name in enumerate(names):
+            y = a[:, j]
+            top = y.max() if y.size else 0.0
+            if not top > 0:
+                continue
+            for i in range(1, len(y) - 1):
+                if y[i] > y[i - 1] and y[i] >= y[i + 1] and y[i] - max(y[: i + 1].min(), y[i:].min()) >= min_prominence * top:
+                    out.append(Peak(label, name, float(self.path_speeds[i]), float(y[i])))
+        return out
 
     @property
     def warnings(self) -> list[str]:
