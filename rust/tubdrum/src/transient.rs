@@ -29,6 +29,7 @@
 //! Outputs: q, q̇ (m, rad; m/s, rad/s), optionally q̈, the drum angle, speed and acceleration, and
 //! the support forces Fᵢ = Kᵢ·T(rᵢ)·q (springs) and Hᵢ·T(rᵢ)·q̇ (dampers), N.
 
+pub mod dop853;
 pub mod dopri;
 pub mod exact;
 pub mod hybrid;
@@ -80,6 +81,8 @@ pub enum Method {
     Exact,
     /// Adaptive Dormand–Prince 5(4).
     Dopri5,
+    /// Adaptive Dormand–Prince 8(5,3) ([`dop853`]), for tight tolerances (linear model).
+    Dop853,
     /// Newmark average acceleration (fixed step).
     Newmark,
     /// Generalized-α with spectral radius ρ∞ (fixed step).
@@ -93,11 +96,12 @@ impl Method {
             "auto" => Ok(Method::Auto),
             "exact" => Ok(Method::Exact),
             "dopri5" | "dp5" | "rk45" => Ok(Method::Dopri5),
+            "dop853" => Ok(Method::Dop853),
             "newmark" => Ok(Method::Newmark),
             "generalized-alpha" | "genalpha" | "gen-alpha" => Ok(Method::GeneralizedAlpha(rho_inf)),
             _ => Err(Error::argument(
                 "method",
-                format!("unknown method {name:?}; use \"auto\", \"exact\", \"dopri5\", \"newmark\" or \"generalized-alpha\""),
+                format!("unknown method {name:?}; use \"auto\", \"exact\", \"dopri5\", \"dop853\", \"newmark\" or \"generalized-alpha\""),
             )),
         }
     }
@@ -108,6 +112,7 @@ impl Method {
             Method::Auto => "auto",
             Method::Exact => "exact",
             Method::Dopri5 => "dopri5",
+            Method::Dop853 => "dop853",
             Method::Newmark => "newmark",
             Method::GeneralizedAlpha(_) => "generalized-alpha",
         }
@@ -501,6 +506,22 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
                     }
                 };
                 stats = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
+            }
+            Method::Dop853 => {
+                let rhs = rhs::Rhs::new(&machine.model, profile)?;
+                let period = 2.0 * std::f64::consts::PI / wc;
+                let control = match opts.step {
+                    Some(h) => {
+                        check_steps(t_end, h)?;
+                        step_used = Some(h);
+                        dopri::Control::Fixed(h)
+                    }
+                    None => {
+                        let atol_q = opts.atol.unwrap_or(opts.rtol * response_scale(machine, profile, wc, opts));
+                        dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
+                    }
+                };
+                stats = dop853::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
             }
             Method::Newmark | Method::GeneralizedAlpha(_) => {
                 let scheme = match method {

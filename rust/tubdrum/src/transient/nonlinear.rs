@@ -34,6 +34,12 @@ pub(super) fn simulate_nonlinear(
         Method::Newmark => Method::Newmark,
         Method::GeneralizedAlpha(r) if r.is_finite() && (0.0..=1.0).contains(&r) => Method::GeneralizedAlpha(r),
         Method::GeneralizedAlpha(r) => return Err(Error::argument("rho_inf", format!("must be in [0, 1] (got {r})"))),
+        Method::Dop853 => {
+            return Err(Error::argument(
+                "method",
+                "\"dop853\" integrates the linear model; the nonlinear model runs with \"dopri5\" (or \"auto\"), \"newmark\" or \"generalized-alpha\"",
+            ))
+        }
         Method::Exact => {
             return Err(Error::argument(
                 "method",
