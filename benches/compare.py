@@ -542,6 +542,7 @@ def work_precision_plot(wp):
         series.setdefault(tool, []).append(r)
     style = {  # colour, marker, label
         "tubdrum dopri5": ("#1f4e79", "o", "tubdrum dopri5 (rtol 1e-6 … 1e-10)"),
+        "tubdrum dop853": ("#117a65", "o", "tubdrum dop853 (rtol 1e-6 … 1e-8)"),
         "tubdrum auto": ("#1f4e79", "*", "tubdrum method=auto"),
         "tubdrum newmark": ("#2e86c1", "s", "tubdrum Newmark (fixed step)"),
         "tubdrum generalized-alpha": ("#5dade2", "D", "tubdrum generalized-α (fixed step)"),

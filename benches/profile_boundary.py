@@ -67,20 +67,39 @@ def main():
         for k, v in rows.items():
             print(f"{k:48s} {fmt(v)}   {v / 1e4 * 1e9:7.1f} ns/speed")
     if a.only in (None, "transient"):
-        print("\n## run-up 0 → 1200 rpm in 20 s")
+        print("\n## run-up 0 → 1200 rpm in 20 s, 20001 outputs (the benchmark's case)")
         t_eval = np.linspace(0.0, 20.0, 20001)
-        prof = tubdrum.Profile.ramp(20.0, 1200.0 * np.pi / 30.0)
-        for method, kw in [("dopri5", dict(rtol=1e-8)), ("dopri5", dict(rtol=1e-6))] + [
-                (mm, dict(rtol=r)) for mm in ("dop853",) for r in (1e-6, 1e-7, 1e-8)]:
+        prof = tubdrum.Profile.ramp(20.0, tubdrum.rpm(1200.0))
+        probe = m.probes["front edge top"]
+        ref = m.simulate(prof, 20.0, t_eval=t_eval, method="dopri5", rtol=1e-12).at(probe)
+        for method, rtol in [("dopri5", 1e-8), ("dopri5", 3e-8), ("dop853", 1e-6), ("dop853", 3e-7), ("dop853", 1e-7)]:
+            run = lambda: m.simulate(prof, 20.0, t_eval=t_eval, method=method, rtol=rtol)
             try:
-                run = lambda: m.simulate(prof, 20.0, t_eval=t_eval, method=method, **kw)
                 r = run()
-            except Exception as e:  # a method not built
-                print(f"{method} {kw}: {type(e).__name__}: {e}")
+            except tubdrum.ArgumentError as e:  # a method this build does not have
+                print(f"{method} rtol={rtol:g}: {e}")
                 continue
-            t = med(run, max(5, n // 5))
-            info = getattr(r, "stats", None) or getattr(r, "info", None)
-            print(f"{method:10s} {kw!s:16s} {fmt(t)}  {info if info is not None else ''}")
+            err = np.max(np.abs(r.at(probe) - ref)) / np.max(np.abs(ref))
+            t = med(run, max(5, n // 3))
+            print(f"{method:8s} rtol={rtol:<6g} {fmt(t)}  error {err:.1e}  {r.n_rhs} RHS, {r.n_steps} steps "
+                  f"({t / r.n_rhs * 1e9:.0f} ns per RHS, all included)")
+        # the same run: the whole call against the binding alone (the rest: the Python result's
+        # own work, e.g. its linearity checks)
+        import inspect
+
+        src = inspect.getsource(tubdrum.transient.simulate)
+        print("  (simulate's binding call:", "_core.transient_simulate" in src, ")")
+        nat = m._native
+        kw = dict(t_eval=t_eval, method="dopri5", rtol=1e-8)
+        whole = med(lambda: m.simulate(prof, 20.0, **kw), max(5, n // 3))
+        args = (nat, prof.kind, prof._points, 20.0, t_eval, "dopri5", 1e-8, None, None, 0.9,
+                None, None, False, "auto") if hasattr(prof, "kind") and hasattr(prof, "points") else None
+        if args is not None:
+            try:
+                bare = med(lambda: _core.transient_simulate(*args), max(5, n // 3))
+                print(f"{'simulate (whole) / _core.transient_simulate':48s} {fmt(whole)} / {fmt(bare)}")
+            except Exception as e:  # noqa: BLE001 - the binding's signature moved
+                print("binding alone not timed:", e)
     if a.only in (None, "campbell"):
         print("\n## campbell, 1000 speeds")
         sp = np.linspace(0.0, 130.0, 1000)
