@@ -58,6 +58,7 @@ nav:
       - Tolerance Monte Carlo on Dask: examples/montecarlo.md
       - "Firmware: estimating the unbalance from a measured signal": examples/firmware.md
   - Sweeps on a cluster: distributed.md
+  - Architecture: architecture.md
 exclude_docs: |
   gen_schema.py
   gen_examples.py
