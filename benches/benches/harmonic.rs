@@ -12,7 +12,7 @@
 //!   `benches/py_harmonic.py` (one run, too long for criterion's repetitions).
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use tubdrum::sweep::{sweep, Output, Reduce, Variants, DEFAULT_MAX_BYTES};
+use tubdrum::sweep::{sweep, Output, SweepOptions, Variants};
 use tubdrum_core::harmonic::{HarmonicSystem, SteadyStateKernel};
 use tubdrum_core::{Complex, CVec6};
 
@@ -61,7 +61,7 @@ fn bench(c: &mut Criterion) {
     let w1k = speeds(1000);
     g.sample_size(10);
     g.bench_function("sweep_1000x1000_max", |b| {
-        b.iter(|| sweep(&m, &paths, &grid, &w1k, &Output::Probe(0), Reduce::Max, 0, None, DEFAULT_MAX_BYTES))
+        b.iter(|| sweep(&m, &paths, &grid, &w1k, &Output::Probe(0), &SweepOptions::default()))
     });
     g.finish();
 }

@@ -213,7 +213,7 @@ fn sweep<'py>(
     };
     let long = n_variants.saturating_mul(w.len().max(1)) >= 100_000;
     let res = run_with_progress(py, long, progress.as_ref(), move |cancel| {
-        let r = tubdrum::sweep::sweep_with(&m, &paths, &variants, &w, &out, red, chunk, threads, max_bytes, cancel)?;
+        let r = tubdrum::sweep::sweep(&m, &paths, &variants, &w, &out, &tubdrum::sweep::SweepOptions { reduce: red, chunk, threads, max_bytes, cancel })?;
         let k = if matches!(red, Reduce::Full) { w.len() } else { 0 };
         Ok((r, k))
     })?;

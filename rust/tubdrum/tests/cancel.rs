@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use std::sync::atomic::AtomicBool;
 use toml::Value;
 use tubdrum::modal::{campbell, CampbellOptions};
-use tubdrum::sweep::{sweep, sweep_with, Output, Reduce, Variants, DEFAULT_MAX_BYTES};
+use tubdrum::sweep::{sweep, Output, SweepOptions, Variants};
 use tubdrum::transient::{simulate, simulate_with, Method, Options};
 use tubdrum::{audit, harmonic, Cancel, Error, Machine};
 use tubdrum_core::profile::Profile;
@@ -25,7 +25,7 @@ fn a_set_flag_stops_every_long_analysis() {
     let speeds: Vec<f64> = (1..=200).map(|k| k as f64 * 0.6).collect();
     let paths = vec!["drum.center".to_string()];
     let grid = Variants::Grid(vec![vec![Value::Float(0.0), Value::Float(0.05)]]);
-    interrupted(sweep_with(&m, &paths, &grid, &speeds, &Output::Q, Reduce::Max, 0, None, DEFAULT_MAX_BYTES, stop));
+    interrupted(sweep(&m, &paths, &grid, &speeds, &Output::Q, &SweepOptions { cancel: stop, ..Default::default() }));
     interrupted(campbell(&m, &speeds, &CampbellOptions { cancel: stop, ..Default::default() }));
     interrupted(harmonic::unbalance_response_with(&m, &speeds, None, stop));
     let probe = [Vector3::new(0.0, 0.175, 0.30)];
@@ -46,8 +46,8 @@ fn an_unset_flag_changes_nothing() {
     let speeds: Vec<f64> = (1..=200).map(|k| k as f64 * 0.6).collect();
     let paths = vec!["drum.center".to_string()];
     let grid = Variants::Grid(vec![vec![Value::Float(0.0), Value::Float(0.05)]]);
-    let a = sweep(&m, &paths, &grid, &speeds, &Output::Q, Reduce::Max, 0, None, DEFAULT_MAX_BYTES).unwrap();
-    let b = sweep_with(&m, &paths, &grid, &speeds, &Output::Q, Reduce::Max, 0, None, DEFAULT_MAX_BYTES, go).unwrap();
+    let a = sweep(&m, &paths, &grid, &speeds, &Output::Q, &SweepOptions::default()).unwrap();
+    let b = sweep(&m, &paths, &grid, &speeds, &Output::Q, &SweepOptions { cancel: go, ..Default::default() }).unwrap();
     assert_eq!(a.values, b.values);
     let a = campbell(&m, &speeds, &CampbellOptions::default()).unwrap();
     let b = campbell(&m, &speeds, &CampbellOptions { cancel: go, ..Default::default() }).unwrap();

@@ -1,7 +1,7 @@
 //! Sweeps in Rust: which paths compile to spec patches, and grid order / reductions against the
 //! single-machine response.
 use tubdrum::harmonic::unbalance_response;
-use tubdrum::sweep::{expand_all, is_fast_path, sweep, Output, Reduce, Variants, DEFAULT_MAX_BYTES};
+use tubdrum::sweep::{expand_all, is_fast_path, sweep, Output, Reduce, SweepOptions, Variants};
 use tubdrum::Machine;
 use toml::Value;
 
@@ -38,8 +38,8 @@ fn grid_order_and_full_reduction_match_single_responses() {
         vec![Value::Float(0.0), Value::Float(0.05), Value::Float(0.09)],
         vec![Value::Integer(0), Value::Float(90.0)],
     ]);
-    let full = sweep(&m, &paths, &grid, &speeds, &Output::Q, Reduce::Full, 2, Some(2), DEFAULT_MAX_BYTES).unwrap();
-    let max = sweep(&m, &paths, &grid, &speeds, &Output::Q, Reduce::Max, 1, Some(1), DEFAULT_MAX_BYTES).unwrap();
+    let full = sweep(&m, &paths, &grid, &speeds, &Output::Q, &SweepOptions { reduce: Reduce::Full, chunk: 2, threads: Some(2), ..Default::default() }).unwrap();
+    let max = sweep(&m, &paths, &grid, &speeds, &Output::Q, &SweepOptions { chunk: 1, threads: Some(1), ..Default::default() }).unwrap();
     assert_eq!((full.n, full.dim), (6, 6));
     let mut i = 0;
     for yd in [0.0, 0.05, 0.09] {

@@ -97,41 +97,38 @@ pub const DEFAULT_MAX_BYTES: f64 = 1.0e9;
 /// Default variants per parallel task.
 pub const DEFAULT_CHUNK: usize = 64;
 
-/// Evaluates every variant at `speeds` and reduces on the fly.
-///
-/// `chunk` variants per parallel task (0: default); `threads` runs on a private pool of that many
-/// threads (None: rayon's global pool, sized by `RAYON_NUM_THREADS` or the core count);
-/// `max_bytes` bounds a `Full` result (refused up front, saying how much it would need).
-#[allow(clippy::too_many_arguments)]
+/// How a sweep runs: the reduction, the work split, the memory bound, cancellation and progress.
+#[derive(Clone, Copy, Debug)]
+pub struct SweepOptions<'a> {
+    /// How the speeds are reduced per variant and direction (default [`Reduce::Max`]).
+    pub reduce: Reduce,
+    /// Variants per parallel task (0: [`DEFAULT_CHUNK`]).
+    pub chunk: usize,
+    /// A private pool of that many threads (None: rayon's global pool, sized by
+    /// `RAYON_NUM_THREADS` or the core count).
+    pub threads: Option<usize>,
+    /// Largest `Full` result, bytes (refused up front, saying how much it would need).
+    pub max_bytes: f64,
+    /// Checked before every variant ([`Error::Interrupted`]); its counter counts variants.
+    pub cancel: Cancel<'a>,
+}
+
+impl Default for SweepOptions<'_> {
+    fn default() -> Self {
+        SweepOptions { reduce: Reduce::Max, chunk: 0, threads: None, max_bytes: DEFAULT_MAX_BYTES, cancel: Cancel::NEVER }
+    }
+}
+
+/// Evaluates every variant at `speeds` and reduces on the fly (see [`SweepOptions`]).
 pub fn sweep(
     base: &Machine,
     paths: &[String],
     variants: &Variants,
     speeds: &[f64],
     output: &Output,
-    reduce: Reduce,
-    chunk: usize,
-    threads: Option<usize>,
-    max_bytes: f64,
+    options: &SweepOptions<'_>,
 ) -> Result<SweepResult> {
-    sweep_with(base, paths, variants, speeds, output, reduce, chunk, threads, max_bytes, Cancel::NEVER)
-}
-
-/// [`sweep`] that stops with [`Error::Interrupted`] when `cancel` is set (checked before every
-/// variant).
-#[allow(clippy::too_many_arguments)]
-pub fn sweep_with(
-    base: &Machine,
-    paths: &[String],
-    variants: &Variants,
-    speeds: &[f64],
-    output: &Output,
-    reduce: Reduce,
-    chunk: usize,
-    threads: Option<usize>,
-    max_bytes: f64,
-    cancel: Cancel<'_>,
-) -> Result<SweepResult> {
+    let SweepOptions { reduce, chunk, threads, max_bytes, cancel } = *options;
     let sc = &base.scenario;
     let columns: Vec<Column> = paths.iter().map(|p| column(sc, p)).collect();
     // Validate every path once up front (so a typo fails before any work, with the path's own error).
