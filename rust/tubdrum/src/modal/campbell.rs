@@ -215,14 +215,8 @@ fn campbell_of_system(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptio
             })
             .collect::<Result<Vec<_>>>()?,
     };
-    let all: Vec<(ModeArray, [Tracked; NDOF])> = arrays
-        .into_par_iter()
-        .with_min_len(16)
-        .map(|ma| {
-            let tr = core::array::from_fn(|c| Tracked::new(&ma.modes[c].shape, &sys.mass));
-            (ma, tr)
-        })
-        .collect();
+    // each speed's M·φ for the MAC is formed where the tracking reads it (no second array of the
+    // mode arrays: measured cheaper than a parallel pass that moves them)
 
     let k = speeds.len();
     let mut eigenvalues = vec![[nan_c(); NDOF]; k];
@@ -233,7 +227,8 @@ fn campbell_of_system(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptio
     let mut refs: [Option<Tracked>; NDOF] = [None; NDOF];
     let mut shapes: Vec<[Option<CVec6<f64>>; NDOF]> = vec![[None; NDOF]; k];
     let mut n_branches = 0;
-    for (s, (gm, tr)) in all.iter().enumerate() {
+    for (s, gm) in arrays.iter().enumerate() {
+        let tr: [Tracked; NDOF] = core::array::from_fn(|c| Tracked::new(&gm.modes[c].shape, &sys.mass));
         let (idx, macs) = assign(&refs, &tr[..gm.n_modes]);
         for b in 0..NDOF {
             if idx[b] != usize::MAX {
@@ -306,7 +301,7 @@ fn campbell_of_system(sys: &ModalSystem, speeds: &[f64], options: &CampbellOptio
         })
         .collect::<Result<Vec<_>>>()?;
     for (b, h, s, _) in exact {
-        let gm = &all[s].0;
+        let gm = &arrays[s];
         if let Some(m) = gm.modes().iter().find(|m| m.eigenvalue == eigenvalues[s][b]) {
             critical.push(CriticalSpeed { speed: speeds[s], harmonic: h, branch: b, mode: *m });
         }
