@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
     let pop: Vec<Vec<f64>> = (0..64).map(|_| vec![0.15 + 0.1 * rnd(), 0.15 + 0.1 * rnd(), 55.0 + 30.0 * rnd()]).collect();
     let mut g = c.benchmark_group("audit/population");
     g.bench_with_input(BenchmarkId::new("candidates_x_200_speeds", 64), &pop, |b, pop| {
-        b.iter(|| audit::evaluate_layouts(&m, &paths, pop, &probe, &s200, true, false))
+        b.iter(|| audit::evaluate_layouts(&m, &paths, pop, &probe, &s200, &audit::LayoutOptions { refine_peaks: true, ..Default::default() }))
     });
     g.finish();
 }

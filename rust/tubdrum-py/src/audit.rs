@@ -185,7 +185,7 @@ fn evaluate_layouts<'py>(
     let np = pts.len();
     let long = vals.len() * sp.len() >= 10_000;
     let res = run_cancellable(py, long, move |cancel| {
-        audit::evaluate_layouts_with(&m, &paths, &vals, &pts, &sp, refine, with_modes, cancel)
+        audit::evaluate_layouts(&m, &paths, &vals, &pts, &sp, &audit::LayoutOptions { refine_peaks: refine, with_modes, cancel })
     })?;
     let s = res.len();
     let nan = f64::NAN;

@@ -24,7 +24,7 @@ pub mod evaluate;
 pub mod rules;
 
 pub use evaluate::{
-    audit_machine, audit_with_metrics, corrections, evaluate_layouts, evaluate_layouts_with, metrics, orbit_peak, refined_peaks, response_curves, Correction, LayoutMetrics,
+    audit_machine, audit_with_metrics, corrections, evaluate_layouts, metrics, orbit_peak, refined_peaks, response_curves, Correction, LayoutMetrics, LayoutOptions,
     Metrics, PeakMeasure,
 };
 

@@ -92,14 +92,14 @@ fn population_agrees_with_single_evaluations() {
     let probe = [Vector3::new(0.0, 0.175, 0.30)];
     let paths = vec!["spring[*].attach[2]".to_string()];
     let values: Vec<Vec<f64>> = vec![vec![0.18], vec![0.22], vec![0.26]];
-    let pop = audit::evaluate_layouts(&m, &paths, &values, &probe, &speeds, true, false).expect("population");
+    let pop = audit::evaluate_layouts(&m, &paths, &values, &probe, &speeds, &audit::LayoutOptions { refine_peaks: true, ..Default::default() }).expect("population");
     for (v, r) in values.iter().zip(&pop) {
         let single = m.with_changes(&[(paths[0].clone(), toml::Value::Float(v[0]))]).expect("variant");
         let sys = tubdrum_core::harmonic::HarmonicSystem::new(&single.model);
         let one = audit::metrics(&sys, &probe, &speeds, true).expect("metrics");
         assert_eq!(r.as_ref().expect("valid").metrics, one);
     }
-    let bad = audit::evaluate_layouts(&m, &["spring[0].stiffness".to_string()], &[vec![-1.0]], &probe, &speeds, false, false)
+    let bad = audit::evaluate_layouts(&m, &["spring[0].stiffness".to_string()], &[vec![-1.0]], &probe, &speeds, &audit::LayoutOptions::default())
         .expect("population");
     assert!(bad[0].as_ref().is_err_and(|e| e.to_string().contains("spring[0].stiffness")));
 }

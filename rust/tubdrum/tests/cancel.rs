@@ -29,7 +29,7 @@ fn a_set_flag_stops_every_long_analysis() {
     interrupted(campbell(&m, &speeds, &CampbellOptions { cancel: stop, ..Default::default() }));
     interrupted(harmonic::unbalance_response_with(&m, &speeds, None, stop));
     let probe = [Vector3::new(0.0, 0.175, 0.30)];
-    interrupted(audit::evaluate_layouts_with(&m, &paths, &[vec![0.0], vec![0.02]], &probe, &speeds, false, false, stop));
+    interrupted(audit::evaluate_layouts(&m, &paths, &[vec![0.0], vec![0.02]], &probe, &speeds, &audit::LayoutOptions { cancel: stop, ..Default::default() }));
     let ramp = Profile::<f64>::ramp(2.0, 0.0, 60.0).unwrap();
     for method in [Method::Dopri5, Method::Newmark] {
         interrupted(simulate_with(&m, &ramp, 2.0, &Options { method, ..Options::default() }, stop));

@@ -531,6 +531,23 @@ pub struct LayoutMetrics {
     pub max_natural_hz: f64,
 }
 
+/// What [`evaluate_layouts`] computes per candidate, and its cancellation.
+#[derive(Clone, Copy, Debug)]
+pub struct LayoutOptions<'a> {
+    /// Add the undamped natural frequencies to the grid and polish the peaks between grid points.
+    pub refine_peaks: bool,
+    /// Also compute each candidate's highest undamped natural frequency (`max_natural_hz`).
+    pub with_modes: bool,
+    /// Checked before every candidate ([`Error::Interrupted`]).
+    pub cancel: Cancel<'a>,
+}
+
+impl Default for LayoutOptions<'_> {
+    fn default() -> Self {
+        LayoutOptions { refine_peaks: false, with_modes: false, cancel: Cancel::NEVER }
+    }
+}
+
 /// Evaluates a population of candidate layouts: candidate s sets `paths[p]` to `values[s][p]`
 /// (scenario change paths, e.g. `spring[*].attach[1]`), is validated like a file, and is solved
 /// over `speeds` at `points`. Runs in parallel over the candidates; each entry is that
@@ -541,25 +558,9 @@ pub fn evaluate_layouts(
     values: &[Vec<f64>],
     points: &[Vec3<f64>],
     speeds: &[f64],
-    refine_peaks: bool,
-    with_modes: bool,
+    options: &LayoutOptions<'_>,
 ) -> Result<Vec<Result<LayoutMetrics>>> {
-    evaluate_layouts_with(base, paths, values, points, speeds, refine_peaks, with_modes, Cancel::NEVER)
-}
-
-/// [`evaluate_layouts`] that stops with [`Error::Interrupted`] when `cancel` is set (checked
-/// before every candidate).
-#[allow(clippy::too_many_arguments)]
-pub fn evaluate_layouts_with(
-    base: &Machine,
-    paths: &[String],
-    values: &[Vec<f64>],
-    points: &[Vec3<f64>],
-    speeds: &[f64],
-    refine_peaks: bool,
-    with_modes: bool,
-    cancel: Cancel<'_>,
-) -> Result<Vec<Result<LayoutMetrics>>> {
+    let LayoutOptions { refine_peaks, with_modes, cancel } = *options;
     SpeedGrid::positive("speeds", speeds)?;
     for (s, v) in values.iter().enumerate() {
         if v.len() != paths.len() {
