@@ -49,7 +49,11 @@ impl<'a> Speeds<'a> {
             return Err(Error::argument(name, "must hold at least one speed (rad/s)"));
         }
         for (i, &w) in speeds.iter().enumerate() {
-            Speed::new(&format!("{name}[{i}]"), w)?;
+            // the entry's name is formatted only for a bad speed: a name per speed costs as much
+            // as the 10⁴-speed steady-state solve it guards
+            if !(w.is_finite() && (0.0..=MAX_SPEED).contains(&w)) {
+                Speed::new(&format!("{name}[{i}]"), w)?;
+            }
         }
         Ok(Speeds(speeds))
     }
