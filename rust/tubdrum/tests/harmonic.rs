@@ -185,9 +185,10 @@ fn exact_undamped_resonance_is_a_numerical_error_not_a_number() {
 #[test]
 fn bad_speeds_are_argument_errors() {
     let m = Machine::reference().unwrap();
-    for bad in [vec![], vec![1.0, f64::NAN], vec![-1.0], vec![f64::INFINITY]] {
+    // the error names the list, or the entry that is bad
+    for (bad, field) in [(vec![], "speeds"), (vec![1.0, f64::NAN], "speeds[1]"), (vec![-1.0], "speeds[0]"), (vec![2.0, 3.0, f64::INFINITY], "speeds[2]")] {
         let e = unbalance_response(&m, &bad, None).unwrap_err();
-        assert!(matches!(e, tubdrum::Error::Argument { ref name, .. } if name == "speeds"), "{e:?}");
+        assert!(matches!(e, tubdrum::Error::Argument { ref name, .. } if name == field), "{e:?}");
     }
 }
 
