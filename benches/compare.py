@@ -257,7 +257,7 @@ def bench_runup(m, repeat, quick):
         t, tr = median_time(lambda rtol=rtol: m.simulate(prof, T_END, t_eval=te, method="dopri5", rtol=rtol), fast)
         rec("tubdrum", f"dopri5 rtol={rtol:g}", t, err(tr.at(probe)), fast, note=f"{tr.n_rhs} RHS")
     for meth in EXTRA_ADAPTIVE_METHODS:  # further adaptive methods, when the build has them
-        for rtol in (1e-6, 1e-7, 1e-8):
+        for rtol in (1e-6, 1e-7, 2e-8, 1e-8):
             try:
                 t, tr = median_time(lambda meth=meth, rtol=rtol: m.simulate(prof, T_END, t_eval=te, method=meth,
                                                                               rtol=rtol), fast)
