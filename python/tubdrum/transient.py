@@ -10,6 +10,8 @@ from rest (or from ``q0``, ``qdot0``) with θ(0) = 0. The integrators are in Rus
   state-transition matrix exp(A_s·t): no truncation error, O(1) per output sample;
 - ``"dopri5"``: adaptive Dormand–Prince 5(4), error control by ``rtol``/``atol``, dense output at
   ``t_eval`` (5th order);
+- ``"dop853"`` (linear model): adaptive Dormand–Prince 8(5,3), the same ``rtol``/``atol``, 7th-order
+  dense output: fewer right-hand sides than ``"dopri5"`` at tight tolerances;
 - ``"newmark"`` (average acceleration) and ``"generalized-alpha"`` (ρ∞ = ``rho_inf``): the
   fixed-step stepper of ``tubdrum-core`` that firmware runs (2nd order, step ``step``);
 - ``"auto"``: ``"exact"`` for a constant profile, ``"dopri5"`` otherwise; ``result.method`` says which.
@@ -549,8 +551,8 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
     t_end : float, s (> 0)
     t_eval : array of times in [0, t_end], sorted; default: uniform, 64 samples per period of the
         fastest motion (max of the top speed and the highest natural frequency)
-    method : "auto" | "exact" | "dopri5" | "newmark" | "generalized-alpha"
-    rtol : relative tolerance of "dopri5" (default 1e-8)
+    method : "auto" | "exact" | "dopri5" | "dop853" | "newmark" | "generalized-alpha"
+    rtol : relative tolerance of "dopri5" and "dop853" (default 1e-8)
     atol : absolute tolerance of "dopri5" for q (m, rad); default rtol × the largest steady-state
         amplitude over the profile's speeds (q̇ uses atol × that fastest circular frequency)
     step : fixed step, s, of "newmark"/"generalized-alpha" (default 1/64 of the fastest period);
