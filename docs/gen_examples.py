@@ -837,6 +837,8 @@ def main() -> int:
     page_firmware()
     theory_friction()
     theory_stops()
+    if (ROOT / "python" / "tubdrum" / "machines" / "cabinet.toml").exists():   # the cabinet model is in
+        theory_cabinet()
     notebook_runup()
     print("docs/examples: runup.md, paper.md, audit.md, montecarlo.md, firmware.md and their figures, and the theory manual's figures, in docs/img/")
     return 0
