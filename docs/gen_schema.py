@@ -37,6 +37,8 @@ TABLES = {
     "OPERATION": ("[operation]", "operation."),
     "ENVIRONMENT": ("[environment]", "environment."),
     "BALANCER": ("[[balancer]]", "balancer[i]."),
+    "CABINET": ("[cabinet]", "cabinet."),
+    "FOOT": ("[[foot]]", "foot[i]."),
 }
 COLUMNS = ("type", "units", "default", "range", "example", "meaning")
 

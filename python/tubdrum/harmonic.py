@@ -488,6 +488,12 @@ def unbalance_response(machine, speeds, unbalances: Any = None) -> UnbalanceResp
     k = np.size(speeds) if isinstance(speeds, np.ndarray) else (len(speeds) if hasattr(speeds, "__len__") else 1)
     check_result_bytes(300.0 * k, "speeds", f"a response at {k} speeds")
     w = as_speeds(speeds)
+    if machine.has_cabinet:
+        from . import cabinet
+
+        if unbalances is not None:
+            _unbalance_tuples(unbalances)  # the same argument checks
+        return cabinet.unbalance_response(machine, w, unbalances)
     tup = None if unbalances is None else _unbalance_tuples(unbalances)
     d = _core.unbalance_response(machine._native, w, tup, supports=False)
     return UnbalanceResponse(machine, w, d, unbalances)

@@ -61,6 +61,7 @@ class StaticEquilibrium:
     spring_forces: np.ndarray
     A_geometric: np.ndarray
     model: str = "exact potential (large-motion model), stable minimum by load continuation"
+    foot_forces: np.ndarray = None  # (n_feet, 3) N with a cabinet: the floor's static reaction on each foot
 
     def __repr__(self) -> str:
         t = ", ".join(f"{v:.1f}" for v in self.tensions if np.isfinite(v))
@@ -204,7 +205,17 @@ class Machine:
 
     # ----------------------------------------------------------------- matrices
     def matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
-        """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²)."""
+        """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²); (12, 12) with a
+        cabinet (:mod:`tubdrum.cabinet`)."""
+        if self.has_cabinet:
+            from . import cabinet
+
+            return cabinet.matrices(self, check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
+        return self.tub_matrices(speed, accel)
+
+    def tub_matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
+        """The tub's own (6, 6) matrices, its elements' world ends held fixed (with a cabinet: the
+        cabinet held in its drawn pose)."""
         d = self._native.matrices(check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
         return Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"], A_geometric=d["A_geometric"])
 
@@ -212,6 +223,17 @@ class Machine:
     def gravity(self) -> float:
         """g, m/s² (``[environment] gravity``; 0 is the paper's model without gravity)."""
         return float(self._info["gravity"])
+
+    @property
+    def has_cabinet(self) -> bool:
+        """True when the scenario has a ``[cabinet]`` on ``[[foot]]`` entries: the linear analyses
+        then have 12 coordinates (:mod:`tubdrum.cabinet`)."""
+        return bool(self._info.get("cabinet", False))
+
+    @property
+    def foot_names(self) -> list[str]:
+        """Names of the ``[[foot]]`` entries in result order (empty without a cabinet)."""
+        return list(self._info.get("foot_names", []))
 
     @property
     def has_static_load(self) -> bool:
@@ -234,13 +256,21 @@ class Machine:
         -46.2
         """
         d = self._native.static_equilibrium()
+        if self.has_cabinet:
+            from . import cabinet
+
+            return cabinet.static_equilibrium(self, d)
         return StaticEquilibrium(q=d["q"], sag=float(d["q"][2]), tensions=d["tensions"],
                                  weight_shares=d["weight_shares"], spring_forces=d["spring_forces"],
                                  A_geometric=d["A_geometric"])
 
     def point_map(self, point) -> np.ndarray:
         """The (3, 6) map from the linear q to the displacement of a tub point (probe name or
-        [x, y, z], m): T(r) = [I | −[r]×], or ∂p/∂q at the static equilibrium."""
+        [x, y, z], m): T(r) = [I | −[r]×], or ∂p/∂q at the static equilibrium; (3, 12) with a cabinet."""
+        if self.has_cabinet:
+            from . import cabinet
+
+            return cabinet.point_map(self, point)
         return self._native.point_map(self.point(point).tolist())
 
     def nonlinear_acceleration(self, pose, pose_rate, theta: float, speed: float, accel: float = 0.0) -> np.ndarray:
@@ -268,12 +298,18 @@ class Machine:
                                                    _scalar("speed", speed), _scalar("accel", accel))
 
     def forcing(self, speed: float) -> np.ndarray:
-        """Complex forcing amplitude F (6,) at constant ``speed`` (rad/s): Q(t) = Re(F e^{iωt})."""
+        """Complex forcing amplitude F (6,) at constant ``speed`` (rad/s): Q(t) = Re(F e^{iωt});
+        (12,) with a cabinet (zero on the cabinet's rows)."""
+        if self.has_cabinet:
+            return _core.cabinet_forcing(self._native, check_speeds(_scalar("speed", speed), "speed"))
         return self._native.forcing(check_speeds(_scalar("speed", speed), "speed"))
 
     def forcing_at(self, theta: float, speed: float, accel: float = 0.0) -> np.ndarray:
         """Generalized force Q(t) (6,) at drum angle ``theta`` (rad), ``speed`` (rad/s), ``accel`` (rad/s²),
-        including the drive reaction −J_p·ω̇ on β."""
+        including the drive reaction −J_p·ω̇ on β; (12,) with a cabinet."""
+        if self.has_cabinet:
+            return _core.cabinet_forcing_at(self._native, _scalar("theta", theta),
+                                            check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
         return self._native.forcing_at(_scalar("theta", theta), check_speeds(_scalar("speed", speed), "speed"),
                                        _scalar("accel", accel))
 
@@ -282,6 +318,10 @@ class Machine:
         """Undamped modes at rest (A φ = λ M φ): :class:`tubdrum.modal.UndampedModes`."""
         from .modal import UndampedModes
 
+        if self.has_cabinet:
+            from . import cabinet
+
+            return cabinet.undamped_modes(self)
         return UndampedModes._from_native(self, self._native.undamped_modes())
 
     # Each analysis lives in its own module (modal, harmonic, sweep, transient, audit); the
@@ -339,6 +379,13 @@ class Machine:
 
         return simulate(self, profile, t_end, t_eval=t_eval, method=method, rtol=rtol, atol=atol, step=step,
                         rho_inf=rho_inf, q0=q0, qdot0=qdot0, accelerations=accelerations, model=model)
+
+    def walking(self, speeds=None):
+        """Walking margins of the cabinet's feet (slide, lift-off, yaw) over ``speeds`` (rad/s):
+        see :func:`tubdrum.cabinet.walking`."""
+        from .cabinet import walking
+
+        return walking(self, speeds)
 
     def balancer_efficiency(self, profile=None, *, t_end=None, probe=None, speeds=None, settle=None, rtol: float = 1e-7):
         """The ``[[balancer]]`` devices' efficiency, the paper's measure (front-edge amplitude
@@ -445,13 +492,14 @@ def load(path: str | os.PathLike) -> Machine:
 
 #: The machines shipped inside the package, by name: the reference front loader in the paper's
 #: model (no gravity) and the same machine hanging on its springs under gravity.
-SHIPPED_MACHINES = ("reference", "hanging")
+SHIPPED_MACHINES = ("reference", "hanging", "cabinet")
 
 
 def shipped_machine(name: str) -> Machine:
     """A machine shipped with the package: ``"reference"`` (paper Table 1 + assumed geometry, the
-    paper's model without gravity) or ``"hanging"`` (the same tub with gravity, its springs' tension
-    giving the pendulum stiffness)."""
+    paper's model without gravity), ``"hanging"`` (the same tub with gravity, its springs' tension
+    giving the pendulum stiffness) or ``"cabinet"`` (the hanging machine in its cabinet on four
+    rubber feet: the 12-coordinate model)."""
     if name not in SHIPPED_MACHINES:
         raise ArgumentError(f"name: unknown shipped machine {name!r}; allowed: {', '.join(SHIPPED_MACHINES)}")
     text = resources.files("tubdrum").joinpath(f"machines/{name}.toml").read_text(encoding="utf-8")

@@ -143,7 +143,7 @@ def _plot_shapes(shapes, labels, half, machine_name, case, amplitude=0.2, indice
     phase = np.linspace(0.0, TWO_PI, 73)
     lim = 1.35 * half.max()
     for k in range(n):
-        phi = shapes[:, k]
+        phi = shapes[:6, k]  # the tub's six (with a cabinet the shape is 12 long)
         disp = ts @ phi  # (8, 3) complex
         big = np.abs(disp).max()
         s = amplitude * half.max() / big if big > 0 else 0.0
@@ -169,13 +169,22 @@ def _plot_shapes(shapes, labels, half, machine_name, case, amplitude=0.2, indice
     return fig
 
 
+def _names(n: int):
+    if n == 12:
+        from .cabinet import COORDINATE_LABELS12, COORDINATES12
+
+        return COORDINATES12, COORDINATE_LABELS12
+    return COORDINATES, COORDINATE_LABELS
+
+
 def _dominant(energy_col) -> str:
-    return COORDINATES[int(np.argmax(energy_col))]
+    return _names(len(energy_col))[0][int(np.argmax(energy_col))]
 
 
 def _energy_text(energy_col, top=2) -> str:
     order = np.argsort(energy_col)[::-1][:top]
-    return " ".join(f"{COORDINATE_LABELS[j]} {100 * energy_col[j]:.0f}%" for j in order if energy_col[j] >= 0.005)
+    labels = _names(len(energy_col))[1]
+    return " ".join(f"{labels[j]} {100 * energy_col[j]:.0f}%" for j in order if energy_col[j] >= 0.005)
 
 
 # ----------------------------------------------------------------------------- undamped modes
@@ -346,6 +355,11 @@ def gyroscopic_modes(machine, speed, solver: str = "schur") -> GyroscopicModes:
     >>> bool((cm.damping_ratios > 0).all())
     True
     """
+    if machine.has_cabinet:
+        from . import cabinet
+
+        _solver(solver)
+        return cabinet.gyroscopic_modes(machine, _speed(speed))
     d = _core.modes(machine._native, _speed(speed), _solver(solver))
     return GyroscopicModes(machine.name, d["speed"], d["eigenvalues"], d["shapes"], d["whirl_index"], d["energy"],
                            d["real_eigenvalues"], int(d["zero_eigenvalues"]), _box(machine))
@@ -587,6 +601,11 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
     check_result_bytes(3500.0 * k, "speeds", f"a Campbell diagram of {k} speeds")
     w = _speeds(speeds)
     hs = _harmonics(harmonics)
+    if machine.has_cabinet:
+        from . import cabinet
+
+        _solver(solver)
+        return cabinet.campbell(machine, w, hs, cross_check)
     with Reporter(progress if len(w) >= 4096 else False, len(w), "campbell", "speed") as cb:
         d = _core.campbell(machine._native, w, hs, _solver(solver), progress=cb)
     c = d["critical"]
@@ -606,6 +625,10 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
 def undamped_critical_speeds(machine, harmonic: float = 1.0) -> np.ndarray:
     """Undamped critical speeds (rad/s, ascending) for excitation order ``harmonic``: the ω where an
     undamped branch has f = k·ω/2π, from A φ = Ω² (M − i (J_p/k)(E₅₃ − E₃₅)) φ, ω = Ω/k."""
+    if machine.has_cabinet:
+        from . import cabinet
+
+        return cabinet.undamped_critical_speeds(machine, float(_harmonics([harmonic])[0]))
     return _core.undamped_critical_speeds(machine._native, float(_harmonics([harmonic])[0]))
 
 

@@ -50,6 +50,10 @@ def _output_args(machine, output):
     """(output name for Rust, point or None, direction names, label)."""
     if isinstance(output, str):
         if output == "q":
+            if machine.has_cabinet:
+                from .cabinet import COORDINATES12
+
+                return "q", None, list(COORDINATES12), "q"
             return "q", None, list(COORDINATES), "q"
         if output not in machine.probes:
             raise ArgumentError(f"output: no probe named {output!r}; the machine's probes are "
@@ -93,6 +97,11 @@ def _evaluate(machine, paths, speeds, output, point, mode, at, *, grid=None, row
               chunk=0, threads=None, max_bytes=1e9, progress=None):
     """One Rust call over a block of variants: what each Dask task runs (:mod:`tubdrum.distributed`);
     ``progress`` is None or a callable given the number of finished variants while it runs."""
+    if machine.has_cabinet:
+        from . import cabinet
+
+        return cabinet.sweep_evaluate(machine, paths, speeds, output, point, mode, at, grid=grid, rows=rows,
+                                      samples=samples)
     return _core.sweep(machine._native, list(paths), speeds, output=output, point=point, reduce=mode, at=at,
                        grid=grid, rows=rows, samples=samples, chunk=int(chunk), threads=threads,
                        max_bytes=float(max_bytes), progress=progress)

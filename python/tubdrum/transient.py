@@ -532,6 +532,11 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
     -------
     TransientResult
     """
+    if getattr(machine, "has_cabinet", False):
+        raise ArgumentError("machine: time integration with a [cabinet] is not available (neither the 12-coordinate "
+                            "linear model nor the feet as contacts in the nonlinear one); the steady-state, modal "
+                            "and walking analyses take the cabinet. Remove [cabinet] and [[foot]] to integrate the "
+                            "tub with its supports fixed to the ground")
     if isinstance(profile, (int, float, np.floating, np.integer)) and not isinstance(profile, bool):
         profile = Profile.constant(float(profile))
     if not isinstance(profile, Profile):

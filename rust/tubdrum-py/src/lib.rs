@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 pub mod audit;
 pub mod balancer;
+pub mod cabinet;
 pub mod convert;
 pub mod harmonic;
 pub mod machine;
@@ -157,5 +158,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     transient::register(m)?;
     audit::register(m)?;
     balancer::register(m)?;
+    cabinet::register(m)?;
     Ok(())
 }

@@ -220,6 +220,8 @@ impl PyMachine {
             unb.append((u.amount, u.axial, u.phase))?;
         }
         d.set_item("unbalances", unb)?;
+        d.set_item("cabinet", s.cabinet.is_some())?;
+        d.set_item("foot_names", s.feet.iter().map(|f| f.name.clone()).collect::<Vec<_>>())?;
         Ok(d)
     }
 }

@@ -6,6 +6,7 @@
 
 pub mod audit;
 pub mod balancer;
+pub mod cabinet;
 pub mod cancel;
 pub mod error;
 pub mod harmonic;

@@ -43,6 +43,8 @@ pub struct Machine {
     pub scenario: Scenario,
     /// The validated core model.
     pub model: tubdrum_core::Machine<f64>,
+    /// The 12-coordinate system when the scenario has a `[cabinet]` ([`crate::cabinet`]).
+    pub cabinet: Option<crate::cabinet::CabinetSystem>,
 }
 
 fn check_finite(name: &str, v: f64) -> Result<f64> {
@@ -57,12 +59,23 @@ impl Machine {
     /// Builds from a parsed scenario.
     pub fn new(scenario: Scenario) -> Result<Self> {
         let model = scenario.build_model::<f64>()?;
-        Ok(Machine { scenario, model })
+        let cabinet = match scenario.cabinet {
+            Some(_) => Some(crate::cabinet::CabinetSystem::new(&scenario, &model)?),
+            None => None,
+        };
+        Ok(Machine { scenario, model, cabinet })
     }
 
     /// Parses TOML text.
     pub fn from_toml_str(text: &str) -> Result<Self> {
         Self::new(Scenario::from_toml_str(text)?)
+    }
+
+    /// The 12-coordinate system (an argument error when the machine has no `[cabinet]`).
+    pub fn cabinet_system(&self) -> Result<&crate::cabinet::CabinetSystem> {
+        self.cabinet.as_ref().ok_or_else(|| {
+            Error::argument("machine", "has no [cabinet]: the cabinet, its feet and the floor need [cabinet] and [[foot]] tables")
+        })
     }
 
     /// The reference machine.

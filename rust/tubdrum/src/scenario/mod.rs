@@ -4,9 +4,11 @@
 //! to the parsed specs. Errors name the TOML path (`spring[1].stiffness`), say what is allowed,
 //! and suggest the nearest known key for a misspelt one.
 
+pub mod cabinet;
 mod path;
 pub mod reader;
 
+pub use cabinet::{CabinetSpec, FootSpec};
 pub use path::{applies, parse_path, set_path, PathSeg};
 
 use crate::error::{Error, Result};
@@ -16,7 +18,7 @@ use tubdrum_core::element::{ElementKind, ElementSpec, Projection};
 use tubdrum_core::model::{DrumSpec, TubSpec, UnbalanceSpec};
 
 const TOP_KEYS: &[&str] =
-    &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation", "environment", "balancer"];
+    &["name", "tub", "drum", "unbalance", "spring", "damper", "probe", "operation", "environment", "balancer", "cabinet", "foot"];
 const ENVIRONMENT_KEYS: &[&str] = &["gravity"];
 const TUB_KEYS: &[&str] = &["mass", "inertia"];
 const DRUM_KEYS: &[&str] = &["mass", "inertia", "axis", "center", "length", "radius"];
@@ -32,6 +34,8 @@ const DAMPER_KEYS: &[&str] = &[
 ];
 const PROBE_KEYS: &[&str] = &["name", "point"];
 const OPERATION_KEYS: &[&str] = &["speed_rpm", "profile"];
+const CABINET_KEYS: &[&str] = &["mass", "inertia", "center"];
+const FOOT_KEYS: &[&str] = &["name", "point", "stiffness", "damping", "friction_coefficient"];
 
 /// Default speed range when `[operation] speed_rpm` is absent, rpm.
 pub const DEFAULT_SPEED_RPM: [f64; 2] = [0.0, 1200.0];
@@ -90,6 +94,11 @@ pub struct Scenario {
     pub gravity: f64,
     /// `[[balancer]]`: self-balancing devices on the drum ([`crate::balancer`]).
     pub balancers: Vec<tubdrum_core::balancer::BalancerSpec>,
+    /// `[cabinet]`: the cabinet as a body on its feet ([`crate::cabinet`]); `None`: the world ends
+    /// of the elements are fixed to the ground.
+    pub cabinet: Option<CabinetSpec>,
+    /// `[[foot]]`: the cabinet's feet on the floor.
+    pub feet: Vec<FootSpec>,
 }
 
 fn inertia(v: &Value, path: &str) -> Result<[[f64; 3]; 3]> {
@@ -369,6 +378,17 @@ impl Scenario {
             .collect::<Result<Vec<_>>>()?;
         crate::balancer::build(&balancers, drum.center)?;
 
+        let cabinet_spec = top.table_opt("cabinet")?.map(cabinet::parse_cabinet).transpose()?;
+        let feet = top
+            .tables("foot")?
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| cabinet::parse_foot(t, i))
+            .collect::<Result<Vec<_>>>()?;
+        let tub_drum = tub.mass + drum.mass;
+        let com = [drum.mass * drum.axis[0] / tub_drum, drum.mass * drum.center / tub_drum, drum.mass * drum.axis[1] / tub_drum];
+        cabinet::check_layout(cabinet_spec.as_ref(), &feet, tub_drum, com)?;
+
         let scenario = Scenario {
             source: table,
             name,
@@ -382,6 +402,8 @@ impl Scenario {
             operation,
             gravity,
             balancers,
+            cabinet: cabinet_spec,
+            feet,
         };
         // Full validation through the core, so that every error surfaces at load time; with
         // lengths and constants bounded the matrices cannot overflow, checked here as a safety net.
@@ -389,6 +411,10 @@ impl Scenario {
         let (m, a, d) = (model.mass_matrix(), model.stiffness_matrix(), model.damping_matrix());
         if !m.iter().chain(a.iter()).chain(d.iter()).all(|v| v.is_finite()) {
             return Err(Error::scenario("", "the machine's matrices overflow: a length or constant is too large"));
+        }
+        if scenario.cabinet.is_some() {
+            // the cabinet's rules that need the model: world ends, positive static foot loads
+            crate::cabinet::CabinetSystem::new(&scenario, &model)?;
         }
         Ok(scenario)
     }

@@ -1,0 +1,198 @@
+//! Walking: does a foot slide or lift, or does the cabinet turn on the floor, over a revolution?
+//!
+//! Over one revolution the floor's reaction on foot j is F_j(θ) = F_j,s + Re(F̂_j·e^{iθ}) (static
+//! part plus the steady state at speed ω; θ = ωt). With N = F_z the normal load and F_t = (F_x, F_y)
+//! the tangential force:
+//!
+//! - **foot margin** m_j = min_θ [μ_j·N_j(θ) − |F_t,j(θ)|] (N): the foot slides where it is < 0;
+//! - **lift-off**: min_θ N_j(θ) = N_j,s − |N̂_j| ≤ 0 (closed form);
+//! - **yaw margin** (N·m) = min_θ [Σ μ_j·max(N_j(θ), 0)·r_j − |M_z(θ)|], r_j the plan-view distance
+//!   of foot j from the feet's centre (the mean of their points) and M_z = Σ (d_j × F_j)_z the
+//!   floor's yaw moment about the vertical through that centre: the friction torque the floor can
+//!   give before the cabinet turns, minus the torque it must give.
+//!
+//! The minimum over θ: the yaw margin is closed form while every foot keeps contact (both capacity
+//! and moment are a constant plus a sinusoid: min over the sign s of (C_s − s·M_s) − |Ĉ − s·M̂|);
+//! the foot margins (a sinusoid minus the norm of a moving 2-vector), and the yaw margin of a foot
+//! that lifts, take a grid of [`PHASES`] phases and golden-section refinement of the two lowest
+//! grid points to 1e-10 rad.
+
+use super::CabinetSystem;
+use crate::error::{Error, Result};
+use num_complex::Complex64;
+use std::f64::consts::TAU;
+
+/// Phase grid of the minimum over a revolution.
+pub const PHASES: usize = 64;
+
+/// Walking margins over a set of speeds.
+#[derive(Clone, Debug)]
+pub struct Walking {
+    /// ω, rad/s, ascending.
+    pub speeds: Vec<f64>,
+    /// m_j per speed: (k, n_feet), N.
+    pub margin: Vec<Vec<f64>>,
+    /// min_θ N_j per speed: (k, n_feet), N.
+    pub min_normal: Vec<Vec<f64>>,
+    /// The yaw margin per speed (k,), N·m.
+    pub yaw_margin: Vec<f64>,
+    /// The lowest speed at which each foot's margin crosses zero (interpolated), rad/s.
+    pub slip_speeds: Vec<Option<f64>>,
+    /// The lowest speed at which each foot lifts (min N crosses zero), rad/s.
+    pub lift_off_speeds: Vec<Option<f64>>,
+    /// The lowest speed at which the yaw margin crosses zero, rad/s.
+    pub yaw_slip_speed: Option<f64>,
+    /// The lowest of all: the machine walks from there, rad/s.
+    pub walk_speed: Option<f64>,
+    /// The feet's static normal loads, N.
+    pub static_normal: Vec<f64>,
+}
+
+/// min over θ ∈ [0, 2π) of a smooth periodic f: a grid of `PHASES` points, then golden section
+/// around the two lowest.
+pub fn min_over_phase<F: Fn(f64) -> f64>(f: F) -> f64 {
+    let h = TAU / PHASES as f64;
+    let vals: Vec<f64> = (0..PHASES).map(|i| f(i as f64 * h)).collect();
+    let mut order: Vec<usize> = (0..PHASES).collect();
+    order.sort_by(|&a, &b| vals[a].total_cmp(&vals[b]));
+    let mut best = vals[order[0]];
+    for &i in order.iter().take(2) {
+        let (mut a, mut b) = (i as f64 * h - h, i as f64 * h + h);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let mut x1 = b - g * (b - a);
+        let mut x2 = a + g * (b - a);
+        let (mut f1, mut f2) = (f(x1), f(x2));
+        while b - a > 1e-10 {
+            if f1 < f2 {
+                b = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = b - g * (b - a);
+                f1 = f(x1);
+            } else {
+                a = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = a + g * (b - a);
+                f2 = f(x2);
+            }
+        }
+        best = best.min(f1).min(f2);
+    }
+    best
+}
+
+fn re(z: Complex64, theta: f64) -> f64 {
+    (z * Complex64::from_polar(1.0, theta)).re
+}
+
+/// The first crossing of zero of g over ascending speeds (g ≤ 0 at the first speed: that speed).
+fn first_crossing(speeds: &[f64], g: &[f64]) -> Option<f64> {
+    let first = *g.first()?;
+    if !(first > 0.0) {
+        return speeds.first().copied();
+    }
+    for i in 1..g.len() {
+        if !(g[i] > 0.0) {
+            let (g0, g1) = (g[i - 1], g[i]);
+            let t = if g0 - g1 > 0.0 { g0 / (g0 - g1) } else { 1.0 };
+            return Some(speeds[i - 1] + t * (speeds[i] - speeds[i - 1]));
+        }
+    }
+    None
+}
+
+/// The walking margins of `sys` at ascending `speeds` (rad/s). Needs gravity: the normal loads
+/// come from the weight.
+pub fn walking(sys: &CabinetSystem, speeds: &[f64]) -> Result<Walking> {
+    if !(sys.weight > 0.0) {
+        return Err(Error::argument(
+            "machine",
+            "walking needs gravity ([environment] gravity > 0): without it the feet carry no normal load and any force slides them",
+        ));
+    }
+    crate::harmonic::check_speeds("speeds", speeds)?;
+    if speeds.windows(2).any(|w| !(w[1] > w[0])) {
+        return Err(Error::argument("speeds", "must be strictly ascending (the walking speed is the first crossing)"));
+    }
+    let xs = sys.response(speeds)?;
+    let n = sys.feet.len();
+    let centre = {
+        let mut s = [0.0; 2];
+        for f in &sys.feet {
+            s[0] += f.point[0] / n as f64;
+            s[1] += f.point[1] / n as f64;
+        }
+        s
+    };
+    let arm: Vec<[f64; 2]> = sys.feet.iter().map(|f| [f.point[0] - centre[0], f.point[1] - centre[1]]).collect();
+    let radius: Vec<f64> = arm.iter().map(|d| (d[0] * d[0] + d[1] * d[1]).sqrt()).collect();
+    let stat = &sys.static_foot_forces;
+    let mut margin = Vec::with_capacity(speeds.len());
+    let mut min_normal = Vec::with_capacity(speeds.len());
+    let mut yaw = Vec::with_capacity(speeds.len());
+    for (&w, x) in speeds.iter().zip(&xs) {
+        let dynf = sys.foot_forces(w, x);
+        let mut row = Vec::with_capacity(n);
+        let mut nrow = Vec::with_capacity(n);
+        for j in 0..n {
+            let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
+            let m = min_over_phase(|t| {
+                let nn = s[2] + re(d[2], t);
+                let fx = s[0] + re(d[0], t);
+                let fy = s[1] + re(d[1], t);
+                mu * nn - (fx * fx + fy * fy).sqrt()
+            });
+            row.push(m);
+            nrow.push(s[2] - d[2].norm());
+        }
+        // yaw: capacity C(θ) = Σ μ r N(θ), moment M(θ) = Σ (d × F)_z
+        let (mut cs, mut cd, mut ms, mut md) = (0.0, Complex64::new(0.0, 0.0), 0.0, Complex64::new(0.0, 0.0));
+        for j in 0..n {
+            let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
+            cs += mu * radius[j] * s[2];
+            cd += d[2] * (mu * radius[j]);
+            ms += arm[j][0] * s[1] - arm[j][1] * s[0];
+            md += d[1] * arm[j][0] - d[0] * arm[j][1];
+        }
+        let y = if nrow.iter().all(|&v| v > 0.0) {
+            ((cs - ms) - (cd - md).norm()).min((cs + ms) - (cd + md).norm())
+        } else {
+            min_over_phase(|t| {
+                let mut c = 0.0;
+                let mut mz = 0.0;
+                for j in 0..n {
+                    let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
+                    c += mu * radius[j] * (s[2] + re(d[2], t)).max(0.0);
+                    mz += arm[j][0] * (s[1] + re(d[1], t)) - arm[j][1] * (s[0] + re(d[0], t));
+                }
+                c - mz.abs()
+            })
+        };
+        margin.push(row);
+        min_normal.push(nrow);
+        yaw.push(y);
+    }
+    let column = |v: &Vec<Vec<f64>>, j: usize| -> Vec<f64> { v.iter().map(|r| r[j]).collect() };
+    let slip_speeds: Vec<Option<f64>> = (0..n).map(|j| first_crossing(speeds, &column(&margin, j))).collect();
+    let lift_off_speeds: Vec<Option<f64>> = (0..n).map(|j| first_crossing(speeds, &column(&min_normal, j))).collect();
+    let yaw_slip_speed = first_crossing(speeds, &yaw);
+    let walk_speed = slip_speeds
+        .iter()
+        .chain(&lift_off_speeds)
+        .chain(std::iter::once(&yaw_slip_speed))
+        .flatten()
+        .copied()
+        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))));
+    Ok(Walking {
+        speeds: speeds.to_vec(),
+        margin,
+        min_normal,
+        yaw_margin: yaw,
+        slip_speeds,
+        lift_off_speeds,
+        yaw_slip_speed,
+        walk_speed,
+        static_normal: stat.iter().map(|f| f[2]).collect(),
+    })
+}
