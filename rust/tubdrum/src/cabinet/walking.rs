@@ -16,6 +16,11 @@
 //! the foot margins (a sinusoid minus the norm of a moving 2-vector), and the yaw margin of a foot
 //! that lifts, take a grid of [`PHASES`] phases and golden-section refinement of the two lowest
 //! grid points to 1e-10 rad.
+//!
+//! The crossing speeds (`slip_speeds`, `lift_off_speeds`, `yaw_slip_speed`, `walk_speed`) are
+//! refined between grid speeds: each margin's first grid crossing by bisection, and every local
+//! minimum of the grid before it by golden section (a lightly damped resonance narrower than the
+//! grid spacing can dip below zero between two grid speeds that both pass).
 
 use super::CabinetSystem;
 use crate::error::{Error, Result};
@@ -86,20 +91,122 @@ fn re(z: Complex64, theta: f64) -> f64 {
     (z * Complex64::from_polar(1.0, theta)).re
 }
 
-/// The first crossing of zero of g over ascending speeds (g ≤ 0 at the first speed: that speed).
-fn first_crossing(speeds: &[f64], g: &[f64]) -> Option<f64> {
-    let first = *g.first()?;
-    if !(first > 0.0) {
-        return speeds.first().copied();
+/// The feet's plan-view arms from their centre and their radii.
+fn arms(sys: &CabinetSystem) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let n = sys.feet.len().max(1) as f64;
+    let mut centre = [0.0; 2];
+    for f in &sys.feet {
+        centre[0] += f.point[0] / n;
+        centre[1] += f.point[1] / n;
     }
+    let arm: Vec<[f64; 2]> = sys.feet.iter().map(|f| [f.point[0] - centre[0], f.point[1] - centre[1]]).collect();
+    let radius = arm.iter().map(|d| (d[0] * d[0] + d[1] * d[1]).sqrt()).collect();
+    (arm, radius)
+}
+
+/// Every foot's margin, min N, and the yaw margin at speed ω from the steady state X.
+fn margins_at(sys: &CabinetSystem, arm: &[[f64; 2]], radius: &[f64], w: f64, x: &super::CVec12) -> (Vec<f64>, Vec<f64>, f64) {
+    let n = sys.feet.len();
+    let stat = &sys.static_foot_forces;
+    let dynf = sys.foot_forces(w, x);
+    let mut row = Vec::with_capacity(n);
+    let mut nrow = Vec::with_capacity(n);
+    for j in 0..n {
+        let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
+        let m = min_over_phase(|t| {
+            let nn = s[2] + re(d[2], t);
+            let fx = s[0] + re(d[0], t);
+            let fy = s[1] + re(d[1], t);
+            mu * nn - (fx * fx + fy * fy).sqrt()
+        });
+        row.push(m);
+        nrow.push(s[2] - d[2].norm());
+    }
+    // yaw: capacity C(θ) = Σ μ r N(θ), moment M(θ) = Σ (d × F)_z
+    let (mut cs, mut cd, mut ms, mut md) = (0.0, Complex64::new(0.0, 0.0), 0.0, Complex64::new(0.0, 0.0));
+    for j in 0..n {
+        let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
+        cs += mu * radius[j] * s[2];
+        cd += d[2] * (mu * radius[j]);
+        ms += arm[j][0] * s[1] - arm[j][1] * s[0];
+        md += d[1] * arm[j][0] - d[0] * arm[j][1];
+    }
+    let y = if nrow.iter().all(|&v| v > 0.0) {
+        ((cs - ms) - (cd - md).norm()).min((cs + ms) - (cd + md).norm())
+    } else {
+        min_over_phase(|t| {
+            let mut c = 0.0;
+            let mut mz = 0.0;
+            for j in 0..n {
+                let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
+                c += mu * radius[j] * (s[2] + re(d[2], t)).max(0.0);
+                mz += arm[j][0] * (s[1] + re(d[1], t)) - arm[j][1] * (s[0] + re(d[0], t));
+            }
+            c - mz.abs()
+        })
+    };
+    (row, nrow, y)
+}
+
+/// The lowest speed at which g crosses zero: the first grid crossing, and before it every local
+/// minimum of the grid polished by golden section between its neighbours (a resonance narrower
+/// than the grid spacing can dip below zero between grid speeds); each crossing is then refined by
+/// bisection to 1e-10 relative. `g0` at ω ≤ the first speed: that speed when g ≤ 0 there.
+fn first_crossing<F: Fn(f64) -> Result<f64>>(speeds: &[f64], g: &[f64], f: F) -> Result<Option<f64>> {
+    let Some(&first) = g.first() else { return Ok(None) };
+    if !(first > 0.0) {
+        return Ok(speeds.first().copied());
+    }
+    let bisect = |mut a: f64, mut b: f64| -> Result<f64> {
+        // f(a) > 0 ≥ f(b)
+        for _ in 0..200 {
+            if b - a <= 1e-10 * b.abs().max(1e-300) {
+                break;
+            }
+            let m = 0.5 * (a + b);
+            if f(m)? > 0.0 {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        Ok(0.5 * (a + b))
+    };
     for i in 1..g.len() {
         if !(g[i] > 0.0) {
-            let (g0, g1) = (g[i - 1], g[i]);
-            let t = if g0 - g1 > 0.0 { g0 / (g0 - g1) } else { 1.0 };
-            return Some(speeds[i - 1] + t * (speeds[i] - speeds[i - 1]));
+            return bisect(speeds[i - 1], speeds[i]).map(Some);
+        }
+        if i + 1 < g.len() && g[i] <= g[i - 1] && g[i] <= g[i + 1] {
+            let (mut a, mut b) = (speeds[i - 1], speeds[i + 1]);
+            let r = 0.5 * (5f64.sqrt() - 1.0);
+            let mut x1 = b - r * (b - a);
+            let mut x2 = a + r * (b - a);
+            let (mut f1, mut f2) = (f(x1)?, f(x2)?);
+            for _ in 0..60 {
+                if f1 <= 0.0 || f2 <= 0.0 || b - a <= 1e-10 * b {
+                    break;
+                }
+                if f1 < f2 {
+                    b = x2;
+                    x2 = x1;
+                    f2 = f1;
+                    x1 = b - r * (b - a);
+                    f1 = f(x1)?;
+                } else {
+                    a = x1;
+                    x1 = x2;
+                    f1 = f2;
+                    x2 = a + r * (b - a);
+                    f2 = f(x2)?;
+                }
+            }
+            let below = if f1 <= 0.0 { Some(x1) } else if f2 <= 0.0 { Some(x2) } else { None };
+            if let Some(x) = below {
+                return bisect(speeds[i - 1], x).map(Some);
+            }
         }
     }
-    None
+    Ok(None)
 }
 
 /// The walking margins of `sys` at ascending `speeds` (rad/s). Needs gravity: the normal loads
@@ -117,66 +224,31 @@ pub fn walking(sys: &CabinetSystem, speeds: &[f64]) -> Result<Walking> {
     }
     let xs = sys.response(speeds)?;
     let n = sys.feet.len();
-    let centre = {
-        let mut s = [0.0; 2];
-        for f in &sys.feet {
-            s[0] += f.point[0] / n as f64;
-            s[1] += f.point[1] / n as f64;
-        }
-        s
-    };
-    let arm: Vec<[f64; 2]> = sys.feet.iter().map(|f| [f.point[0] - centre[0], f.point[1] - centre[1]]).collect();
-    let radius: Vec<f64> = arm.iter().map(|d| (d[0] * d[0] + d[1] * d[1]).sqrt()).collect();
+    let (arm, radius) = arms(sys);
     let stat = &sys.static_foot_forces;
     let mut margin = Vec::with_capacity(speeds.len());
     let mut min_normal = Vec::with_capacity(speeds.len());
     let mut yaw = Vec::with_capacity(speeds.len());
     for (&w, x) in speeds.iter().zip(&xs) {
-        let dynf = sys.foot_forces(w, x);
-        let mut row = Vec::with_capacity(n);
-        let mut nrow = Vec::with_capacity(n);
-        for j in 0..n {
-            let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
-            let m = min_over_phase(|t| {
-                let nn = s[2] + re(d[2], t);
-                let fx = s[0] + re(d[0], t);
-                let fy = s[1] + re(d[1], t);
-                mu * nn - (fx * fx + fy * fy).sqrt()
-            });
-            row.push(m);
-            nrow.push(s[2] - d[2].norm());
-        }
-        // yaw: capacity C(θ) = Σ μ r N(θ), moment M(θ) = Σ (d × F)_z
-        let (mut cs, mut cd, mut ms, mut md) = (0.0, Complex64::new(0.0, 0.0), 0.0, Complex64::new(0.0, 0.0));
-        for j in 0..n {
-            let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
-            cs += mu * radius[j] * s[2];
-            cd += d[2] * (mu * radius[j]);
-            ms += arm[j][0] * s[1] - arm[j][1] * s[0];
-            md += d[1] * arm[j][0] - d[0] * arm[j][1];
-        }
-        let y = if nrow.iter().all(|&v| v > 0.0) {
-            ((cs - ms) - (cd - md).norm()).min((cs + ms) - (cd + md).norm())
-        } else {
-            min_over_phase(|t| {
-                let mut c = 0.0;
-                let mut mz = 0.0;
-                for j in 0..n {
-                    let (s, d, mu) = (stat[j], dynf[j], sys.feet[j].friction_coefficient);
-                    c += mu * radius[j] * (s[2] + re(d[2], t)).max(0.0);
-                    mz += arm[j][0] * (s[1] + re(d[1], t)) - arm[j][1] * (s[0] + re(d[0], t));
-                }
-                c - mz.abs()
-            })
-        };
+        let (row, nrow, y) = margins_at(sys, &arm, &radius, w, x);
         margin.push(row);
         min_normal.push(nrow);
         yaw.push(y);
     }
+    // which = 0..n: foot margins, n..2n: min N, 2n: yaw
+    let at = |w: f64, which: usize| -> Result<f64> {
+        let x = sys.solve(w, &sys.forcing(w))?;
+        let (row, nrow, y) = margins_at(sys, &arm, &radius, w, &x);
+        Ok(if which < n { row[which] } else if which < 2 * n { nrow[which - n] } else { y })
+    };
     let column = |v: &Vec<Vec<f64>>, j: usize| -> Vec<f64> { v.iter().map(|r| r[j]).collect() };
-    let slip_speeds: Vec<Option<f64>> = (0..n).map(|j| first_crossing(speeds, &column(&margin, j))).collect();
-    let lift_off_speeds: Vec<Option<f64>> = (0..n).map(|j| first_crossing(speeds, &column(&min_normal, j))).collect();
-    let yaw_slip_speed = first_crossing(speeds, &yaw);
+    let mut slip_speeds = Vec::with_capacity(n);
+    let mut lift_off_speeds = Vec::with_capacity(n);
+    for j in 0..n {
+        slip_speeds.push(first_crossing(speeds, &column(&margin, j), |w| at(w, j))?);
+        lift_off_speeds.push(first_crossing(speeds, &column(&min_normal, j), |w| at(w, n + j))?);
+    }
+    let yaw_slip_speed = first_crossing(speeds, &yaw, |w| at(w, 2 * n))?;
     let walk_speed = slip_speeds
         .iter()
         .chain(&lift_off_speeds)
