@@ -438,7 +438,8 @@ class AuditResult:
         self.peak_force_n = float(base["peak_force"])
         self.peak_force_speed = float(base["peak_force_speed"])
         self.top_speed_amplitude_m = float(base["top_speed_amplitude"][0])
-        mats = machine.matrices()
+        # the layout rules are the tub's in its supports (with a cabinet: the cabinet held in place)
+        mats = machine.tub_matrices() if getattr(machine, "has_cabinet", False) else machine.matrices()
         self.matrices = mats
         corr = {c["rule"]: c for c in raw["corrections"]}
         self.corrected = corr
@@ -499,6 +500,23 @@ class AuditResult:
         self.warnings: list[str] = machine_warnings(machine, float(np.max(speeds)))
         self.warnings += amplitude_warnings(machine, {repr(probe_name): self.peak_amplitude_m}, None,
                                             "peak orbit semi-major axis")
+        # with a cabinet: the floor transmissibility of the 12-coordinate model (tub + cabinet on its feet)
+        self.floor_transmissibility = None
+        self.floor_transmissibility_max = math.nan
+        self.floor_transmissibility_speed = math.nan
+        self.peak_floor_force_n = math.nan
+        self.peak_floor_force_speed = math.nan
+        if getattr(machine, "has_cabinet", False):
+            from . import cabinet
+
+            w = np.asarray(speeds, float)
+            w = w[w > 0]
+            if w.size and cabinet.unbalance_amount(machine) > 0:
+                tr, ff = cabinet.floor_transmissibility(machine, w)
+                self.floor_transmissibility = tr
+                k, j = int(np.argmax(tr)), int(np.argmax(ff))
+                self.floor_transmissibility_max, self.floor_transmissibility_speed = float(tr[k]), float(w[k])
+                self.peak_floor_force_n, self.peak_floor_force_speed = float(ff[j]), float(w[j])
 
     # ------------------------------------------------------------------ access
     @property
@@ -568,6 +586,14 @@ class AuditResult:
         else:
             L.append(f"  at {self.probe!r} over {fmt.num(lo, 0)}-{fmt.num(hi, 0)} rpm: no unbalance, so nothing moves "
                      "(amplitude and cabinet force 0); the rules below still describe the layout")
+        if self.floor_transmissibility is not None:
+            L.append(
+                "  floor (12-coordinate model, tub + cabinet on its feet): transmissibility (largest total floor force "
+                f"over a revolution / U w^2) {fmt.num(self.floor_transmissibility_max, 3)} at "
+                f"{fmt.num(self.floor_transmissibility_speed * 30 / math.pi, 0)} rpm; peak total floor force "
+                f"{fmt.num(self.peak_floor_force_n, 1)} N at {fmt.num(self.peak_floor_force_speed * 30 / math.pi, 0)} rpm. "
+                "The rules and their costs below are the tub's in its supports, the cabinet held in place."
+            )
         n_fail = sum(not r.passed for r in self.rules)
         L.append(f"Rules ({len(self.rules) - n_fail} of {len(self.rules)} met):")
         for r in self.rules:
@@ -628,6 +654,10 @@ class AuditResult:
             "peak_force_speed_rpm": self.peak_force_speed * 30 / math.pi,
             "peak_amplitude_measure": "orbit semi-major axis (0-peak amplitude in the orbit's worst direction)",
             "rules": [r.to_json() for r in self.rules],
+            "floor_transmissibility_max": self.floor_transmissibility_max,
+            "floor_transmissibility_speed_rpm": self.floor_transmissibility_speed * 30 / math.pi,
+            "peak_floor_force_n": self.peak_floor_force_n,
+            "peak_floor_force_speed_rpm": self.peak_floor_force_speed * 30 / math.pi,
             "warnings": list(self.warnings),
         }
 

@@ -292,7 +292,12 @@ def _make_response_class():
         def linear_validity(self):
             from .diagnostics import linear_validity
 
-            return linear_validity(self.machine, self.q[:, :6])
+            # the tub's motion relative to the cabinet (the elements strain with it), in the 12 slots
+            c = np.asarray(_static(self.machine)["center"], float)
+            rel = np.zeros_like(self.q)
+            rel[:, :3] = self.q[:, :3] - (self.q[:, 6:9] + np.cross(self.q[:, 9:12], -c[None, :]))
+            rel[:, 3:6] = self.q[:, 3:6] - self.q[:, 9:12]
+            return linear_validity(self.machine, rel)
 
     return CabinetResponse
 

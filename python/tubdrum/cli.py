@@ -46,10 +46,10 @@ def _machine(path):
 
     if path is None or path == "reference":
         return reference_machine()
-    if path == "hanging" and not os.path.exists(path):
+    if path in ("hanging", "cabinet") and not os.path.exists(path):
         from .machine import shipped_machine
 
-        return shipped_machine("hanging")
+        return shipped_machine(path)
     return load(path)
 
 
@@ -160,8 +160,14 @@ def _check_summary(m) -> dict:
         "matrices_si": {"M": mat.M.tolist(), "G_per_rad_s": m.matrices(speed=1.0).G.tolist(),
                         "D": mat.D.tolist(), "A": mat.A.tolist()},
     }
+    if m.has_cabinet:
+        cab = m.to_dict()["cabinet"]
+        out["cabinet"] = {"mass_kg": cab["mass"], "center_m": cab["center"], "feet": m.foot_names,
+                          "model": "linear, 12 coordinates (tub + cabinet on its feet)"}
     if m.has_static_load:
         st = m.static_equilibrium()
+        if st.foot_forces is not None:
+            out["cabinet"]["static_foot_forces_n"] = st.foot_forces.tolist()
         out["gravity_m_s2"] = m.gravity
         out["static_equilibrium"] = {
             "q": st.q.tolist(), "sag_m": st.sag,
@@ -222,6 +228,12 @@ def cmd_check(args) -> int:
                 print(f"  tension           {names[i]}: {fmt.num(t, 1)} N{share_txt}")
             elif share is not None and share != 0:
                 print(f"  support           {names[i]}: carries {share:.1%} of the weight")
+    if "cabinet" in s:
+        cab = s["cabinet"]
+        print(f"  cabinet           {fmt.num(cab['mass_kg'], 2)} kg on {len(cab['feet'])} feet: 12 coordinates "
+              f"(the tub's six, then the cabinet's about its centre)")
+        for name, ff in zip(cab["feet"], cab.get("static_foot_forces_n", [])):
+            print(f"  foot              {name}: static load {fmt.num(ff[2], 1)} N")
     f = ", ".join(fmt.num(v, 3) for v in s["natural_frequencies_hz"])
     about = "about the static equilibrium" if m.has_static_load else "at rest"
     print(f"  natural freqs     {f} Hz (undamped, {about})")
@@ -463,6 +475,25 @@ def cmd_balance(args) -> int:
     if args.plot:
         _save_plot(eff.plot(), args.plot, "balancer_envelopes", args.svg)
         _save_plot(balancer.plot_angles(eff.with_run, devices), args.plot, "balancer_angles", args.svg)
+    return 0
+
+
+def cmd_walking(args) -> int:
+    m = _machine(args.file)
+    if not m.has_cabinet:
+        raise errors.ArgumentError(f"{args.file}: the machine has no [cabinet] on [[foot]] entries; walking needs them")
+    units = Units(args)
+    w = _speeds(args, m, units, n_default=400)
+    wk = m.walking(w)
+    if args.json:
+        out = {"name": m.name, **wk.to_dict()}
+        out[units.key("speeds")] = [float(v) for v in units.from_rad_s(wk.speeds)]
+        _emit_json(out)
+    else:
+        print(m.name)
+        print(wk.table())
+    if args.plot:
+        _save_plot(wk.plot(), args.plot, "walking", args.svg)
     return 0
 
 
@@ -721,6 +752,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--ramp", metavar="SECONDS:SPEED", help="linear ramp from rest (default: the file's profile)")
     s.add_argument("--steady", metavar="SPEED[,SPEED...]", help="also the efficiency at these steady speeds (chosen unit)")
     s.add_argument("--point", help="a probe name or x,y,z in m (default: the first probe)")
+    s = add("walking", cmd_walking, "does the cabinet walk? each foot's friction margin (slide, lift-off) and the yaw "
+            "margin over a revolution, against speed", "tubdrum walking cabinet --plot out/",
+            [common, speed_units, outputs, speeds])
     s = add("audit", cmd_audit, "check the paper's five layout requirements and what each miss costs",
             "tubdrum audit reference", [common, outputs])
     s.add_argument("--strict", action="store_true", help="exit 1 when a rule fails")
