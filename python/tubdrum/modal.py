@@ -177,6 +177,12 @@ def _names(n: int):
     return COORDINATES, COORDINATE_LABELS
 
 
+def _label(name: str) -> str:
+    """The symbol of a coordinate name (the tub's six or, with a cabinet, the cabinet's)."""
+    names, labels = _names(12)
+    return labels[names.index(name)] if name in names else name
+
+
 def _dominant(energy_col) -> str:
     return _names(len(energy_col))[0][int(np.argmax(energy_col))]
 
@@ -527,7 +533,7 @@ class Campbell:
 
         dominant = self.dominant
         handles = [Line2D([], [], color=COLORS[b % len(COLORS)], lw=2.0,
-                          label=f"mode {b + 1} ({COORDINATE_LABELS[COORDINATES.index(dominant[b])]})")
+                          label=f"mode {b + 1} ({_label(dominant[b])})")
                    for b in range(self.eigenvalues.shape[1])]
         handles += [Line2D([], [], color="#333333", ls="-", label="forward whirl"),
                     Line2D([], [], color="#333333", ls="--", label="backward whirl"),

@@ -337,6 +337,53 @@ def _balancer_section(m, warnings) -> str:
     return "".join(out)
 
 
+def _cabinet_section(m, warnings) -> str:
+    from .plotting import new_figure, title
+
+    d = m.to_dict()
+    st = m.static_equilibrium()
+    wk = m.walking()
+    rows = []
+    for j, (f, n) in enumerate(zip(d["foot"], m.foot_names)):
+        k = int(np.argmin(wk.margin[:, j]))
+        sl = wk.slip_speeds[j]
+        rows.append([n, ", ".join(fmt.num(v * 1e3, 0) for v in f["point"]), ", ".join(f"{v:.3g}" for v in f["stiffness"]),
+                     fmt.num(f["friction_coefficient"], 2), fmt.num(st.foot_forces[j, 2], 1),
+                     f"{fmt.num(wk.margin[k, j], 1)} at {fmt.num(wk.speeds_rpm[k], 0)} rpm",
+                     "never" if not np.isfinite(sl) else f"{fmt.num(sl * 30 / np.pi, 0)} rpm"])
+    cab = d["cabinet"]
+    out = [f"<p>The cabinet ({fmt.num(cab['mass'], 1)} kg, centre "
+           f"({', '.join(fmt.num(v * 1e3, 0) for v in cab['center'])}) mm) is a second rigid body on its feet: every "
+           f"linear analysis above has 12 coordinates (the tub's six, absolute, then the cabinet's about its centre); "
+           f"each element joins a tub point to a cabinet point. With gravity the tub is linearised about its "
+           f"equilibrium relative to the cabinet as drawn, and the cabinet sags on its feet under the whole weight "
+           f"(first order).</p>",
+           _table(["foot", "point [mm]", "stiffness [N/m]", "μ", "static load [N]", "smallest margin [N]", "slides from"],
+                  rows),
+           f"<p><b>Verdict</b>: the machine {_esc(wk.verdict)}. A foot's margin is the smallest, over a revolution, of "
+           f"μ·N − |F_t| with the static load included; the yaw margin is the floor's friction torque about the "
+           f"vertical through the feet's centre minus the yaw moment (smallest {fmt.num(float(wk.yaw_margin.min()), 2)} N·m). "
+           f"Model: {_esc(wk.model)}.</p>",
+           _img(wk.plot(), "foot loads, floor force and walking margins against speed")]
+    from . import cabinet
+
+    w = wk.speeds[wk.speeds > 0]
+    if w.size and cabinet.unbalance_amount(m) > 0:
+        tr, _ = cabinet.floor_transmissibility(m, w)
+        fig, ax = new_figure(1, 1)
+        ax.semilogy(w * 30 / np.pi, tr, lw=1.5)
+        ax.set_xlabel("drum speed [rpm]")
+        ax.set_ylabel("floor transmissibility |ΣF_foot| / (U ω²)")
+        title(fig, m.name, "Floor transmissibility")
+        k = int(np.argmax(tr))
+        out.append(f"<p>Floor transmissibility (the largest total floor force over a revolution over the unbalance "
+                   f"force U·ω²): largest {fmt.num(float(tr[k]), 3)} at {fmt.num(w[k] * 30 / np.pi, 0)} rpm, "
+                   f"{fmt.num(float(tr[-1]), 3)} at {fmt.num(w[-1] * 30 / np.pi, 0)} rpm.</p>")
+        out.append(_img(fig, "floor transmissibility against speed"))
+    out.append("<p>Time integration (run-ups) does not take the cabinet; the run-up section is left out.</p>")
+    return "".join(out)
+
+
 def _audit_section(m, warnings) -> str:
     au = m.audit()
     warnings += au.warnings
@@ -386,7 +433,10 @@ def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg:
     rep.section("Modes", lambda w: _modes_section(m, w))
     rep.section("Campbell diagram and critical speeds", lambda w: _campbell_section(m, w))
     rep.section("Unbalance response", lambda w: _response_section(m, w))
-    rep.section("Run-up through resonance", lambda w: _runup_section(m, w))
+    if m.has_cabinet:
+        rep.section("Cabinet, feet and floor: walking", lambda w: _cabinet_section(m, w))
+    else:  # time integration does not take the cabinet
+        rep.section("Run-up through resonance", lambda w: _runup_section(m, w))
     rep.section("Layout audit (the paper's requirements)", lambda w: _audit_section(m, w))
     if m.to_dict().get("balancer"):
         rep.section("Self-balancing devices", lambda w: _balancer_section(m, w))
