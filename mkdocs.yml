@@ -48,6 +48,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Theory manual: theory.md
+  - Cabinet, feet and floor: cabinet.md
   - Scenario reference: scenario.md
   - API reference: api.md
   - CLI reference: cli.md
