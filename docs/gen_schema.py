@@ -39,6 +39,7 @@ TABLES = {
     "BALANCER": ("[[balancer]]", "balancer[i]."),
     "CABINET": ("[cabinet]", "cabinet."),
     "FOOT": ("[[foot]]", "foot[i]."),
+    "STOP": ("[[stop]]", "stop[i]."),
 }
 COLUMNS = ("type", "units", "default", "range", "example", "meaning")
 

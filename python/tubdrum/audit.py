@@ -1,6 +1,6 @@
 """Design audit: the paper's layout requirements checked on any machine.
 
-MODEL.md, "The paper's design requirements", lists five rules. Rules 4 and 5 each have a centre
+The theory manual (docs/theory.md, "The audit: the paper's five rules") lists five rules. Rules 4 and 5 each have a centre
 part and an axes part, which can fail independently and are fixed by different changes, so the
 audit reports them as two rules each — seven in all:
 
@@ -543,7 +543,7 @@ class AuditResult:
         L = []
         L.append(f"Design audit: {self.machine.name}")
         if self.machine.uses_paper_projection:
-            L.append("  (elements use the paper's projections, MODEL.md 'paper' mode)")
+            L.append("  (elements use the paper's projections, docs/theory.md, 'Element tensors and projections')")
         L.append(f"  system centre of mass {_vec_mm(self.system_center_of_mass)}; drum centre d = {_vec_mm(self.drum_center)}")
         L.append(
             "  tub principal moments "
@@ -683,6 +683,7 @@ def audit(
     damping_center_m: float = DEFAULT_LIMITS["damping_center_m"],
     damping_axes_deg: float = DEFAULT_LIMITS["damping_axes_deg"],
     limits: Optional[dict] = None,
+    friction: Optional[str] = None,
 ) -> AuditResult:
     """Checks the paper's layout requirements on ``machine`` (see the module docstring).
 
@@ -726,8 +727,11 @@ def audit(
         raise ArgumentError(f"meet_tol_m: must be a finite distance >= 0, m (got {meet_tol_m!r})")
     name, point = _probe(machine, probe)
     s = _speed_grid(machine, speeds)
+    machine, state = machine._friction_view(friction)
     raw = _core.audit_run(machine._native, np.asarray([point], dtype=float), s, tol, True)
-    return AuditResult(machine, raw, lim, name, point, s, tol)
+    out = AuditResult(machine, raw, lim, name, point, s, tol)
+    out.friction = state  # the friction dampers' state the audit took ("stuck", "slipping", None)
+    return out
 
 
 

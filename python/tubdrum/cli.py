@@ -46,7 +46,7 @@ def _machine(path):
 
     if path is None or path == "reference":
         return reference_machine()
-    if path in ("hanging", "cabinet") and not os.path.exists(path):
+    if path in ("hanging", "friction", "cabinet") and not os.path.exists(path):
         from .machine import shipped_machine
 
         return shipped_machine(path)

@@ -15,7 +15,7 @@ low damping              a mode with damping ratio ζ < ``LOW_DAMPING`` = 0.005 
                          amplitude ∝ 1/ζ is set by damping the model barely has)
 beyond the linear range  a 0-peak amplitude of a tub point exceeds ``LINEAR_FRACTION`` = 10 % of the
                          machine's characteristic length L, or a rotation exceeds ``LINEAR_ROTATION``
-                         = 0.05 rad: the equations are linearised about small motion (MODEL.md),
+                         = 0.05 rad: the equations are linearised about small motion (docs/theory.md, "Linear validity"),
                          and sin ψ ≈ ψ is off by 0.04 % at 0.05 rad but 1.6 % at 0.3 rad
 under-resolved step      a fixed step h gives fewer than ``STEPS_PER_PERIOD`` = 20 steps per period
                          of the highest mode or per drum revolution at the top speed (a 2nd-order
@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from .errors import TubdrumError
-from .units import RPM_PER_RAD_S
+from .units import MAX_SPEED, RPM_PER_RAD_S
 
 #: Damping ratio below which a mode crossed in the speed range is warned about.
 LOW_DAMPING = 0.005
@@ -102,7 +102,7 @@ def low_damping_warnings(machine, top_speed: float | None = None) -> list[str]:
         return list(c[key])
     out = []
     try:
-        cb = machine.campbell(np.linspace(0.0, min(NEAR_RANGE * hi, 1e4), 201), progress=False)
+        cb = machine.campbell(np.linspace(0.0, min(NEAR_RANGE * hi, MAX_SPEED), 201), progress=False)
         rows = [(c_.speed, c_.mode, c_.damping_ratio, c_.frequency_hz) for c_ in cb.critical]
     except TubdrumError:
         rows = []

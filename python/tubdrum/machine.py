@@ -35,6 +35,11 @@ class Matrices:
     A: np.ndarray
     A_geometric: np.ndarray = None
 
+    def __repr__(self) -> str:
+        from .fmt import short_repr
+
+        return short_repr(self)
+
 
 @dataclass(frozen=True)
 class StaticEquilibrium:
@@ -152,6 +157,31 @@ class Machine:
         return list(self._info["spring_names"]) + list(self._info["damper_names"])
 
     @property
+    def damper_friction(self) -> list:
+        """Each damper's friction slider, file order: ``(F_f N, k_m N/m or None)``, or ``None`` for a
+        viscous damper (``k_m`` None: rigidly mounted)."""
+        return [None if f is None else (float(f[0]), None if f[1] is None else float(f[1]))
+                for f in self._info["damper_friction"]]
+
+    @property
+    def has_friction(self) -> bool:
+        """True when any damper has a friction slider (``friction``)."""
+        return any(f is not None for f in self._info["damper_friction"])
+
+    @property
+    def stop_names(self) -> list[str]:
+        """Names of the ``[[stop]]`` entries, file order (``stop[i]`` when unnamed)."""
+        return [s[0] for s in self._info["stops"]]
+
+    @property
+    def stops(self) -> list[dict]:
+        """The end stops: name, attach (3,) m, clearance m, direction (unit (3,), or None for
+        radial), stiffness N/m, damping N s/m."""
+        return [{"name": n, "attach": np.array(a, dtype=float), "clearance": float(c),
+                 "direction": None if d is None else np.array(d, dtype=float),
+                 "stiffness": float(k), "damping": float(h)} for n, a, c, d, k, h in self._info["stops"]]
+
+    @property
     def n_springs(self) -> int:
         """Number of ``[[spring]]`` entries."""
         return len(self._info["spring_names"])
@@ -204,20 +234,52 @@ class Machine:
         return f"<tubdrum.Machine {self.name!r}: {self.total_mass:.1f} kg, {len(self.support_names)} supports>"
 
     # ----------------------------------------------------------------- matrices
-    def matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
-        """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²); (12, 12) with a
-        cabinet (:mod:`tubdrum.cabinet`)."""
-        if self.has_cabinet:
+    def matrices(self, speed: float = 0.0, accel: float = 0.0, friction: str | None = None) -> Matrices:
+        """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²); ``friction``:
+        the friction dampers "stuck" or "slipping" (default), see :meth:`with_friction_state`;
+        (12, 12) with a cabinet (:mod:`tubdrum.cabinet`)."""
+        m, state = self._friction_view(friction)
+        if m.has_cabinet:
             from . import cabinet
 
-            return cabinet.matrices(self, check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
-        return self.tub_matrices(speed, accel)
+            mat = cabinet.matrices(m, check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
+            return _tag(mat, state)
+        return _tag(m.tub_matrices(speed, accel), state)
 
     def tub_matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
         """The tub's own (6, 6) matrices, its elements' world ends held fixed (with a cabinet: the
         cabinet held in its drawn pose)."""
         d = self._native.matrices(check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
-        return Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"], A_geometric=d["A_geometric"])
+        return _tag(Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"], A_geometric=d["A_geometric"]), self.friction_state)
+
+    # ----------------------------------------------------------------- friction dampers
+    @property
+    def friction_state(self) -> str | None:
+        """How the linear analyses of this machine take its friction dampers: "slipping" (the
+        default: slider absent, dashpot kept), "stuck" (the mount's k_m in place of the slider), or
+        None for a machine without friction dampers."""
+        if not self.has_friction:
+            return None
+        return self._cache.get("friction_state", "slipping")
+
+    def with_friction_state(self, state: str) -> "Machine":
+        """The same machine with its friction dampers taken ``state`` by every linear analysis
+        (matrices, modes, Campbell, audit, linear response): "stuck" (each slider replaced by its
+        mount's stiffness k_m along the damper's axis; an error names ``damper[i].mount_stiffness``
+        for a rigidly mounted slider) or "slipping" (slider absent, dashpot kept)."""
+        if not isinstance(state, str) or state not in FRICTION_STATES:
+            raise ArgumentError(f"friction: unknown friction state {state!r}; allowed: \"stuck\" (k_m in place of "
+                                f"the slider) or \"slipping\" (slider absent, dashpot kept)")
+        m = Machine(_core.with_friction_state(self._native, state))
+        m._cache["friction_state"] = state
+        return m
+
+    def _friction_view(self, friction):
+        """(the machine to analyse, the friction state its results name) for ``friction=``."""
+        if friction is None:
+            return self, self.friction_state
+        m = self.with_friction_state(friction)
+        return m, (friction if self.has_friction else None)
 
     @property
     def gravity(self) -> float:
@@ -314,31 +376,36 @@ class Machine:
                                        _scalar("accel", accel))
 
     # ----------------------------------------------------------------- analyses
-    def undamped_modes(self):
-        """Undamped modes at rest (A φ = λ M φ): :class:`tubdrum.modal.UndampedModes`."""
+    def undamped_modes(self, friction: str | None = None):
+        """Undamped modes at rest (A φ = λ M φ): :class:`tubdrum.modal.UndampedModes`; ``friction``
+        as in :meth:`matrices`."""
         from .modal import UndampedModes
 
-        if self.has_cabinet:
+        m, state = self._friction_view(friction)
+        if m.has_cabinet:
             from . import cabinet
 
-            return cabinet.undamped_modes(self)
-        return UndampedModes._from_native(self, self._native.undamped_modes())
+            return _tag(cabinet.undamped_modes(m), state)
+        return _tag(UndampedModes._from_native(m, m._native.undamped_modes()), state)
 
     # Each analysis lives in its own module (modal, harmonic, sweep, transient, audit); the
     # methods below only delegate, with the module function's parameters spelled out so that
     # help() and editors show them (the defaults are the module function's).
-    def modes(self, speed, solver: str = "schur"):
-        """Damped gyroscopic modes at ``speed`` (rad/s): see :func:`tubdrum.modal.gyroscopic_modes`."""
+    def modes(self, speed, solver: str = "schur", friction: str | None = None):
+        """Damped gyroscopic modes at ``speed`` (rad/s): see :func:`tubdrum.modal.gyroscopic_modes`;
+        ``friction`` as in :meth:`matrices`."""
         from .modal import gyroscopic_modes
 
-        return gyroscopic_modes(self, speed, solver=solver)
+        return gyroscopic_modes(self, speed, solver=solver, friction=friction)
 
     def campbell(self, speeds, harmonics=(1.0,), solver: str = "schur", cross_check: bool = False,
-                 progress: bool | None = None):
-        """Campbell diagram over ``speeds`` (rad/s): see :func:`tubdrum.modal.campbell`."""
+                 progress: bool | None = None, friction: str | None = None):
+        """Campbell diagram over ``speeds`` (rad/s): see :func:`tubdrum.modal.campbell`; ``friction``
+        as in :meth:`matrices`."""
         from .modal import campbell
 
-        return campbell(self, speeds, harmonics=harmonics, solver=solver, cross_check=cross_check, progress=progress)
+        return campbell(self, speeds, harmonics=harmonics, solver=solver, cross_check=cross_check, progress=progress,
+                        friction=friction)
 
     def connectivity(self, threshold: float = 0.05):
         """The paper's connectivity measures: see :func:`tubdrum.modal.connectivity`."""
@@ -346,29 +413,38 @@ class Machine:
 
         return connectivity(self, threshold=threshold)
 
-    def unbalance_response(self, speeds, unbalances=None):
-        """Steady-state unbalance response over ``speeds`` (rad/s): see :func:`tubdrum.harmonic.unbalance_response`."""
+    def unbalance_response(self, speeds, unbalances=None, model: str = "auto", friction: str | None = None):
+        """Steady-state unbalance response over ``speeds`` (rad/s): see
+        :func:`tubdrum.harmonic.unbalance_response` (``model`` "linear", "harmonic-balance" or
+        "auto"; ``friction`` "stuck" or "slipping" for the linear one)."""
         from .harmonic import unbalance_response
 
-        return unbalance_response(self, speeds, unbalances)
+        return unbalance_response(self, speeds, unbalances, model=model, friction=friction)
+
+    def clearance(self, speeds=None, model: str = "auto", response=None, friction: str | None = None):
+        """The end stops' clearance margins of a steady response: see :func:`tubdrum.clearance.clearance`
+        (``.margin`` (k, n_stops) m, ``.first_contact_speed`` rad/s or None per stop, ``.model``)."""
+        from .clearance import clearance
+
+        return clearance(self, speeds, model=model, response=response, friction=friction)
 
     def sweep(self, changes, speeds, output="front edge top", reduce="max", client=None, *, chunk: int = 0,
               threads: int | None = None, max_bytes: float = 1e9, block: int | None = None,
-              progress: bool | None = None):
+              progress: bool | None = None, model: str = "auto"):
         """Grid of variants × speeds, reduced on the fly: see :func:`tubdrum.sweep.sweep`."""
         from .sweep import sweep
 
         return sweep(self, changes, speeds, output, reduce, client, chunk=chunk, threads=threads,
-                     max_bytes=max_bytes, block=block, progress=progress)
+                     max_bytes=max_bytes, block=block, progress=progress, model=model)
 
     def monte_carlo(self, samples, distributions, speeds, output="front edge top", reduce="max", seed=0,
                     client=None, *, chunk: int = 0, threads: int | None = None, max_bytes: float = 1e9,
-                    block: int | None = None, progress: bool | None = None):
+                    block: int | None = None, progress: bool | None = None, model: str = "auto"):
         """Sampled variants × speeds, reduced on the fly: see :func:`tubdrum.sweep.monte_carlo`."""
         from .sweep import monte_carlo
 
         return monte_carlo(self, samples, distributions, speeds, output, reduce, seed, client, chunk=chunk,
-                           threads=threads, max_bytes=max_bytes, block=block, progress=progress)
+                           threads=threads, max_bytes=max_bytes, block=block, progress=progress, model=model)
 
     def simulate(self, profile, t_end, t_eval=None, method: str = "auto", rtol: float = 1e-8, atol=None,
                  step=None, rho_inf: float = 0.9, q0=None, qdot0=None, accelerations: bool = False,
@@ -399,7 +475,8 @@ class Machine:
               axis_offset_m: float = _LIMITS["axis_offset_m"], principal_axis_deg: float = _LIMITS["principal_axis_deg"],
               drum_offset_m: float = _LIMITS["drum_offset_m"], stiffness_center_m: float = _LIMITS["stiffness_center_m"],
               stiffness_axes_deg: float = _LIMITS["stiffness_axes_deg"], damping_center_m: float = _LIMITS["damping_center_m"],
-              damping_axes_deg: float = _LIMITS["damping_axes_deg"], limits: dict | None = None):
+              damping_axes_deg: float = _LIMITS["damping_axes_deg"], limits: dict | None = None,
+              friction: str | None = None):
         """The paper's layout requirements checked on this machine: see :func:`tubdrum.audit.audit`
         (the limit defaults are :data:`tubdrum.audit.DEFAULT_LIMITS`)."""
         from .audit import audit
@@ -407,7 +484,20 @@ class Machine:
         return audit(self, probe=probe, speeds=speeds, meet_tol_m=meet_tol_m, axis_offset_m=axis_offset_m,
                      principal_axis_deg=principal_axis_deg, drum_offset_m=drum_offset_m,
                      stiffness_center_m=stiffness_center_m, stiffness_axes_deg=stiffness_axes_deg,
-                     damping_center_m=damping_center_m, damping_axes_deg=damping_axes_deg, limits=limits)
+                     damping_center_m=damping_center_m, damping_axes_deg=damping_axes_deg, limits=limits, friction=friction)
+
+
+#: The states a linear analysis can take friction dampers in.
+FRICTION_STATES = ("stuck", "slipping")
+
+
+def _tag(result, state):
+    """Marks a linear result with the friction state it was computed in (``.friction``)."""
+    try:
+        object.__setattr__(result, "friction", state)
+    except (AttributeError, TypeError):
+        pass
+    return result
 
 
 def _scalar(name: str, v) -> float:
@@ -423,8 +513,8 @@ def _scalar(name: str, v) -> float:
     return x
 
 
-#: Largest length accepted anywhere, m (the core's MAX_LENGTH: no drum machine is 10 km across).
-MAX_LENGTH = 1.0e4
+#: Largest length accepted anywhere, m (read from the core: no drum machine is 10 km across).
+MAX_LENGTH: float = _core.MAX_LENGTH
 
 #: Largest scenario accepted, bytes (file or TOML text). The reference machine is ≈3 kB and the
 #: longest field, ``[operation] profile``, holds at most 64 pairs; a file far larger is not a
@@ -492,14 +582,15 @@ def load(path: str | os.PathLike) -> Machine:
 
 #: The machines shipped inside the package, by name: the reference front loader in the paper's
 #: model (no gravity) and the same machine hanging on its springs under gravity.
-SHIPPED_MACHINES = ("reference", "hanging", "cabinet")
+SHIPPED_MACHINES = ("reference", "hanging", "friction", "cabinet")
 
 
 def shipped_machine(name: str) -> Machine:
     """A machine shipped with the package: ``"reference"`` (paper Table 1 + assumed geometry, the
     paper's model without gravity), ``"hanging"`` (the same tub with gravity, its springs' tension
-    giving the pendulum stiffness) or ``"cabinet"`` (the hanging machine in its cabinet on four
-    rubber feet: the 12-coordinate model)."""
+    giving the pendulum stiffness), ``"friction"`` (the reference tub on Jenkins friction dampers,
+    with a radial end stop at the front ring) or ``"cabinet"`` (the hanging machine in its cabinet
+    on four rubber feet: the 12-coordinate model)."""
     if name not in SHIPPED_MACHINES:
         raise ArgumentError(f"name: unknown shipped machine {name!r}; allowed: {', '.join(SHIPPED_MACHINES)}")
     text = resources.files("tubdrum").joinpath(f"machines/{name}.toml").read_text(encoding="utf-8")

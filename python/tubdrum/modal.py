@@ -1,4 +1,4 @@
-"""Modal analysis (MODEL.md, "Modal analysis"): undamped modes, damped gyroscopic modes, the
+"""Modal analysis (docs/theory.md, "Modal analysis and whirl"): undamped modes, damped gyroscopic modes, the
 Campbell diagram with tracked branches and critical speeds, and the paper's connectivity measures.
 
 The numerics are in Rust (``tubdrum._core``): one call per analysis, the GIL released, a Campbell
@@ -33,12 +33,11 @@ from .progress import Reporter
 from .units import COORDINATE_LABELS, COORDINATES, RPM_PER_RAD_S
 
 TWO_PI = 2.0 * np.pi
-#: |whirl index| below which an orbit is a straight line ("none"); the same value as the Rust
-#: ``tubdrum::modal::WHIRL_TOLERANCE``.
-WHIRL_TOLERANCE = 1e-2
+#: |whirl index| below which an orbit is a straight line ("none"); read from the core.
+WHIRL_TOLERANCE: float = _core.WHIRL_TOLERANCE
 #: Re λ > STABILITY_TOLERANCE·|λ| is unstable; below it Re λ is rounding noise (an undamped
-#: gyroscopic system has Re λ = 0 exactly). The same value as the Rust constant.
-STABILITY_TOLERANCE = 1e-10
+#: gyroscopic system has Re λ = 0 exactly); read from the core.
+STABILITY_TOLERANCE: float = _core.STABILITY_TOLERANCE
 _SOLVERS = ("schur", "faer")
 
 
@@ -124,7 +123,7 @@ def _corners(half) -> np.ndarray:
 
 
 def _transfer(r) -> np.ndarray:
-    """T(r) = [I | −[r]×]: displacement of tub point r is T(r)·q (MODEL.md)."""
+    """T(r) = [I | −[r]×]: displacement of tub point r is T(r)·q (docs/theory.md, "Equations of motion")."""
     x, y, z = r
     return np.array([[1, 0, 0, 0, z, -y], [0, 1, 0, -z, 0, x], [0, 0, 1, y, -x, 0]], float)
 
@@ -347,8 +346,11 @@ class GyroscopicModes:
                             f"Damped gyroscopic mode shapes at {self.speed_rpm:.0f} rpm", amplitude, idx)
 
 
-def gyroscopic_modes(machine, speed, solver: str = "schur") -> GyroscopicModes:
+def gyroscopic_modes(machine, speed, solver: str = "schur", friction: str | None = None) -> GyroscopicModes:
     """Damped gyroscopic modes of ``machine`` at drum ``speed`` (rad/s, ≥ 0).
+
+    ``friction``: the friction dampers "stuck" (k_m in place of the slider) or "slipping" (the
+    default); the result's ``.friction`` names the state (None without friction dampers).
 
     ``solver="schur"`` (default): fixed-size real Schur form of the mass-normalised state matrix
     and null vectors of the 6×6 pencil; ``"faer"``: faer's eigendecomposition of the plain state
@@ -361,14 +363,19 @@ def gyroscopic_modes(machine, speed, solver: str = "schur") -> GyroscopicModes:
     >>> bool((cm.damping_ratios > 0).all())
     True
     """
+    machine, state = machine._friction_view(friction)
     if machine.has_cabinet:
         from . import cabinet
 
         _solver(solver)
-        return cabinet.gyroscopic_modes(machine, _speed(speed))
+        out = cabinet.gyroscopic_modes(machine, _speed(speed))
+        object.__setattr__(out, "friction", state)
+        return out
     d = _core.modes(machine._native, _speed(speed), _solver(solver))
-    return GyroscopicModes(machine.name, d["speed"], d["eigenvalues"], d["shapes"], d["whirl_index"], d["energy"],
-                           d["real_eigenvalues"], int(d["zero_eigenvalues"]), _box(machine))
+    out = GyroscopicModes(machine.name, d["speed"], d["eigenvalues"], d["shapes"], d["whirl_index"], d["energy"],
+                          d["real_eigenvalues"], int(d["zero_eigenvalues"]), _box(machine))
+    object.__setattr__(out, "friction", state)  # the friction dampers' state it was computed in
+    return out
 
 
 # ----------------------------------------------------------------------------- Campbell
@@ -582,14 +589,16 @@ class Campbell:
 
 
 def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str = "schur",
-             cross_check: bool = False, progress: bool | None = None) -> Campbell:
+             cross_check: bool = False, progress: bool | None = None, friction: str | None = None) -> Campbell:
     """Campbell diagram of ``machine`` over ``speeds`` (1-D, rad/s, strictly ascending, ≥ 0).
+
+    ``friction``: the friction dampers "stuck" or "slipping" (default); ``.friction`` names it.
 
     One call into Rust computes every speed in parallel, tracks the branches by the mass-weighted
     MAC between neighbouring speeds and refines each critical speed, a root of
     f_d,branch(ω) = k·ω/2π for each k in ``harmonics``, by Brent's method to 1e-12 relative.
     ``cross_check=True`` adds the undamped critical speeds of the Hermitian problem
-    A φ = Ω² (M − i (J_p/k)(E₅₃ − E₃₅)) φ, ω = Ω/k (MODEL.md). ``progress``: a bar of the speeds
+    A φ = Ω² (M − i (J_p/k)(E₅₃ − E₃₅)) φ, ω = Ω/k (docs/theory.md, "Campbell diagrams and critical speeds"). ``progress``: a bar of the speeds
     solved, for grids of 4096 speeds and more (None: only when stderr is a terminal).
 
     Examples
@@ -605,13 +614,16 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
 
     k = np.size(speeds) if isinstance(speeds, np.ndarray) else (len(speeds) if hasattr(speeds, "__len__") else 1)
     check_result_bytes(3500.0 * k, "speeds", f"a Campbell diagram of {k} speeds")
+    machine, state = machine._friction_view(friction)
     w = _speeds(speeds)
     hs = _harmonics(harmonics)
     if machine.has_cabinet:
         from . import cabinet
 
         _solver(solver)
-        return cabinet.campbell(machine, w, hs, cross_check)
+        out = cabinet.campbell(machine, w, hs, cross_check)
+        object.__setattr__(out, "friction", state)
+        return out
     with Reporter(progress if len(w) >= 4096 else False, len(w), "campbell", "speed") as cb:
         d = _core.campbell(machine._native, w, hs, _solver(solver), progress=cb)
     c = d["critical"]
@@ -624,8 +636,10 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
         for h in hs:
             ws = undamped_critical_speeds(machine, h)
             und[h] = ws[ws <= w[-1]]
-    return Campbell(machine.name, d["speeds"], d["eigenvalues"], d["whirl_index"], d["energy"], d["tracking_mac"],
-                    crit, tuple(hs), und)
+    out = Campbell(machine.name, d["speeds"], d["eigenvalues"], d["whirl_index"], d["energy"], d["tracking_mac"],
+                   crit, tuple(hs), und)
+    object.__setattr__(out, "friction", state)  # the friction dampers' state it was computed in
+    return out
 
 
 def undamped_critical_speeds(machine, harmonic: float = 1.0) -> np.ndarray:
@@ -655,7 +669,7 @@ class Coupling:
 
 @dataclass(frozen=True)
 class Connectivity:
-    """The paper's connectivity measures (MODEL.md, "Connectivity").
+    """The paper's connectivity measures (docs/theory.md, "Modal analysis and whirl").
 
     Attributes
     ----------

@@ -1,6 +1,6 @@
 """Time integration: speed profiles, run-ups and coast-downs through resonance.
 
-Solves the equations of motion of MODEL.md in time, with the drum speed following a profile ω(t):
+Solves the equations of motion (docs/theory.md, "Equations of motion") in time, with the drum speed following a profile ω(t):
 
     M q̈ + (G(ω(t)) + D) q̇ + (A + ω̇(t)·K_ω̇) q = Q(θ(t), ω(t), ω̇(t)),   θ(t) = ∫₀ᵗ ω dt
 
@@ -297,7 +297,7 @@ class TransientResult:
     support_forces : (k, n_supports, 3) float, N — force each element transmits to the cabinet
         beyond its static share,
         springs Kᵢ·T(rᵢ)·q then dampers Hᵢ·T(rᵢ)·q̇, in :attr:`support_names` order
-    model : str — the equations integrated: "linear" (MODEL.md's linear model, about the static
+    model : str — the equations integrated: "linear" (the linear model of docs/theory.md, about the static
         equilibrium when there is gravity or preload) or "nonlinear" (the exact large-motion model)
     pose : (k, 6) float — the pose from the drawn configuration, q_s + q (m, rad; finite Cardan
         angles in the nonlinear model)
@@ -305,10 +305,22 @@ class TransientResult:
     step : float or None — the fixed step, s
     n_steps, n_rejected, n_rhs : int — work counters
     linearity_ratio : float — J_p·max|ω̇| / min(a₄₄, a₆₆): the run-up term K_ω̇ relative to the
-        tilt stiffness. MODEL.md: where it approaches 1 the linear model itself loses accuracy.
+        tilt stiffness. docs/theory.md, "Linear validity": where it approaches 1 the linear model itself loses accuracy.
     warnings : list of str — e.g. when ``linearity_ratio`` exceeds 0.1
     balancer_angles : (k, n) float, rad — every ball's (liquid segment's) angle on the drum,
         measured like an unbalance's phase (n = 0 without ``[[balancer]]``; :mod:`tubdrum.balancer`)
+    damper_forces : (k, n_dampers) float, N — each damper's axial force, positive in tension: the
+        friction chain's (Jenkins slider and mount) plus the dashpot's; viscous dampers the
+        dashpot's; NaN for a ``components`` damper (no axis). In the linear model the dashpot's
+        along the drawn axis, friction sliders slipping (``model`` then says so)
+    stop_forces : (k, n_stops) float, N — each ``[[stop]]``'s contact force (0 in the linear model)
+    stop_impacts : (n_stops,) int — contacts begun (counted at the fixed-step method's steps, on
+        the output samples with "dopri5")
+    stop_peak_forces : (n_stops,) float, N — the largest contact force per stop
+    stop_min_gaps : (n_stops,) float, m — the smallest gap per stop over the samples: clearance
+        minus the stop point's displacement towards the wall (< 0: it went into the wall, which a
+        linear run does not see)
+    stop_names : list of str
     """
 
     __repr__ = short_repr
@@ -335,6 +347,12 @@ class TransientResult:
     model: str = "linear"
     pose: np.ndarray = None
     balancer_angles: np.ndarray = None
+    damper_forces: np.ndarray = None
+    stop_forces: np.ndarray = None
+    stop_impacts: np.ndarray = None
+    stop_peak_forces: np.ndarray = None
+    stop_min_gaps: np.ndarray = None
+    stop_names: list = field(default_factory=list)
 
     @property
     def speed_rpm(self) -> np.ndarray:
@@ -525,8 +543,12 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         (finite rotations, element geometry, gravity, the unbalance as point masses, the drive
         reaction; needs every element's ``length`` and, unless there is one unbalance in the drum's
         plane, each unbalance's ``mass``) with "dopri5"; "auto" is "nonlinear" for a machine with
-        ``[[balancer]]`` devices (their balls are degrees of freedom of the exact model only) and
-        "linear" otherwise.
+        ``[[balancer]]`` devices (their balls are degrees of freedom of the exact model only), friction
+        dampers or ``[[stop]]`` entries (their laws exist in the exact model only) and "linear"
+        otherwise. With friction dampers the nonlinear model runs generalized-α (method "auto"
+        takes it, ρ∞ = 0.9; "dopri5" is refused): each slider is an internal state return-mapped
+        at every step. A linear run of such a machine takes the sliders slipping (only the
+        dashpots) and sees no stop (``model`` says "linear (friction slipping)").
 
     Returns
     -------
@@ -600,7 +622,25 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         _machine=machine,
         **_linearity(machine, d["accel"], d, profile, d["model"]),
         balancer_angles=d.get("balancer_angles", np.zeros((len(d["t"]), 0))),
+        **_contact_outputs(machine, d),
     )
+
+
+def _contact_outputs(machine, d) -> dict:
+    """The friction dampers' and stops' arrays of a run's dict, shaped (k, n)."""
+    k = len(d["t"])
+    nd, ns = int(d.get("n_dampers", 0)), int(d.get("n_stops", 0))
+    empty = np.zeros((k, 0))
+    df = np.asarray(d["damper_forces"]).reshape(k, nd) if "damper_forces" in d else empty
+    sf = np.asarray(d["stop_forces"]).reshape(k, ns) if "stop_forces" in d else empty
+    return {
+        "damper_forces": df,
+        "stop_forces": sf,
+        "stop_impacts": np.asarray(d.get("stop_impacts", []), dtype=np.int64),
+        "stop_peak_forces": np.asarray(d.get("stop_peak_forces", []), dtype=float),
+        "stop_min_gaps": np.asarray(d.get("stop_min_gaps", []), dtype=float),
+        "stop_names": machine.stop_names,
+    }
 
 
 #: ``linearity_ratio`` above which a run-up result carries a warning.
@@ -608,7 +648,7 @@ LINEARITY_WARNING = 0.1
 
 
 def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
-    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (MODEL.md, "Run-up terms"), and the
+    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (docs/theory.md, "Equations of motion"), and the
     other warnings of a run-up (:mod:`tubdrum.diagnostics`): rigid-body motion, lightly damped
     modes crossed, an under-resolved fixed step, amplitudes beyond the linear range."""
     mat = machine.matrices()
@@ -626,7 +666,7 @@ def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
     if ratio > LINEARITY_WARNING and tilt > 0:  # tilt = 0: the rigid-body warning says it
         warnings.append(
             f"J_p·|ω̇| = {jp * wdot:.3g} N·m is {ratio:.0%} of the tilt stiffness min(a44, a66) = {tilt:.3g} N·m/rad: "
-            "the run-up term K_ω̇ is of the order of geometric terms the linear model drops (MODEL.md), "
+            "the run-up term K_ω̇ is of the order of geometric terms the linear model drops (docs/theory.md, 'Linear validity'), "
             "so this result loses accuracy")
     if d is not None:
         from .diagnostics import amplitude_warnings, machine_warnings, step_warnings

@@ -1,7 +1,7 @@
 //! Fixed-step generalized-α for the exact large-motion model (no heap, no allocation): what a
 //! firmware's nonlinear twin steps.
 //!
-//! The model is the second-order ODE q̈ = f(t, q, q̇) of [`acceleration`] (q the pose from the
+//! The model is the second-order ODE q̈ = f(t, q, q̇) of [`acceleration`](crate::large_motion::acceleration) (q the pose from the
 //! drawn configuration, m and rad; f in m/s² and rad/s²) under a speed [`Profile`]. The scheme is
 //! the generalized-α method in the form Arnold & Brüls (2007, "Convergence of the generalized-α
 //! scheme for constrained mechanical systems", Multibody Syst. Dyn. 18, eqs. (7)–(8) without
@@ -38,11 +38,24 @@
 //! far longer than the motion's periods, where the predictor's J is far from the end's) is J
 //! re-formed at the current iterate, at most [`MAX_REFRESHES`] times a step. The iteration stops when the correction is small,
 //! |Δa|∞ ≤ tol·(|a₁|∞ + |f₁|∞ + a_s), with tol = max(1e-10, 100·ε) (1e-10 in f64, 1.2e-5 in f32)
-//! and a_s = g + Σ|f₀ᵢ|/m the acceleration scale of the static loads that cancel inside f; after
+//! and a_s = g + Σ|f₀ᵢ|/m the acceleration scale of the static loads that cancel inside f (plus,
+//! with friction dampers, Σ(F_f + k_m·0.1 mm)/m: a stiff mount's force on the rounding of
+//! positions is a noise floor of f); after
 //! [`MAX_ITERATIONS`] iterations, or a growing correction, it is [`ErrorKind::NoConvergence`].
 //! After the last correction the stored q̈₁ is the one the residual equation gives,
 //! ((1 − α_m)·a₁ + α_m·a₀ − α_f·f₀)/(1 − α_f), which is f(t₁, q₁, q̇₁) to the tolerance (the
 //! Newton-linearised value at the final a₁, without one more evaluation).
+//!
+//! **Friction sliders and stops** ([`crate::friction`]). A friction damper's slider is an internal
+//! state carried in [`NonlinearState::sliders`]. Every evaluation of f at the step's end
+//! return-maps each slider from its value at the step's start to the end's elongation, so the
+//! residual is the backward-Euler return mapping inside generalized-α; once the step converges
+//! the sliders are committed at the end state. End stops enter f as forces of the state. Newton
+//! works on a smooth problem: the branches (stick or slip ±, a stop pushing or not) are frozen at
+//! the predictor's return mapping and checked at the converged end state, and the step is solved
+//! again on the end state's branches until they agree (an active-set iteration, see
+//! [`NonlinearStepper::step`]); the finite-difference iteration matrix is then the branch's
+//! consistent tangent (k_m sticking, 0 slipping).
 //!
 //! **Profile knots.** As for the linear stepper: the step's end is evaluated with
 //! [`Profile::state_left`], a step that ends within rounding of a knot ends on it, the time is
@@ -51,7 +64,9 @@
 //! straddling step is first order locally).
 
 use crate::error::{ErrorKind, Item, ModelError, Result};
-use crate::large_motion::{acceleration, Drive};
+use crate::friction::{ContactForces, Contacts, Modes, Sliders};
+use crate::large_motion::{acceleration_with, Drive};
+use crate::model::MAX_DAMPERS;
 use crate::model::Machine;
 use crate::profile::{Profile, SpeedState};
 use crate::stepper::Scheme;
@@ -62,6 +77,8 @@ use nalgebra::{LU, U6};
 pub const MAX_ITERATIONS: u32 = 25;
 /// Most re-formations of the iteration matrix within one step (module docs).
 pub const MAX_REFRESHES: u32 = 3;
+/// Most solves of one step on successive contact branches ([`NonlinearStepper::step`]).
+pub const MAX_BRANCH_PASSES: u32 = 8;
 
 /// The state at one instant of a nonlinear run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,6 +93,8 @@ pub struct NonlinearState<T: Real> {
     pub a: Vec6<T>,
     /// q̈ = f(t, q, q̇) of the exact model (to the Newton tolerance), m/s² and rad/s².
     pub qddot: Vec6<T>,
+    /// Each damper's friction slider s, m (0 for viscous dampers; relaxed at the static equilibrium).
+    pub sliders: Sliders<T>,
 }
 
 /// A fixed-step generalized-α integrator of the exact model of one machine under one profile.
@@ -84,6 +103,7 @@ pub struct NonlinearState<T: Real> {
 pub struct NonlinearStepper<'a, T: Real> {
     machine: &'a Machine<T>,
     profile: &'a Profile<T>,
+    contacts: Contacts<T>,
     scheme: Scheme<T>,
     h: T,
     tol: T,
@@ -131,11 +151,24 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         }
         let one = T::one();
         let scale = Vec6::new(size, size, size, one, one, one);
-        let accel_scale = machine.gravity + preload / machine.total_mass();
+        // the friction mounts: their stiffness times the rounding of positions is a noise floor of
+        // f, so each counts with its force at 0.1 mm (and its slider with F_f); stops do not count
+        // (a stop out of reach then changes no bit of a run)
+        let mut contact_force = T::zero();
+        let tenth_mm: T = c(1.0e-4);
+        for e in machine.dampers() {
+            if let Some(fr) = e.friction {
+                let law = crate::friction::Jenkins::new(&fr);
+                contact_force += fr.force + law.stiffness * tenth_mm;
+            }
+        }
+        let accel_scale = machine.gravity + (preload + contact_force) / machine.total_mass();
         let tol = c::<T>(1e-10).max(T::default_epsilon() * c(100.0));
+        let q_s = machine.equilibrium.map(|e| e.pose).unwrap_or_else(Vec6::zeros);
         Ok(NonlinearStepper {
             machine,
             profile,
+            contacts: Contacts::new(machine, &q_s),
             scheme,
             h,
             tol,
@@ -167,7 +200,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         Ok(())
     }
 
-    /// Evaluations of f = [`acceleration`] so far (Jacobians included).
+    /// Evaluations of f = [`acceleration`](crate::large_motion::acceleration) so far (Jacobians included).
     pub fn evaluations(&self) -> u64 {
         self.evaluations
     }
@@ -182,9 +215,24 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         self.iterations
     }
 
-    fn f(&mut self, s: &SpeedState<T>, q: &Vec6<T>, v: &Vec6<T>) -> Result<Vec6<T>> {
+    /// The friction dampers' laws and reference lengths, and the stops.
+    pub fn contacts(&self) -> &Contacts<T> {
+        &self.contacts
+    }
+
+    /// The sliders', stops' and dampers' forces at a state, sliders return-mapped from `sliders`.
+    pub fn contact_forces(&self, q: &Vec6<T>, v: &Vec6<T>, sliders: &Sliders<T>) -> ContactForces<T> {
+        self.contacts.evaluate(self.machine, q, v, sliders)
+    }
+
+    fn f(&mut self, s: &SpeedState<T>, q: &Vec6<T>, v: &Vec6<T>, sliders: &Sliders<T>, modes: Option<&Modes>) -> Result<Vec6<T>> {
         self.evaluations += 1;
-        let a = acceleration(self.machine, q, v, &drive(s))?;
+        let extra = if self.contacts.any() {
+            self.contacts.evaluate_on(self.machine, q, v, sliders, modes).wrench
+        } else {
+            (crate::Vec3::zeros(), crate::Vec3::zeros())
+        };
+        let a = acceleration_with(self.machine, q, v, &drive(s), &extra)?;
         if a.iter().all(|x| x.is_finite()) {
             Ok(a)
         } else {
@@ -192,16 +240,24 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         }
     }
 
-    /// The state at t₀ with pose q and rate q̇ given and a = q̈ = f(t₀⁺, q, q̇).
+    /// The state at t₀ with pose q and rate q̇ given, every slider relaxed at the static
+    /// equilibrium (s = 0, then return-mapped to q), and a = q̈ = f(t₀⁺, q, q̇).
     pub fn initial_state(&mut self, t0: T, q: Vec6<T>, qdot: Vec6<T>) -> Result<NonlinearState<T>> {
+        self.initial_state_with(t0, q, qdot, &[T::zero(); MAX_DAMPERS])
+    }
+
+    /// [`initial_state`](Self::initial_state) with the sliders given (m), return-mapped to q.
+    pub fn initial_state_with(&mut self, t0: T, q: Vec6<T>, qdot: Vec6<T>, sliders: &Sliders<T>) -> Result<NonlinearState<T>> {
         let s = self.profile.state(t0);
-        let a = self.f(&s, &q, &qdot)?;
-        Ok(NonlinearState { t: t0, q, qdot, a, qddot: a })
+        let sliders = self.contacts.evaluate(self.machine, &q, &qdot, sliders).sliders;
+        let a = self.f(&s, &q, &qdot, &sliders, None)?;
+        Ok(NonlinearState { t: t0, q, qdot, a, qddot: a, sliders })
     }
 
     /// Restarts at a knot of the profile where ω̇ jumps: a = q̈ = f(t⁺, q, q̇), the right limit.
     pub fn restart(&mut self, s: &mut NonlinearState<T>) -> Result<()> {
-        *s = self.initial_state(s.t, s.q, s.qdot)?;
+        let sliders = s.sliders;
+        *s = self.initial_state_with(s.t, s.q, s.qdot, &sliders)?;
         Ok(())
     }
 
@@ -217,7 +273,14 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
 
     /// J = (1 − α_m)·I − (1 − α_f)·∂f/∂a₁ at the end state (q₁, q̇₁) of acceleration a₁, by
     /// central differences along each a₁,j (module docs).
-    fn iteration_matrix(&mut self, sp: &SpeedState<T>, q1: &Vec6<T>, v1: &Vec6<T>) -> Result<Mat6<T>> {
+    fn iteration_matrix(
+        &mut self,
+        sp: &SpeedState<T>,
+        q1: &Vec6<T>,
+        v1: &Vec6<T>,
+        sl: &Sliders<T>,
+        modes: Option<&Modes>,
+    ) -> Result<Mat6<T>> {
         let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
         let h = self.h;
         let one = T::one();
@@ -240,8 +303,8 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
                 continue;
             };
             let e = Vec6::ith(j, one);
-            let fp = self.f(sp, &(q1 + e * (bh2 * da)), &(v1 + e * (gh * da)))?;
-            let fm = self.f(sp, &(q1 - e * (bh2 * da)), &(v1 - e * (gh * da)))?;
+            let fp = self.f(sp, &(q1 + e * (bh2 * da)), &(v1 + e * (gh * da)), sl, modes)?;
+            let fm = self.f(sp, &(q1 - e * (bh2 * da)), &(v1 - e * (gh * da)), sl, modes)?;
             let col = (fp - fm) / (da * c::<T>(2.0));
             jac.column_mut(j).axpy(-(one - af), &col, one);
         }
@@ -249,8 +312,15 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
     }
 
     /// Advances `s` by one step h.
+    ///
+    /// With friction sliders or stops the branches (stick/slip, pushing/released) are frozen at
+    /// the predictor's return mapping, the smooth problem is solved by Newton, and the branches
+    /// are checked against the return mapping at the end state; on a mismatch the step is solved
+    /// again on the end state's branches, at most [`MAX_BRANCH_PASSES`] times (then the last
+    /// branches stand: the mapped force is continuous across a switch, so they differ from the
+    /// consistent ones only where the switch falls within the Newton tolerance).
     pub fn step(&mut self, s: &mut NonlinearState<T>) -> Result<()> {
-        let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
+        let Scheme { alpha_m: _, alpha_f: _, beta, gamma } = self.scheme;
         let h = self.h;
         let one = T::one();
         // the clock: as the linear stepper (a step ending a rounding error off a knot ends on it)
@@ -262,19 +332,69 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
         // predictors: q₁ = q̃ + βh²·a₁, q̇₁ = ṽ + γh·a₁
         let qt = s.q + s.qdot * h + s.a * (h * h * (c::<T>(0.5) - beta));
         let vt = s.qdot + s.a * (h * (one - gamma));
-        let known = s.a * am - s.qddot * af;
+        let sl = s.sliders;
         let mut a1 = s.a;
-        let jac = self.iteration_matrix(&sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)))?;
+        if self.contacts.any() {
+            let (q1, v1) = (qt + a1 * (beta * h * h), vt + a1 * (gamma * h));
+            let mut modes = self.contacts.evaluate(self.machine, &q1, &v1, &sl).modes;
+            for _ in 0..MAX_BRANCH_PASSES {
+                a1 = self.solve(s, &sp, &qt, &vt, s.a, &sl, Some(&modes))?;
+                let (q1, v1) = (qt + a1 * (beta * h * h), vt + a1 * (gamma * h));
+                let now = self.contacts.evaluate(self.machine, &q1, &v1, &sl).modes;
+                if now == modes {
+                    break;
+                }
+                modes = now;
+            }
+        } else {
+            a1 = self.solve(s, &sp, &qt, &vt, a1, &sl, None)?;
+        }
+        let Scheme { alpha_m: am, alpha_f: af, .. } = self.scheme;
+        s.q = qt + a1 * (beta * h * h);
+        s.qdot = vt + a1 * (gamma * h);
+        s.qddot = (a1 * (one - am) + s.a * am - s.qddot * af) / (one - af);
+        s.a = a1;
+        s.t = t1;
+        if self.contacts.any() {
+            s.sliders = self.contacts.evaluate(self.machine, &s.q, &s.qdot, &sl).sliders;
+        }
+        self.clock = clock;
+        for v in s.q.iter().chain(s.qdot.iter()) {
+            if !v.is_finite() {
+                return Err(ModelError::new(Item::System, "state", ErrorKind::NonFinite, f64::NAN));
+            }
+        }
+        Ok(())
+    }
+
+    /// Modified Newton on the residual for a₁ (module docs), from `a1` on, with the contact
+    /// branches `modes` frozen (or return-mapped when `None`).
+    #[allow(clippy::too_many_arguments)]
+    fn solve(
+        &mut self,
+        s: &NonlinearState<T>,
+        sp: &SpeedState<T>,
+        qt: &Vec6<T>,
+        vt: &Vec6<T>,
+        a1: Vec6<T>,
+        sl: &Sliders<T>,
+        modes: Option<&Modes>,
+    ) -> Result<Vec6<T>> {
+        let Scheme { alpha_m: am, alpha_f: af, beta, gamma } = self.scheme;
+        let h = self.h;
+        let one = T::one();
+        let known = s.a * am - s.qddot * af;
+        let mut a1 = a1;
+        let jac = self.iteration_matrix(sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)), sl, modes)?;
         let mut lu: LU<T, U6, U6> = LU::new(jac);
         let mut last = T::max_value().unwrap_or(one);
-        let mut converged = false;
         let mut refreshes = 0u32;
         self.iterations = 0;
         for _ in 0..MAX_ITERATIONS {
             self.iterations += 1;
             let q1 = qt + a1 * (beta * h * h);
             let v1 = vt + a1 * (gamma * h);
-            let f1 = self.f(&sp, &q1, &v1)?;
+            let f1 = self.f(sp, &q1, &v1, sl, modes)?;
             let r = a1 * (one - am) + known - f1 * (one - af);
             let da = lu.solve(&(-r)).ok_or(ModelError::new(Item::System, "iteration_matrix", ErrorKind::Singular, f64::NAN))?;
             a1 += da;
@@ -283,8 +403,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
                 return Err(no_convergence());
             }
             if size <= self.tol * (a1.amax() + f1.amax() + self.accel_scale) {
-                converged = true;
-                break;
+                return Ok(a1);
             }
             // modified Newton contracts linearly, by the mismatch of J; a slow (or growing)
             // correction re-forms J at the current iterate, a few times at most
@@ -292,7 +411,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
                 if refreshes < MAX_REFRESHES {
                     refreshes += 1;
                     self.refreshes += 1;
-                    let jac = self.iteration_matrix(&sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)))?;
+                    let jac = self.iteration_matrix(sp, &(qt + a1 * (beta * h * h)), &(vt + a1 * (gamma * h)), sl, modes)?;
                     lu = LU::new(jac);
                 } else if size >= last {
                     return Err(no_convergence());
@@ -300,21 +419,7 @@ impl<'a, T: Real> NonlinearStepper<'a, T> {
             }
             last = size;
         }
-        if !converged {
-            return Err(no_convergence());
-        }
-        s.q = qt + a1 * (beta * h * h);
-        s.qdot = vt + a1 * (gamma * h);
-        s.qddot = (a1 * (one - am) + s.a * am - s.qddot * af) / (one - af);
-        s.a = a1;
-        s.t = t1;
-        self.clock = clock;
-        for v in s.q.iter().chain(s.qdot.iter()) {
-            if !v.is_finite() {
-                return Err(ModelError::new(Item::System, "state", ErrorKind::NonFinite, f64::NAN));
-            }
-        }
-        Ok(())
+        Err(no_convergence())
     }
 
     /// Advances `s` by `out.len()` steps, storing the state after each step in `out` (the caller's buffer).

@@ -10,8 +10,11 @@ use pyo3::prelude::*;
 pub mod audit;
 pub mod balancer;
 pub mod cabinet;
+pub mod clearance;
 pub mod convert;
+pub mod firmware;
 pub mod harmonic;
+pub mod harmonic_balance;
 pub mod machine;
 pub mod modal;
 pub mod transient;
@@ -152,12 +155,20 @@ where
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("REFERENCE_TOML", tubdrum::REFERENCE_TOML)?;
+    // Shared constants: Python reads these, never a copy.
+    m.add("WHIRL_TOLERANCE", tubdrum::modal::WHIRL_TOLERANCE)?;
+    m.add("STABILITY_TOLERANCE", tubdrum::modal::STABILITY_TOLERANCE)?;
+    m.add("MAX_SPEED", tubdrum_core::error::MAX_SPEED)?;
+    m.add("MAX_LENGTH", tubdrum_core::error::MAX_LENGTH)?;
     machine::register(m)?;
     modal::register(m)?;
     harmonic::register(m)?;
+    harmonic_balance::register(m)?;
     transient::register(m)?;
+    clearance::register(m)?;
     audit::register(m)?;
     balancer::register(m)?;
     cabinet::register(m)?;
+    firmware::register(m)?;
     Ok(())
 }

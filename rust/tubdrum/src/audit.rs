@@ -1,4 +1,4 @@
-//! Design audit (MODEL.md, "The paper's design requirements"): the geometry of the suspension —
+//! Design audit (docs/theory.md, "The audit: the paper's five rules"): the geometry of the suspension —
 //! centres of mass, principal axes of inertia, the stiffness and damping axes and their centres,
 //! principal stiffness and damping axes — the machines that satisfy one rule each, and the
 //! batched evaluation (candidate layouts × speeds) that prices a rule and drives the optimiser.
@@ -23,7 +23,7 @@
 pub mod evaluate;
 
 pub use evaluate::{
-    audit_machine, audit_with_metrics, check_speeds, corrections, evaluate_layouts, evaluate_layouts_with, metrics, orbit_peak, refined_peaks, response_curves, Correction, LayoutMetrics,
+    audit_machine, audit_with_metrics, corrections, evaluate_layouts, evaluate_layouts_with, metrics, orbit_peak, refined_peaks, response_curves, Correction, LayoutMetrics,
     Metrics, PeakMeasure,
 };
 
