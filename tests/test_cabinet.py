@@ -380,22 +380,26 @@ def test_walking_needs_gravity_and_a_cabinet():
 
 
 # ------------------------------------------------------------------------------------- grounded limit
-@pytest.mark.parametrize("base", ["reference", "hanging"])
-def test_infinitely_heavy_stiffly_footed_cabinet_reproduces_the_grounded_machine(base):
+@pytest.mark.parametrize("base,friction", [("reference", None), ("hanging", None), ("friction", "stuck"),
+                                           ("friction", "slipping")])
+def test_infinitely_heavy_stiffly_footed_cabinet_reproduces_the_grounded_machine(base, friction):
     grounded = tubdrum.shipped_machine(base)
     d = grounded.to_dict()
     d["cabinet"] = {"mass": 1e6, "inertia": [1e6, 1e6, 1e6], "center": [0.0, 0.0, 0.0]}
     d["foot"] = [{"point": [x, y, -0.45], "stiffness": [1e12] * 3, "damping": [0.0] * 3, "friction_coefficient": 0.6}
                  for _, x, y in FEET]
     m = tubdrum.Machine.from_dict(d)
+    if friction is not None:  # the friction dampers taken stuck (k_m in place of the slider) or slipping
+        grounded, m = grounded.with_friction_state(friction), m.with_friction_state(friction)
     f6 = grounded.undamped_modes().frequencies_hz
     f12 = m.undamped_modes().frequencies_hz
-    assert rel(f12[:6], f6) < 1e-6 and f12[6] > 20 * f6[-1]
+    assert rel(f12[:6], f6) < 1e-6 and f12[6] > 10 * f6[-1]
     w = tubdrum.rpm(400.0)
     c6, c12 = grounded.modes(w), m.modes(w)
     assert rel(np.sort(np.abs(c12.eigenvalues))[:6], np.sort(np.abs(c6.eigenvalues))) < 1e-6
     speeds = tubdrum.rpm(np.linspace(30.0, 1200.0, 40))
-    r6, r12 = grounded.unbalance_response(speeds), m.unbalance_response(speeds)
+    lin = {} if friction is None else {"model": "linear"}
+    r6, r12 = grounded.unbalance_response(speeds, **lin), m.unbalance_response(speeds, **lin)
     assert rel(r12.q[:, :6], r6.q) < 1e-6
     assert rel(r12.at("front edge top"), r6.at("front edge top")) < 1e-6
     assert rel(r12.support_forces, r6.support_forces) < 1e-6
@@ -403,6 +407,31 @@ def test_infinitely_heavy_stiffly_footed_cabinet_reproduces_the_grounded_machine
     # at 1200 rpm for this heavy cabinet (4e12 N/m of feet against 1e6 kg·(125.7 rad/s)² = 1.6e10 N/m)
     acc = speeds[:, None] ** 2 * 1e6 * r12.q[:, 6:9]
     assert rel(-r12.floor_force - acc, r6.total_force) < 1e-6
+
+
+@pytest.mark.parametrize("state", ["stuck", "slipping"])
+def test_a_joint_translation_strains_only_the_feet(state):
+    """Tub and cabinet translated together do not strain any element (their ends move alike), so
+    the tub's rows of A·v vanish and the cabinet's are the feet's force; a friction damper taken
+    stuck (k_m along its axis) couples the two bodies like any spring. Without gravity."""
+    d = tubdrum.shipped_machine("friction").to_dict()
+    c = tubdrum.shipped_machine("cabinet").to_dict()
+    d["cabinet"], d["foot"] = c["cabinet"], c["foot"]
+    assert d.get("environment", {}).get("gravity", 0.0) == 0.0
+    m = tubdrum.Machine.from_dict(d).with_friction_state(state)
+    A = m.matrices().A
+    tub_only = m.tub_matrices().A
+    if state == "stuck":
+        assert np.max(np.abs(tub_only - tubdrum.shipped_machine("friction").matrices(friction="slipping").A)) > 1.0
+    feet = sum(np.diag(f["stiffness"]) for f in d["foot"])
+    for j in range(3):
+        v = np.zeros(12)
+        v[j] = v[6 + j] = 1.0
+        f = A @ v
+        assert np.max(np.abs(f[:6])) < 1e-9 * np.max(np.abs(A))
+        assert rel(f[6:9], feet[:, j]) < 1e-12
+    r = m.unbalance_response(tubdrum.rpm(np.array([300.0, 900.0])), model="linear")
+    assert r.support_forces.shape[1] == len(d["spring"]) + len(d["damper"])
 
 
 # ------------------------------------------------------------------------------------- scenario

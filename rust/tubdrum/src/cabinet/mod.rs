@@ -60,6 +60,8 @@ pub struct Link {
     pub is_damper: bool,
     /// K (N/m) or H (N·s/m), world axes.
     pub tensor: Mat3<f64>,
+    /// A stuck friction damper's mount stiffness k_m·ê·êᵀ (N/m; zero otherwise).
+    pub stuck: Mat3<f64>,
     /// L = [J_a | −T(b − c)]: q → the relative displacement of the element's ends (m).
     pub map: Map3,
     /// The cabinet point b, world, m.
@@ -225,7 +227,18 @@ impl CabinetSystem {
                     w_moment += (p - c).cross(&on_cab);
                 }
             }
-            links.push(Link { name: named.name.clone(), is_damper, tensor: k, map, cabinet_point: [b.x, b.y, b.z] });
+            // a friction damper taken stuck: its mount's k_m along the damper's axis joins A
+            let mut stuck = Mat3::zeros();
+            if is_damper && model.friction_state == tubdrum_core::describing::FrictionState::Stuck {
+                if let Some(km) = e.friction.and_then(|f| f.mount_stiffness) {
+                    let ax = model.damper_axis(e);
+                    stuck = ax * ax.transpose() * km;
+                    let mut g = map.transpose() * stuck * map;
+                    g.fixed_view_mut::<6, 6>(0, 0).fill(0.0);
+                    stiffness += g;
+                }
+            }
+            links.push(Link { name: named.name.clone(), is_damper, tensor: k, stuck, map, cabinet_point: [b.x, b.y, b.z] });
         }
 
         // feet
@@ -542,13 +555,18 @@ impl CabinetSystem {
         Ok(())
     }
 
-    /// Each element's force on the cabinet at speed ω from X: K·L·X (springs) or iω·H·L·X (dampers), N.
+    /// Each element's force on the cabinet at speed ω from X: K·L·X (springs) or iω·H·L·X (dampers;
+    /// plus k_m·ê·êᵀ·L·X for a friction damper taken stuck), N.
     pub fn link_forces(&self, speed: f64, x: &CVec12) -> Vec<[Complex64; 3]> {
         self.links
             .iter()
             .map(|l| {
                 let u = cmul(&l.map, x);
-                let k = if l.is_damper { l.tensor.map(|v| Complex64::new(0.0, speed * v)) } else { l.tensor.map(|v| Complex64::new(v, 0.0)) };
+                let k = if l.is_damper {
+                    Mat3::from_fn(|i, j| Complex64::new(l.stuck[(i, j)], speed * l.tensor[(i, j)]))
+                } else {
+                    l.tensor.map(|v| Complex64::new(v, 0.0))
+                };
                 let f = k * u;
                 [f[0], f[1], f[2]]
             })
