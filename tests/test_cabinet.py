@@ -434,6 +434,43 @@ def test_a_joint_translation_strains_only_the_feet(state):
     assert r.support_forces.shape[1] == len(d["spring"]) + len(d["damper"])
 
 
+def test_stop_margins_are_relative_to_the_cabinet():
+    """A stop's gap is to the cabinet: with a cabinet the margin uses the tub point's orbit relative
+    to the cabinet's point there; a heavy stiffly footed cabinet gives the grounded margins."""
+    stop = [{"name": "ring", "attach": [0.0, 0.2, 0.0], "clearance": 0.03, "direction": "radial", "stiffness": 1e5},
+            {"name": "top", "attach": [0.0, 0.0, 0.3], "clearance": 0.02, "direction": [0.0, 0.0, 1.0], "stiffness": 1e5}]
+    d = tubdrum.shipped_machine("cabinet").to_dict()
+    d["stop"] = stop
+    m = tubdrum.Machine.from_dict(d)
+    w = tubdrum.rpm(np.linspace(200.0, 1200.0, 30))
+    c = m.clearance(w)
+    r = m.unbalance_response(w)
+    for j, s in enumerate(stop):
+        rel_orbit = r.at(s["attach"]) - r.cabinet_at(s["attach"])
+        if s["direction"] == "radial":
+            # margin = c − max over θ of |(s + Re(û e^{iθ}))_xz|, s the stop point's static displacement
+            # (the tub's equilibrium relative to the drawn cabinet: the hanging machine's)
+            q = tubdrum.shipped_machine("hanging").static_equilibrium().q
+            a = np.asarray(s["attach"], float)
+            sx = q[:3] + potential_point(q[3:6], a) - a
+            th = np.linspace(0, TAU, 20001)
+            reach = np.array([np.max(np.hypot(sx[0] + np.real(o[0] * np.exp(1j * th)), sx[2] + np.real(o[2] * np.exp(1j * th))))
+                              for o in rel_orbit])
+            assert np.allclose(c.margin[:, j], s["clearance"] - reach, atol=1e-8)
+        else:
+            n = np.asarray(s["direction"], float)
+            assert np.allclose(c.excursion[:, j], np.abs(rel_orbit @ n), rtol=1e-9)
+    # the heavy, stiffly footed cabinet: the grounded machine's margins
+    g = tubdrum.shipped_machine("hanging").to_dict()
+    g["stop"] = stop
+    grounded = tubdrum.Machine.from_dict(g)
+    h = dict(g)
+    h["cabinet"] = {"mass": 1e6, "inertia": [1e6, 1e6, 1e6], "center": [0.0, 0.0, 0.0]}
+    h["foot"] = [{"point": [x, y, -0.45], "stiffness": [1e12] * 3, "damping": [0.0] * 3, "friction_coefficient": 0.6}
+                 for _, x, y in FEET]
+    assert rel(tubdrum.Machine.from_dict(h).clearance(w).margin, grounded.clearance(w).margin) < 1e-6
+
+
 # ------------------------------------------------------------------------------------- scenario
 def test_round_trip_and_shipped_machine():
     m = tubdrum.shipped_machine("cabinet")

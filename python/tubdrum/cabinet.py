@@ -235,6 +235,12 @@ def _make_response_class():
                 raise ArgumentError(f"point: expected [x, y, z] in m (finite), got {point!r}")
             return _cabinet_curves_at(self.q, p, _static(self.machine)["center"])
 
+        def relative_at(self, point) -> np.ndarray:
+            """Complex 0-peak amplitude (k, 3), m, of a tub point relative to the cabinet's point
+            where it sits in the drawn configuration (what a gap to the cabinet sees)."""
+            r = self.machine.point(point)
+            return _curves_at(self.q, r) - _cabinet_curves_at(self.q, r, _static(self.machine)["center"])
+
         def _curves(self, output):
             from .harmonic import DIRECTIONS
 

@@ -148,7 +148,10 @@ def clearance(machine, speeds=None, model: str = "auto", response=None, friction
     if not names:
         orbits = np.zeros((len(w), 0, 3), dtype=complex)
     else:
-        orbits = np.stack([np.asarray(response.at(s["attach"]), dtype=complex) for s in machine.stops], axis=1)
+        # with a cabinet the gap is to the cabinet: the tub point's orbit relative to the cabinet's
+        # point there (the static approach is the tub's, relative to the cabinet as drawn)
+        at = getattr(response, "relative_at", response.at)
+        orbits = np.stack([np.asarray(at(s["attach"]), dtype=complex) for s in machine.stops], axis=1)
     d = _core.clearance_margins(machine._native, np.ascontiguousarray(w), np.ascontiguousarray(orbits))
     stable = getattr(response, "stable", None)
     return ClearanceResult(
