@@ -483,6 +483,12 @@ def test_round_trip_and_shipped_machine():
     assert [f["friction_coefficient"] for f in m2.to_dict()["foot"]] == [0.4] * 4
     with pytest.raises(ArgumentError, match="cabinet"):
         m.simulate(tubdrum.Profile.constant(10.0), 0.1)
+    from tubdrum.optimize import optimize
+
+    with pytest.raises(ArgumentError, match="cabinet"):
+        optimize(m, {"spring[*].stiffness": (5000.0, 7000.0)}, maxiter=1)
+    with pytest.raises(ArgumentError, match="cabinet"):
+        m.unbalance_response([10.0], model="harmonic-balance")
 
 
 def test_sweep_and_monte_carlo_of_a_tub_probe():

@@ -305,6 +305,11 @@ def optimize(
 
     if not isinstance(vary, Mapping) or not vary:
         raise ArgumentError("vary: expected a non-empty dict {path: (lo, hi)}")
+    if getattr(machine, "has_cabinet", False):
+        raise ArgumentError("machine: the optimiser evaluates the 6-coordinate tub on supports fixed to the ground, "
+                            "and this machine has a [cabinet]; its objectives would leave the cabinet out, so it "
+                            "refuses. Optimise the machine without [cabinet] and [[foot]], then check the result "
+                            "with m.walking() and m.unbalance_response() with the cabinet")
     weights = _weights(objective)
     cons = _constraints(constraints)
     for name, v, lo_ok in (("maxiter", maxiter, 1), ("popsize", popsize, 2), ("polish_maxfev", polish_maxfev, 1)):
