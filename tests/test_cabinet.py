@@ -369,6 +369,33 @@ def test_a_small_unbalance_does_not_walk():
     assert np.allclose(wk0.margin, 0.6 * wk0.static_normal[None, :], rtol=1e-12)
 
 
+def test_walking_objective_of_the_optimiser():
+    """The optimiser's walking objective: the feet's friction utilisation by the vibration. A
+    heavier cabinet on grippier feet stops the shipped machine walking; the figures are the
+    optimised machine's own."""
+    from tubdrum.cabinet import friction_utilisation
+    from tubdrum.optimize import optimize
+
+    m = tubdrum.shipped_machine("cabinet")
+    w = tubdrum.rpm(np.linspace(20.0, 1200.0, 60))
+    r = optimize(m, {"cabinet.mass": (15.0, 40.0), "foot[*].friction_coefficient": (0.4, 0.8)},
+                 objective="walking_margin", speeds=w, maxiter=3, popsize=4, polish=False, seed=1)
+    assert r.before["walk_speed_rpm"] is not None and r.before["friction_utilisation"] >= 1.0
+    assert r.after["friction_utilisation"] < 1.0 <= r.before["friction_utilisation"]
+    assert r.after["walk_speed_rpm"] is None and r.after["min_margin_n"] > 0
+    wk = r.machine.walking(np.linspace(w[0], w[-1], 4 * w.size - 3))
+    assert friction_utilisation(wk) == pytest.approx(r.after["friction_utilisation"], rel=1e-12)
+    # the utilisation is the share of μ·N_s the vibration takes: from the margins, by hand (the
+    # refined minima are at most the grid's)
+    cap = wk.friction_coefficients * wk.static_normal
+    assert np.all(wk.min_margin <= wk.margin.min(axis=0)) and wk.min_yaw_margin <= wk.yaw_margin.min()
+    assert np.max(1.0 - wk.margin / cap[None, :]) <= r.after["friction_utilisation"] + 1e-12
+    # on the start machine the refined minimum finds the narrow resonance the grid steps over
+    w0 = m.walking(w)
+    assert w0.margin.min() > 0 > w0.min_margin.min() and w0.walk_speed is not None
+    assert "walking_margin" in r.summary() or "friction utilisation" in r.summary()
+
+
 def test_walking_needs_gravity_and_a_cabinet():
     d = zero_g_scenario()
     with pytest.raises(ArgumentError, match="gravity"):
@@ -485,8 +512,11 @@ def test_round_trip_and_shipped_machine():
         m.simulate(tubdrum.Profile.constant(10.0), 0.1)
     from tubdrum.optimize import optimize
 
-    with pytest.raises(ArgumentError, match="cabinet"):
+    with pytest.raises(ArgumentError, match="walking_margin"):
         optimize(m, {"spring[*].stiffness": (5000.0, 7000.0)}, maxiter=1)
+    with pytest.raises(ArgumentError, match="cabinet"):
+        optimize(tubdrum.shipped_machine("hanging"), {"spring[*].stiffness": (5000.0, 7000.0)},
+                 objective="walking_margin", maxiter=1)
     with pytest.raises(ArgumentError, match="cabinet"):
         m.unbalance_response([10.0], model="harmonic-balance")
 

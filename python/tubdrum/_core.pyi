@@ -93,6 +93,8 @@ class WalkingDict(TypedDict):
     yaw_slip_speed: Optional[float]
     walk_speed: Optional[float]
     static_normal: FloatArray  # (n_feet,) N
+    min_margin: FloatArray  # (n_feet,) N, the smallest over the range, refined between grid speeds
+    min_yaw_margin: float  # N m, likewise
     speeds: FloatArray  # (k,) rad/s
 
 class StaticEquilibriumDict(TypedDict):

@@ -405,6 +405,8 @@ class Walking:
     lift_off_speeds : (n_feet,) rad/s, likewise for lift-off; yaw_slip_speed : float or None
     walk_speed : float or None — the lowest of all: the machine walks from there (None: never)
     static_normal : (n_feet,) N — the static loads; foot_names : list
+    min_margin : (n_feet,) N — each foot's smallest margin over the range, refined between grid
+        speeds (golden section around every local minimum of the grid); min_yaw_margin : N·m, likewise
     dynamic_amplitude : (k, n_feet, 3) N — |F̂| per foot and direction (0-peak)
     floor_force : (k,) N — the largest total dynamic floor force over a revolution
     model : str
@@ -424,6 +426,9 @@ class Walking:
     dynamic_amplitude: np.ndarray
     floor_force: np.ndarray
     friction_coefficients: np.ndarray
+    _points: np.ndarray = None
+    min_margin: np.ndarray = None
+    min_yaw_margin: float = None
     model: str = MODEL + "; minimum over a revolution: closed form (lift-off, yaw while every foot bears), " \
                          "else 64 phases + golden section"
 
@@ -542,10 +547,13 @@ def walking(machine, speeds=None) -> Walking:
     r = _core.cabinet_response(machine._native, w, forces=True)
     ff = r["foot_forces"]
     ys, ws = d["yaw_slip_speed"], d["walk_speed"]
-    mus = np.array([f["friction_coefficient"] for f in machine.to_dict()["foot"]], float)
+    feet = machine.to_dict()["foot"]
+    mus = np.array([f["friction_coefficient"] for f in feet], float)
+    pts = np.array([f["point"] for f in feet], float)
     return Walking(machine.name, d["speeds"], d["margin"], d["min_normal"], d["yaw_margin"], d["slip_speeds"],
                    d["lift_off_speeds"], None if ys is None else float(ys), None if ws is None else float(ws),
-                   d["static_normal"], foot_names(machine), np.abs(ff), orbit_semi_major(ff.sum(axis=1)), mus)
+                   d["static_normal"], foot_names(machine), np.abs(ff), orbit_semi_major(ff.sum(axis=1)), mus, pts,
+                   d["min_margin"], float(d["min_yaw_margin"]))
 
 
 # ----------------------------------------------------------------------------- sweeps
@@ -580,3 +588,132 @@ def sweep_evaluate(machine, paths, speeds, output, point, mode, at, *, grid=None
     if mode == "full":
         return {"full": np.asarray(full)}
     return {"values": np.asarray(vals), "at_speed": np.asarray(ats)}
+
+
+# ----------------------------------------------------------------------------- walking objective
+def friction_utilisation(wk: Walking) -> float:
+    """The share of the feet's friction capacity that the vibration uses, the worst over the feet
+    and the yaw: max over j of (μ_j N_j,s − m_j)/(μ_j N_j,s), and (C_s − m_yaw)/C_s, with m the
+    smallest margins over the speed range refined between grid speeds (``min_margin``,
+    ``min_yaw_margin``) and C_s = Σ μ N_s r the static yaw capacity. Below 1 nothing slides (for feet
+    without a static tangential load); above 1 it grows with how far the worst margin goes negative,
+    so an optimiser can tell a machine that walks a little from one that walks a lot."""
+    cap = wk.friction_coefficients * wk.static_normal
+    feet = float(np.max((cap - wk.min_margin) / cap))
+    pts = wk._points
+    arm = pts[:, :2] - pts[:, :2].mean(axis=0)
+    c_s = float(np.sum(cap * np.linalg.norm(arm, axis=1)))
+    yaw = (c_s - wk.min_yaw_margin) / c_s if c_s > 0 else 0.0
+    return max(feet, yaw)
+
+
+@dataclass(frozen=True)
+class WalkingOptimization:
+    """Outcome of :func:`optimize_walking`: the layout that keeps the feet furthest from sliding.
+
+    ``before``/``after``: ``friction_utilisation`` (see :func:`friction_utilisation`),
+    ``min_margin_n`` (the smallest foot margin over the speeds), ``min_yaw_margin_nm`` and
+    ``walk_speed_rpm`` (None: it does not walk), recomputed on a grid four times finer."""
+
+    machine: object
+    start: object
+    x: dict
+    x0: dict
+    bounds: dict
+    before: dict
+    after: dict
+    evaluations: int
+    seconds: float
+    objective: str = "walking_margin"
+
+    def summary(self) -> str:
+        L = [f"Walking optimisation: {self.start.name}", "  objective: the feet's friction utilisation by the vibration "
+             "(worst foot or yaw over the speed range; >= 1 walks)", "  variables (start -> optimum, bounds):"]
+        for k, v in self.x.items():
+            lo, hi = self.bounds[k]
+            s0 = "?" if self.x0[k] is None else f"{self.x0[k]:.5g}"
+            L.append(f"    {k}: {s0} -> {v:.5g}  [{lo:g}, {hi:g}]")
+        for key in ("friction_utilisation", "min_margin_n", "min_yaw_margin_nm", "walk_speed_rpm"):
+            b, a = self.before[key], self.after[key]
+            fmt_ = lambda v: "never" if v is None else f"{v:.4g}"  # noqa: E731
+            L.append(f"    {key}: {fmt_(b)} -> {fmt_(a)}")
+        L.append(f"  cost: {self.evaluations} machines, {self.seconds:.1f} s")
+        return "\n".join(L)
+
+
+def _walking_figures(machine, speeds) -> dict:
+    wk = walking(machine, speeds)
+    return {"friction_utilisation": friction_utilisation(wk), "min_margin_n": float(wk.min_margin.min()),
+            "min_yaw_margin_nm": float(wk.min_yaw_margin),
+            "walk_speed_rpm": None if wk.walk_speed is None else wk.walk_speed * RPM_PER_RAD_S}
+
+
+def optimize_walking(machine, vary, *, speeds=None, seed: int = 0, maxiter: int = 20, popsize: int = 8,
+                     tol: float = 1e-3, polish: bool = True, polish_maxfev: int = 100) -> WalkingOptimization:
+    """Chooses scenario values within bounds (``vary``: {path: (lo, hi)}, e.g. the feet's
+    positions or the cabinet's mass) to minimise :func:`friction_utilisation` of a machine with a
+    cabinet: SciPy's differential evolution, then a bounded Powell polish. Each candidate is built
+    from the scenario (a candidate the scenario's rules refuse, such as a centre of mass outside the
+    feet, scores 1e6) and checked over ``speeds`` (default 200 over ``[operation] speed_rpm``)."""
+    import time
+
+    from scipy.optimize import differential_evolution, minimize
+
+    from .errors import ScenarioError
+
+    if not has_cabinet(machine):
+        raise ArgumentError("machine: has no [cabinet]; the walking objective needs the cabinet and its feet")
+    if not isinstance(vary, dict) or not vary:
+        raise ArgumentError("vary: expected a non-empty dict {path: (lo, hi)}")
+    names, bounds = [], []
+    for k, b in vary.items():
+        try:
+            lo, hi = float(b[0]), float(b[1])
+        except (TypeError, ValueError, IndexError):
+            raise ArgumentError(f"vary[{k!r}]: expected bounds (lo, hi), got {b!r}") from None
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise ArgumentError(f"vary[{k!r}]: need finite lo < hi, got ({lo}, {hi})")
+        for v in (lo, hi):
+            try:
+                machine.with_changes({k: v})
+            except ScenarioError as e:
+                raise ScenarioError(f"vary[{k!r}] = {v:g}: {e}") from None
+        names.append(k)
+        bounds.append((lo, hi))
+    if speeds is None:
+        lo_s, hi_s = machine.speed_range
+        speeds = np.linspace(max(lo_s, hi_s / 200.0), hi_s, 200)
+    speeds = np.asarray(speeds, float)
+    verify = np.linspace(speeds[0], speeds[-1], 4 * speeds.size - 3)
+    t0 = time.perf_counter()
+    before = _walking_figures(machine, verify)
+    count = [0]
+
+    def f(x) -> float:
+        count[0] += 1
+        try:
+            m = machine.with_changes(dict(zip(names, (float(v) for v in x))))
+            return friction_utilisation(walking(m, speeds))
+        except TubdrumError:
+            return 1e6
+
+    d0 = machine.to_dict()
+    x0 = []
+    for k in names:
+        try:
+            from .optimize import _get
+
+            x0.append(_get(d0, k))
+        except (KeyError, IndexError, TypeError, ArgumentError):
+            x0.append(None)
+    start = np.array([v if (v is not None and lo <= v <= hi) else 0.5 * (lo + hi) for v, (lo, hi) in zip(x0, bounds)])
+    res = differential_evolution(f, bounds, seed=seed, maxiter=maxiter, popsize=popsize, tol=tol, polish=False, x0=start)
+    xb, fb = np.asarray(res.x), float(res.fun)
+    if polish:
+        pr = minimize(f, xb, method="Powell", bounds=bounds, options={"maxfev": polish_maxfev, "xtol": 1e-4})
+        if pr.fun < fb:
+            xb = np.clip(np.asarray(pr.x), [b[0] for b in bounds], [b[1] for b in bounds])
+    best = machine.with_changes(dict(zip(names, (float(v) for v in xb))))
+    after = _walking_figures(best, verify)
+    return WalkingOptimization(best, machine, dict(zip(names, map(float, xb))), dict(zip(names, x0)),
+                               dict(zip(names, bounds)), before, after, count[0], time.perf_counter() - t0)

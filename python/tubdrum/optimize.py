@@ -12,7 +12,11 @@ Objectives (0-to-peak in the worst direction, the semi-major axis of the orbit):
 - ``"top_speed_amplitude"``: the probe's amplitude at the top speed, m;
 - ``"peak_force"``: the largest resultant force on the cabinet over the speed range, N;
 - a dict of weights, e.g. ``{"peak_amplitude": 1, "peak_force": 0.5}``: Σ wₖ·vₖ/vₖ⁰, each term
-  normalised by the starting machine's value vₖ⁰.
+  normalised by the starting machine's value vₖ⁰;
+- ``"walking_margin"`` (a machine with a cabinet only): the share of the feet's friction capacity
+  the vibration uses, worst foot or yaw over the speed range (:func:`tubdrum.cabinet.friction_utilisation`;
+  1 and above walks), each candidate checked in the 12-coordinate model
+  (:func:`tubdrum.cabinet.optimize_walking`, which returns its own result type).
 
 The optimiser minimises the objective divided by its starting value (so 1.0 is "no change").
 Constraints are penalties (a violated candidate scores ≥ 10):
@@ -305,11 +309,20 @@ def optimize(
 
     if not isinstance(vary, Mapping) or not vary:
         raise ArgumentError("vary: expected a non-empty dict {path: (lo, hi)}")
+    if objective == "walking_margin":
+        # the cabinet's feet: tubdrum.cabinet.optimize_walking (12-coordinate model, candidates in Python)
+        from .cabinet import optimize_walking
+
+        if constraints:
+            raise ArgumentError("constraints: the walking objective takes none")
+        return optimize_walking(machine, dict(vary), speeds=speeds, seed=seed, maxiter=maxiter, popsize=popsize,
+                                tol=tol, polish=polish, polish_maxfev=polish_maxfev)
     if getattr(machine, "has_cabinet", False):
-        raise ArgumentError("machine: the optimiser evaluates the 6-coordinate tub on supports fixed to the ground, "
-                            "and this machine has a [cabinet]; its objectives would leave the cabinet out, so it "
-                            "refuses. Optimise the machine without [cabinet] and [[foot]], then check the result "
-                            "with m.walking() and m.unbalance_response() with the cabinet")
+        raise ArgumentError("machine: the optimiser's amplitude and force objectives evaluate the 6-coordinate tub "
+                            "on supports fixed to the ground, and this machine has a [cabinet]; they would leave the "
+                            "cabinet out, so they refuse. Use objective=\"walking_margin\" (the feet's friction "
+                            "utilisation in the 12-coordinate model), or optimise the machine without [cabinet] and "
+                            "[[foot]] and check the result with m.walking()")
     weights = _weights(objective)
     cons = _constraints(constraints)
     for name, v, lo_ok in (("maxiter", maxiter, 1), ("popsize", popsize, 2), ("polish_maxfev", polish_maxfev, 1)):

@@ -257,6 +257,8 @@ fn cabinet_walking<'py>(py: Python<'py>, machine: PyRef<'py, PyMachine>, speeds:
     d.set_item("yaw_slip_speed", w.yaw_slip_speed)?;
     d.set_item("walk_speed", w.walk_speed)?;
     d.set_item("static_normal", Array1::from_vec(w.static_normal.clone()).into_pyarray(py))?;
+    d.set_item("min_margin", Array1::from_vec(w.min_margin.clone()).into_pyarray(py))?;
+    d.set_item("min_yaw_margin", w.min_yaw_margin)?;
     d.set_item("speeds", Array1::from_vec(w.speeds).into_pyarray(py))?;
     Ok(d)
 }

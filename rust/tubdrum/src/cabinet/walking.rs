@@ -51,6 +51,11 @@ pub struct Walking {
     pub walk_speed: Option<f64>,
     /// The feet's static normal loads, N.
     pub static_normal: Vec<f64>,
+    /// Each foot's smallest margin over the speed range, refined between grid speeds (every local
+    /// minimum of the grid polished by golden section), N.
+    pub min_margin: Vec<f64>,
+    /// The smallest yaw margin over the speed range, refined likewise, N·m.
+    pub min_yaw_margin: f64,
 }
 
 /// min over θ ∈ [0, 2π) of a smooth periodic f: a grid of `PHASES` points, then golden section
@@ -209,6 +214,41 @@ fn first_crossing<F: Fn(f64) -> Result<f64>>(speeds: &[f64], g: &[f64], f: F) ->
     Ok(None)
 }
 
+/// The smallest value of g over the speed range: the grid's, and every interior local minimum of
+/// the grid polished by golden section between its neighbours.
+fn refined_min<F: Fn(f64) -> Result<f64>>(speeds: &[f64], g: &[f64], f: F) -> Result<f64> {
+    let mut best = g.iter().copied().fold(f64::INFINITY, f64::min);
+    for i in 1..g.len().saturating_sub(1) {
+        if g[i] <= g[i - 1] && g[i] <= g[i + 1] {
+            let (mut a, mut b) = (speeds[i - 1], speeds[i + 1]);
+            let r = 0.5 * (5f64.sqrt() - 1.0);
+            let mut x1 = b - r * (b - a);
+            let mut x2 = a + r * (b - a);
+            let (mut f1, mut f2) = (f(x1)?, f(x2)?);
+            for _ in 0..60 {
+                if b - a <= 1e-10 * b {
+                    break;
+                }
+                if f1 < f2 {
+                    b = x2;
+                    x2 = x1;
+                    f2 = f1;
+                    x1 = b - r * (b - a);
+                    f1 = f(x1)?;
+                } else {
+                    a = x1;
+                    x1 = x2;
+                    f1 = f2;
+                    x2 = a + r * (b - a);
+                    f2 = f(x2)?;
+                }
+            }
+            best = best.min(f1).min(f2);
+        }
+    }
+    Ok(best)
+}
+
 /// The walking margins of `sys` at ascending `speeds` (rad/s). Needs gravity: the normal loads
 /// come from the weight.
 pub fn walking(sys: &CabinetSystem, speeds: &[f64]) -> Result<Walking> {
@@ -249,6 +289,11 @@ pub fn walking(sys: &CabinetSystem, speeds: &[f64]) -> Result<Walking> {
         lift_off_speeds.push(first_crossing(speeds, &column(&min_normal, j), |w| at(w, n + j))?);
     }
     let yaw_slip_speed = first_crossing(speeds, &yaw, |w| at(w, 2 * n))?;
+    let mut min_margin = Vec::with_capacity(n);
+    for j in 0..n {
+        min_margin.push(refined_min(speeds, &column(&margin, j), |w| at(w, j))?);
+    }
+    let min_yaw_margin = refined_min(speeds, &yaw, |w| at(w, 2 * n))?;
     let walk_speed = slip_speeds
         .iter()
         .chain(&lift_off_speeds)
@@ -266,5 +311,7 @@ pub fn walking(sys: &CabinetSystem, speeds: &[f64]) -> Result<Walking> {
         yaw_slip_speed,
         walk_speed,
         static_normal: stat.iter().map(|f| f[2]).collect(),
+        min_margin,
+        min_yaw_margin,
     })
 }
