@@ -640,6 +640,30 @@ class WalkingOptimization:
         L.append(f"  cost: {self.evaluations} machines, {self.seconds:.1f} s")
         return "\n".join(L)
 
+    def to_json(self) -> dict:
+        return {"machine": self.start.name, "objective": self.objective, "x": self.x, "x0": self.x0,
+                "bounds": {k: list(v) for k, v in self.bounds.items()}, "before": self.before, "after": self.after,
+                "evaluations": self.evaluations, "seconds": self.seconds,
+                "optimised_scenario": self.machine.to_dict()}
+
+    def plot(self):
+        """Before/after: the smallest foot margin over the feet and the yaw margin against speed."""
+        from .plotting import COLORS, new_figure, title
+
+        fig, (a1, a2) = new_figure(1, 2, width=11.0, height=4.2)
+        for m, label, col, ls in ((self.start, "before", COLORS[6], "--"), (self.machine, "after", COLORS[0], "-")):
+            wk = walking(m)
+            a1.plot(wk.speeds_rpm, wk.margin.min(axis=1), color=col, ls=ls, lw=1.6, label=label)
+            a2.plot(wk.speeds_rpm, wk.yaw_margin, color=col, ls=ls, lw=1.6, label=label)
+        for a, lab in ((a1, "smallest foot margin μN − |F_t| [N]"), (a2, "yaw margin [N·m]")):
+            a.axhline(0.0, color="k", lw=0.8)
+            a.set_xlabel("drum speed [rpm]")
+            a.set_ylabel(lab)
+            a.legend(fontsize=9)
+        title(fig, self.start.name, "Walking optimisation: friction utilisation "
+                                    f"{self.before['friction_utilisation']:.3f} -> {self.after['friction_utilisation']:.3f}")
+        return fig
+
 
 def _walking_figures(machine, speeds) -> dict:
     wk = walking(machine, speeds)

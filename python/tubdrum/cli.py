@@ -762,7 +762,7 @@ def build_parser() -> argparse.ArgumentParser:
             "tubdrum optimize reference --vary 'spring[*].angle_deg=60:85' --vary 'damper[*].attach[1]=-0.1:0.1'",
             [common, outputs])
     s.add_argument("--vary", action="append", metavar="PATH=LO:HI", help="a parameter and its bounds (repeatable)")
-    s.add_argument("--objective", default="peak_amplitude", help="peak_amplitude | top_speed_amplitude | peak_force")
+    s.add_argument("--objective", default="peak_amplitude", help="peak_amplitude | top_speed_amplitude | peak_force | walking_margin (with a cabinet)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--maxiter", type=int, default=30)
     s.add_argument("-o", "--output", help="write the optimised machine as TOML to this file")
