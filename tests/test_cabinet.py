@@ -396,6 +396,14 @@ def test_walking_objective_of_the_optimiser():
     assert "walking_margin" in r.summary() or "friction utilisation" in r.summary()
 
 
+def test_results_print_short():
+    m = tubdrum.shipped_machine("cabinet")
+    w = np.linspace(1.0, 130.0, 2001)
+    for obj in (m.walking(w), m.unbalance_response(w), m.campbell(np.linspace(0.0, 130.0, 101)), m.modes(50.0),
+                m.static_equilibrium(), m.matrices(10.0)):
+        assert 0 < len(repr(obj)) <= 1000, type(obj).__name__
+
+
 def test_walking_needs_gravity_and_a_cabinet():
     d = zero_g_scenario()
     with pytest.raises(ArgumentError, match="gravity"):

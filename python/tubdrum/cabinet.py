@@ -32,6 +32,7 @@ import numpy as np
 
 from . import _core
 from .errors import ArgumentError, TubdrumError
+from .fmt import short_repr
 from .units import RPM_PER_RAD_S
 
 #: The 12 coordinates: the tub's six, then the cabinet's six about its centre.
@@ -412,6 +413,8 @@ class Walking:
     model : str
     """
 
+    __repr__ = short_repr
+
     machine_name: str
     speeds: np.ndarray
     margin: np.ndarray
@@ -614,6 +617,8 @@ class WalkingOptimization:
     ``before``/``after``: ``friction_utilisation`` (see :func:`friction_utilisation`),
     ``min_margin_n`` (the smallest foot margin over the speeds), ``min_yaw_margin_nm`` and
     ``walk_speed_rpm`` (None: it does not walk), recomputed on a grid four times finer."""
+
+    __repr__ = short_repr
 
     machine: object
     start: object
