@@ -432,6 +432,7 @@ def test_infinitely_heavy_stiffly_footed_cabinet_reproduces_the_grounded_machine
     w = tubdrum.rpm(400.0)
     c6, c12 = grounded.modes(w), m.modes(w)
     assert rel(np.sort(np.abs(c12.eigenvalues))[:6], np.sort(np.abs(c6.eigenvalues))) < 1e-6
+    assert c12.whirl[:len(c6.whirl)] == c6.whirl and np.allclose(c12.whirl_index[:len(c6.whirl)], c6.whirl_index, atol=1e-6)
     speeds = tubdrum.rpm(np.linspace(30.0, 1200.0, 40))
     lin = {} if friction is None else {"model": "linear"}
     r6, r12 = grounded.unbalance_response(speeds, **lin), m.unbalance_response(speeds, **lin)

@@ -201,7 +201,7 @@ def cmd_check(args) -> int:
         _emit_json(s)
         return 0
     print(f"{m.name}: valid")
-    print(f"  total mass        {m.total_mass:.2f} kg")
+    print(f"  total mass        {m.total_mass:.2f} kg" + (" (tub + drum; the cabinet's below)" if m.has_cabinet else ""))
     c = m.center_of_mass * 1e3
     print(f"  centre of mass    ({fmt.num(c[0], 1)}, {fmt.num(c[1], 1)}, {fmt.num(c[2], 1)}) mm from the tub's centre of mass")
     if s.get("stiffness_center_m") is not None:

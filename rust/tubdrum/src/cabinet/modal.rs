@@ -9,7 +9,6 @@ use crate::error::{Error, Result};
 use crate::modal::{REAL_TOLERANCE, ZERO_TOLERANCE};
 use num_complex::Complex64;
 use rayon::prelude::*;
-use tubdrum_core::CVec6;
 
 /// Undamped modes at rest.
 #[derive(Clone, Debug)]
@@ -31,7 +30,8 @@ pub struct Mode12 {
     pub eigenvalue: Complex64,
     /// φ, φᴴMφ = 1, the largest kinetic-energy component real > 0.
     pub shape: CVec12,
-    /// The tub's whirl index (its six coordinates; see `modal::whirl_index`).
+    /// The whirl index of both bodies: 2·Σ √(M_aa·M_bb)·Im(conj(φ_a)·φ_b) over the pairs (x, z) and
+    /// (α, γ) of the tub and of the cabinet, over Σ M_jj·|φ_j|²; > 0 forward (see `modal::whirl_index`).
     pub whirl_index: f64,
     /// Kinetic-energy share per coordinate.
     pub energy: [f64; NQ],
@@ -132,9 +132,11 @@ fn finish(sys: &CabinetSystem, lam: Complex64, mut phi: CVec12) -> Mode12 {
     if p.norm() > 0.0 {
         phi *= p.conj() / p.norm();
     }
-    let tub = CVec6::from_fn(|i, _| phi[i]);
-    let md6 = [md[0], md[1], md[2], md[3], md[4], md[5]];
-    let whirl_index = crate::modal::whirl_index(&tub, &md6);
+    // both bodies' circular whirl about Y (x–z and α–γ of the tub, then of the cabinet) over the
+    // whole kinetic energy: the 6-coordinate whirl index extended to the two bodies
+    let cross = |a: usize, b: usize| (phi[a].conj() * phi[b]).im * (md[a] * md[b]).sqrt();
+    let den: f64 = (0..NQ).map(|j| md[j] * phi[j].norm_sqr()).sum();
+    let whirl_index = if den > 0.0 { 2.0 * (cross(0, 2) + cross(3, 5) + cross(6, 8) + cross(9, 11)) / den } else { 0.0 };
     Mode12 { eigenvalue: lam, shape: phi, whirl_index, energy }
 }
 
