@@ -292,6 +292,12 @@ def _make_response_class():
             v, w = self._refined([("orbit", 0, list(self.machine.point(point)))])
             return float(v[0]), float(w[0])
 
+        def foot_force_peaks(self):
+            """Largest |F| = √(Σ|F_c|²) of each foot's dynamic force over the speeds, refined: (N (n_feet,),
+            rad/s (n_feet,)), and of the total floor force as the last entry."""
+            ms = [("foot", i, [0.0, 0.0, 0.0]) for i in range(len(self.foot_names))] + [("floor_force", 0, [0.0, 0.0, 0.0])]
+            return self._refined(ms)
+
         def support_force_peaks(self):
             return self._refined([("support", i, [0.0, 0.0, 0.0]) for i in range(len(self.support_names))])
 
@@ -334,6 +340,8 @@ def _measure_fn(m):
         return lambda r: np.abs(r.total_force[:, idx])
     if kind == "total_moment":
         return lambda r: np.abs(r.total_moment[:, idx])
+    if kind == "foot":
+        return lambda r: np.sqrt(np.sum(np.abs(r.foot_forces[:, idx, :]) ** 2, axis=1))
     if kind == "floor_force":
         return lambda r: np.sqrt(np.sum(np.abs(r.floor_force) ** 2, axis=1))
     raise ArgumentError(f"measure: unknown kind {kind!r}")

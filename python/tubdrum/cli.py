@@ -349,6 +349,11 @@ def cmd_frf(args) -> int:
                        [units.from_rad_s(speeds)] + [amp[:, j] * 1e3 for j in range(3)])
     fpk, _ = r.support_force_peaks()
     out["support_force_peaks_n"] = {n: float(fpk[i]) for i, n in enumerate(m.support_names)}
+    if m.has_cabinet:
+        ffp, ffw = r.foot_force_peaks()
+        out["foot_force_peaks_n"] = {n: float(ffp[i]) for i, n in enumerate(m.foot_names)}
+        out["floor_force_peak_n"] = float(ffp[-1])
+        out["floor_force_peak_" + units.key("speed")] = float(units.from_rad_s(ffw[-1]))
     out["warnings"] = r.warnings
     validity = r.linear_validity
     out["linear_validity"] = {"strain": validity.strain, "element": validity.element,
@@ -357,6 +362,12 @@ def cmd_frf(args) -> int:
         print("\n  support forces (peak of |F|, N, refined):")
         for i, n in enumerate(m.support_names):
             print(f"    {n:<16} {fmt.num(fpk[i], 1):>9} N")
+        if m.has_cabinet:
+            print("\n  foot forces (the floor's dynamic reaction, peak of |F|, N, refined; 12-coordinate model):")
+            for n in m.foot_names:
+                print(f"    {n:<16} {fmt.num(out['foot_force_peaks_n'][n], 1):>9} N")
+            print(f"    {'total floor force':<16} {fmt.num(out['floor_force_peak_n'], 1):>9} N at "
+                  f"{fmt.num(out['floor_force_peak_' + units.key('speed')], 1)} {units.label}")
         print(f"\n  {validity}")
         _print_warnings(out["warnings"])
     else:
@@ -364,6 +375,8 @@ def cmd_frf(args) -> int:
     if args.plot:
         _save_plot(r.plot(points[0]), args.plot, "response", args.svg)
         _save_plot(r.plot("total_force", title="Total force transmitted to the cabinet"), args.plot, "support_force", args.svg)
+        if m.has_cabinet:
+            _save_plot(r.plot("floor_force", title="Total force on the floor"), args.plot, "floor_force", args.svg)
     return 0
 
 
