@@ -589,3 +589,17 @@ def test_bad_inputs_name_the_field(change, message):
     d = with_change(change)
     with pytest.raises(ScenarioError, match=message):
         tubdrum.Machine.from_dict(d)
+
+
+def test_cli_walking(tmp_path, capsys):
+    import json
+
+    from tubdrum.cli import main
+
+    assert main(["walking", "cabinet", "--speeds", "20:1200:200", "--json", "-q"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["walk_speed_rad_s"] is not None and len(d["margin_n"]) == 200 and len(d["foot_names"]) == 4
+    assert main(["walking", "cabinet", "--speeds", "20:1200:100", "--plot", str(tmp_path), "-q"]) == 0
+    assert "verdict: walks from" in capsys.readouterr().out and (tmp_path / "walking.png").exists()
+    assert main(["walking", "reference"]) == 2  # no cabinet: a usage error naming it
+    assert "no [cabinet]" in capsys.readouterr().err
