@@ -2,6 +2,8 @@
 mapping, and time runs against independent one-DOF integrators and Den Hartog's solution.
 """
 
+import re
+
 import numpy as np
 import pytest
 
@@ -198,6 +200,16 @@ def test_two_oscillators_match_an_independent_jenkins_integrator(beta, mount, da
     if damping == 0.0:
         assert np.max(np.abs(r.damper_forces)) <= Ff * (1 + 1e-9)
         assert np.max(np.abs(r.damper_forces)) >= 0.999 * Ff
+        # in the steady state the forcing's work per cycle is what the Masing loop of the elongation
+        # amplitude X dissipates, 4 F_f (X - F_f/k_m), and so is the damper force's (measured: 4e-5)
+        sel = r.t >= t_end - 10 * period
+        x, v = u[:, 0], r.velocity_at("O")[:, 0]
+        big_x = steady_amplitude(r.t, x, t_end - 10 * period)
+        loop = 4 * Ff * (big_x - Ff / mount)
+        w_force = np.trapezoid(F0 * np.cos(w * r.t[sel]) * v[sel], r.t[sel]) / 10
+        w_damper = np.trapezoid(r.damper_forces[sel, 0] * v[sel], r.t[sel]) / 10
+        assert w_force == pytest.approx(loop, rel=1e-3)
+        assert w_damper == pytest.approx(loop, rel=1e-3)
 
 
 def test_rigid_mount_matches_den_hartog():
@@ -216,3 +228,50 @@ def test_rigid_mount_matches_den_hartog():
         for j in (0, 2):
             a = steady_amplitude(r.t, u[:, j], t_end - 10 * period)
             assert abs(a / x_dh - 1) < 0.01, (beta, j, a, x_dh)
+
+
+def test_linear_run_names_how_it_took_the_sliders():
+    """A linear run of a friction machine takes the sliders slipping (the dashpot alone) or, on a
+    machine taken stuck, adds the mount's force k_m*dl; its damper forces are those laws along the
+    drawn axis n (from the tub point towards the world end: n = -(cos 70, 0, sin 70) for the
+    reference's lower dampers, whose world end lies away from O)."""
+    m = friction_machine(friction=20.0, mount=2.0e4, damping=50.0)
+    p = tubdrum.Profile.constant(30.0)
+    a = m.to_dict()["damper"][0]["attach"]
+    chi = np.radians(70.0)
+    n = -np.array([np.cos(chi), 0.0, np.sin(chi)])
+    r = m.simulate(p, 1.0, model="linear")
+    assert r.model == "linear (friction slipping)"
+    np.testing.assert_allclose(r.damper_forces[:, 0], -50.0 * r.velocity_at(a) @ n, rtol=1e-12, atol=1e-12)
+    assert np.all(np.isnan(r.damper_forces[:, 2]))  # the bellows by components has no axis
+    st = m.with_friction_state("stuck").simulate(p, 1.0, model="linear")
+    assert st.model == "linear (friction stuck)"
+    expected = -50.0 * st.velocity_at(a) @ n - 2.0e4 * st.at(a) @ n
+    np.testing.assert_allclose(st.damper_forces[:, 0], expected, rtol=1e-10, atol=1e-10)
+    assert m.simulate(p, 0.2).model == "nonlinear"
+    with pytest.raises(tubdrum.ArgumentError, match="dopri5"):
+        m.simulate(p, 0.2, method="dopri5")
+
+
+@pytest.mark.parametrize(
+    "edit, path, words",
+    [
+        (lambda d: d["damper"][0].update(friction="much"), r"damper\[0\]\.friction", "number"),
+        (lambda d: d["damper"][0].update(frictoin=3.0), r"damper\[0\]\.frictoin", "did you mean `friction`"),
+        (lambda d: d.update(stop=3), r"stop", "list of tables"),
+        (lambda d: d.update(stop={"attach": [0, 0, 0]}), r"stop", r"\[\[stop\]\]"),
+        (lambda d: d.update(stop=[{"attach": [0, 0, 0], "clearance": 0.01, "direction": ["a", "b", "c"],
+                                   "stiffness": 1e5}]), r"stop\[0\]\.direction\[0\]", "number"),
+    ],
+)
+def test_hostile_friction_and_stop_input_names_the_field(edit, path, words):
+    d = tubdrum.reference_machine().to_dict()
+    edit(d)
+    with pytest.raises(tubdrum.ScenarioError, match=path) as e:
+        tubdrum.Machine.from_dict(d)
+    assert re.search(words, str(e.value))
+
+
+def test_with_changes_on_a_viscous_damper_refuses_a_mount_alone():
+    with pytest.raises(tubdrum.ScenarioError, match=r"damper\[0\]\.mount_stiffness.*friction"):
+        tubdrum.reference_machine().with_changes({"damper[*].mount_stiffness": 1.0e4})

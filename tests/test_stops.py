@@ -263,3 +263,61 @@ def test_time_run_reports_its_smallest_gap_against_the_margin():
     assert tr.model == "linear"
     c = m.clearance([w])
     assert tr.stop_min_gaps[0] == pytest.approx(c.margin[0, 0], abs=2e-6)
+
+
+def test_cli_frf_and_simulate_give_a_line_per_stop(tmp_path, capsys):
+    import json
+
+    from tubdrum.cli import main
+
+    m = with_stops({**RING, "clearance": 0.008})
+    f = tmp_path / "stops.toml"
+    f.write_text(m.to_toml())
+    assert main(["frf", str(f), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (row,) = out["stops"]
+    assert row["stop"] == "front ring" and row["model"] == "linear"
+    assert row["clearance_mm"] == 8.0 and row["smallest_margin_mm"] < 0
+    assert 0 < row["first_contact_speed_rpm"] < row["smallest_margin_at_speed_rpm"]
+    assert main(["frf", str(f)]) == 0
+    assert "front ring" in capsys.readouterr().out
+    assert main(["simulate", str(f), "--ramp", "3:300", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "nonlinear"
+    (row,) = out["stops"]
+    assert row["stop"] == "front ring" and row["impacts"] >= 1 and row["smallest_gap_mm"] < 0 < row["peak_force_n"]
+    assert row["first_contact_speed_rpm"] > 0
+
+
+def test_audit_and_report_show_a_clearance_line_per_stop(tmp_path):
+    m = with_stops({**RING, "clearance": 0.008}, {**WALL, "clearance": 0.5})
+    au = m.audit()
+    c = m.clearance(au.speeds, model="linear")
+    np.testing.assert_array_equal(au.clearance.margin, c.margin)
+    text = au.summary()
+    assert "End stops" in text and "[MISS] stop 'front ring'" in text and "[PASS] stop 'floor'" in text
+    js = au.to_json()["stops"]
+    assert [s["stop"] for s in js] == ["front ring", "floor"] and js[0]["passed"] is False
+    assert js[0]["smallest_margin_mm"] == pytest.approx(1e3 * np.min(c.margin[:, 0]))
+    assert tubdrum.reference_machine().audit().to_json()["stops"] == []
+    from tubdrum.report import write_report
+
+    page = write_report(m, tmp_path)
+    html = page.read_text()
+    assert "End stops and clearance" in html and "first contact [rpm]" in html
+
+
+def test_generalized_alpha_contacts_converge_to_dopri5():
+    """Two independent integrators of the same contact problem (the reference machine run up into
+    an 8 mm front ring): the fixed step (contact branches frozen per step, active-set) against the
+    adaptive dopri5 at rtol 1e-10. Measured: pose differences 7.3e-5, 1.1e-5, 1.9e-6 m at steps of
+    1, 0.25 and 0.0625 ms; the peak contact force 220.71 N to 4e-4 at 0.25 ms."""
+    m = with_stops({**RING, "clearance": 0.008})
+    p = tubdrum.Profile.ramp(3.0, tubdrum.rpm(300))
+    te = np.linspace(0.0, 3.0, 30001)
+    a = m.simulate(p, 3.0, t_eval=te, method="dopri5", rtol=1e-10)
+    b = m.simulate(p, 3.0, t_eval=te, method="generalized-alpha", step=2.5e-4)
+    assert a.stop_impacts[0] == b.stop_impacts[0] >= 5
+    assert b.stop_peak_forces[0] == pytest.approx(a.stop_peak_forces[0], rel=2e-3)
+    assert b.stop_min_gaps[0] == pytest.approx(a.stop_min_gaps[0], abs=2e-6)
+    assert np.max(np.abs(b.pose - a.pose)) < 3e-5

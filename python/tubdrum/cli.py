@@ -319,15 +319,21 @@ def cmd_frf(args) -> int:
     m = _machine(args.file)
     units = Units(args)
     speeds = _speeds(args, m, units)
-    r = m.unbalance_response(speeds)
+    r = m.unbalance_response(speeds, model=args.model, friction=args.friction)
+    hb = r.model == "harmonic-balance"
     point = _point_arg(m, args.point)
     points = [point] if point is not None else (list(m.probes) or [[0.0, 0.0, 0.0]])
     scale, amp_label = (2.0, "peak-to-peak") if args.ptp else (1.0, "0-peak")
-    out = {"name": m.name, "amplitude": amp_label, "peaks": "largest single-direction amplitude, refined between grid speeds",
-           "points": []}
+    peaks_how = "largest on the path" if hb else "refined between grid speeds"
+    model_name = "harmonic-balance" if hb else ("linear" + (f" (friction {r.friction})" if r.friction else ""))
+    out = {"name": m.name, "model": model_name, "amplitude": amp_label,
+           "peaks": f"largest single-direction amplitude, {peaks_how}", "points": []}
     if not args.json:
-        print(f"{m.name}\nSteady-state unbalance response, {fmt.num(units.from_rad_s(speeds[0]), 0)}–{fmt.num(units.from_rad_s(speeds[-1]), 0)} {units.label} "
-              f"({len(speeds)} speeds), {amp_label} amplitudes per direction; peaks refined between grid speeds\n")
+        print(f"{m.name}\nSteady-state unbalance response ({model_name}), {fmt.num(units.from_rad_s(speeds[0]), 0)}–{fmt.num(units.from_rad_s(speeds[-1]), 0)} {units.label} "
+              f"({len(speeds)} speeds), {amp_label} amplitudes per direction; peaks {peaks_how}\n")
+    if hb:
+        out["path"] = _hb_path(r, points[0], units, scale, args.json)
+    speeds = r.speeds
     for p in points:
         amp = np.abs(r.at(p)) * scale
         pk, pw = r.peak_amplitudes(p)
@@ -358,6 +364,9 @@ def cmd_frf(args) -> int:
     validity = r.linear_validity
     out["linear_validity"] = {"strain": validity.strain, "element": validity.element,
                               "rotation_rad": validity.rotation, "verdict": validity.verdict}
+    clear = m.clearance(response=r) if m.stop_names else None
+    if clear is not None:
+        out["stops"] = _clearance_rows(clear, units)
     if not args.json:
         print("\n  support forces (peak of |F|, N, refined):")
         for i, n in enumerate(m.support_names):
@@ -368,6 +377,10 @@ def cmd_frf(args) -> int:
                 print(f"    {n:<16} {fmt.num(out['foot_force_peaks_n'][n], 1):>9} N")
             print(f"    {'total floor force':<16} {fmt.num(out['floor_force_peak_n'], 1):>9} N at "
                   f"{fmt.num(out['floor_force_peak_' + units.key('speed')], 1)} {units.label}")
+        if clear is not None:
+            print(f"\n  end stops (clearance margin = clearance - static approach - orbit excursion; {clear.model}):")
+            for row in out["stops"]:
+                print(_clearance_line(row, units))
         print(f"\n  {validity}")
         _print_warnings(out["warnings"])
     else:
@@ -377,6 +390,84 @@ def cmd_frf(args) -> int:
         _save_plot(r.plot("total_force", title="Total force transmitted to the cabinet"), args.plot, "support_force", args.svg)
         if m.has_cabinet:
             _save_plot(r.plot("floor_force", title="Total force on the floor"), args.plot, "floor_force", args.svg)
+    return 0
+
+
+def _hb_path(r, point, units, scale, quiet) -> dict:
+    """The harmonic-balance path: JSON rows of every point, and (unless ``quiet``) a table of about
+    24 points with every fold and the first and last unstable point."""
+    amp = np.abs(r.at(point)) * scale
+    w = units.from_rad_s(r.path_speeds)
+    path = {units.key("speed"): w.tolist(), "amplitude_mm": (amp * 1e3).tolist(), "stable": r.stable.tolist(),
+            "fold": r.is_fold.tolist(), "folds_" + units.key("speed"): units.from_rad_s(r.folds).tolist(),
+            "steps": r.steps, "newton_iterations": r.newton_iterations,
+            "stability": "first-harmonic Hill method (eigenvalues with |Im| < speed)"}
+    if quiet:
+        return path
+    n = len(w)
+    show = set(np.linspace(0, n - 1, min(n, 24)).astype(int).tolist()) | set(np.nonzero(r.is_fold)[0].tolist())
+    uns = np.nonzero(~r.stable)[0]
+    if uns.size:
+        show |= {int(uns[0]), int(uns[-1])}
+    name = point if isinstance(point, str) else "point"
+    folds = ", ".join(f"{fmt.num(v, 1)}" for v in units.from_rad_s(r.folds))
+    folds = f"folds at {folds} {units.label}" if folds else "no folds"
+    print(f"  harmonic-balance path: {n} points ({r.steps} continuation steps, {r.newton_iterations} Newton "
+          f"iterations); {folds}; {uns.size} unstable points (first-harmonic Hill)")
+    print(f"    {'speed [' + units.label + ']':>14} {name + ' x, y, z [mm]':>34}  stable  fold")
+    for i in sorted(show):
+        a = amp[i] * 1e3
+        print(f"    {fmt.num(w[i], 2):>14} {fmt.num(a[0], 3):>11} {fmt.num(a[1], 3):>11} {fmt.num(a[2], 3):>11}  "
+              f"{'yes' if r.stable[i] else 'NO':>6}  {'fold' if r.is_fold[i] else ''}")
+    print()
+    return path
+
+
+def _clearance_rows(clear, units) -> list[dict]:
+    """One JSON row per stop of a :class:`tubdrum.clearance.ClearanceResult`."""
+    rows = []
+    for j, name in enumerate(clear.stop_names):
+        i = int(np.argmin(clear.margin[:, j]))
+        fc = clear.first_contact_speed[j]
+        rows.append({"stop": name, "clearance_mm": float(clear.clearance[j] * 1e3),
+                     "smallest_margin_mm": float(clear.margin[i, j] * 1e3),
+                     "smallest_margin_at_" + units.key("speed"): float(units.from_rad_s(clear.speeds[i])),
+                     "first_contact_" + units.key("speed"): None if fc is None else float(units.from_rad_s(fc)),
+                     "model": clear.model})
+    return rows
+
+
+def _clearance_line(row, units) -> str:
+    fc = row["first_contact_" + units.key("speed")]
+    contact = "no contact" if fc is None else f"first contact at {fmt.num(fc, 1)} {units.label}"
+    return (f"    {row['stop']:<16} clearance {fmt.num(row['clearance_mm'], 2):>7} mm, smallest margin "
+            f"{fmt.num(row['smallest_margin_mm'], 3):>8} mm at {fmt.num(row['smallest_margin_at_' + units.key('speed')], 1)} "
+            f"{units.label}; {contact}")
+
+
+def cmd_friction(args) -> int:
+    from .friction import TOP_SPEED, friction_study
+
+    m = _machine(args.file)
+    units = Units(args)
+    if not m.has_friction:
+        raise errors.ArgumentError(f"FILE: {m.name!r} has no friction damper (a [[damper]] with `friction`)")
+    speeds = _speeds(args, m, units, n_default=600)
+    speeds = speeds[speeds > 0]
+    top = float(units.to_rad_s(args.top_speed)) if args.top_speed is not None else TOP_SPEED
+    frictions = None
+    if args.frictions:
+        try:
+            frictions = [float(v) for v in args.frictions.split(",")]
+        except ValueError:
+            raise errors.ArgumentError(f"--frictions: expected comma-separated forces in N, got {args.frictions!r}") from None
+    st = friction_study(m, frictions, speeds=speeds[speeds <= top], probe=_point_arg(m, args.point), top_speed=top)
+    if args.json:
+        _emit_json(st.to_dict())
+    else:
+        print(st.text())
+    if args.plot:
+        _save_plot(st.plot(), args.plot, "friction_tradeoff", args.svg)
     return 0
 
 
@@ -413,6 +504,19 @@ def cmd_simulate(args) -> int:
            "peak_amplitude_mm": float(env.peak * 1e3), "peak_direction": env.peak_direction,
            "peak_at_" + units.key("speed"): float(units.from_rad_s(env.peak_speed)),
            "max_excursion_mm": float(np.max(env.excursion) * 1e3), "warnings": list(tr.warnings)}
+    if tr.stop_names:
+        out["stops"] = []
+        for j, name in enumerate(tr.stop_names):
+            hit = np.flatnonzero(tr.stop_forces[:, j] > 0)
+            out["stops"].append({
+                "stop": name, "smallest_gap_mm": float(tr.stop_min_gaps[j] * 1e3),
+                "impacts": int(tr.stop_impacts[j]), "peak_force_n": float(tr.stop_peak_forces[j]),
+                "first_contact_" + units.key("speed"): float(units.from_rad_s(tr.speed[hit[0]])) if hit.size else None,
+                "first_contact_t_s": float(tr.t[hit[0]]) if hit.size else None})
+    if tr.damper_forces is not None and m.has_friction:
+        out["damper_force_peaks_n"] = {n: (None if np.all(np.isnan(tr.damper_forces[:, i])) else
+                                           float(np.nanmax(np.abs(tr.damper_forces[:, i]))))
+                                       for i, n in enumerate(m.support_names[m.n_springs:])}
     if args.json:
         _emit_json(out)
     else:
@@ -421,6 +525,16 @@ def cmd_simulate(args) -> int:
         print(f"  largest single-direction amplitude at {out['point']} (half peak-to-peak per revolution): "
               f"{fmt.num(out['peak_amplitude_mm'], 3)} mm ({env.peak_direction}) at {fmt.num(out['peak_at_' + units.key('speed')], 1)} {units.label}")
         print(f"  largest excursion from rest: {fmt.num(out['max_excursion_mm'], 3)} mm")
+        for row in out.get("stops", []):
+            fc = row["first_contact_" + units.key("speed")]
+            contact = ("no contact" if fc is None else
+                       f"first contact at {fmt.num(fc, 1)} {units.label} (t = {fmt.num(row['first_contact_t_s'], 3)} s)")
+            note = " (the linear model sees no wall)" if tr.model != "nonlinear" and row["smallest_gap_mm"] < 0 else ""
+            print(f"  stop {row['stop']!r}: smallest gap {fmt.num(row['smallest_gap_mm'], 3)} mm{note}, "
+                  f"{row['impacts']} impacts, peak contact force {fmt.num(row['peak_force_n'], 1)} N; {contact}")
+        for n, f in out.get("damper_force_peaks_n", {}).items():
+            if f is not None:
+                print(f"  damper {n!r}: largest axial force {fmt.num(f, 1)} N")
         if validity is not None:
             print(f"  {validity}")
         _print_warnings(out["warnings"])
@@ -750,6 +864,18 @@ def build_parser() -> argparse.ArgumentParser:
             "tubdrum frf reference --point 'front edge top' --ptp", [common, speed_units, outputs, speeds])
     s.add_argument("--point", help="a probe name or x,y,z in m (default: every probe)")
     s.add_argument("--ptp", action="store_true", help="peak-to-peak amplitudes (default 0-peak)")
+    s.add_argument("--model", default="auto", choices=["auto", "linear", "harmonic-balance"],
+                   help="linear, or harmonic-balance (friction dampers by their describing functions, continued "
+                        "through folds); default auto = harmonic-balance for a machine with friction dampers")
+    s.add_argument("--friction", choices=["stuck", "slipping"],
+                   help="with --model linear: friction dampers stuck (k_m in place of the slider) or slipping")
+    s = add("friction", cmd_friction, "friction dampers: resonance amplitude against the force to the cabinet at "
+            "1200 rpm over the friction force (harmonic balance), and the min-max optimum",
+            "tubdrum friction friction --frictions 10,20,40,80,160 --plot out/", [common, speed_units, outputs, speeds])
+    s.add_argument("--frictions", metavar="F1,F2,...", help="friction forces, N, of every friction damper alike "
+                   "(default: 12 from a quarter to three times the file's)")
+    s.add_argument("--top-speed", type=float, help="where the transmitted force is measured (chosen unit; default 1200 rpm)")
+    s.add_argument("--point", help="a probe name or x,y,z in m (default: the probe 'front edge top', else the first)")
     s = add("simulate", cmd_simulate, "time integration of a run-up from rest ([operation] profile or --ramp)",
             "tubdrum simulate reference --ramp 20:1200", [common, speed_units, outputs])
     s.add_argument("--ramp", metavar="SECONDS:SPEED", help="linear ramp from rest (default: the file's profile)")
@@ -757,7 +883,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", default="auto", help="auto | dopri5 | newmark | generalized_alpha | exact")
     s.add_argument("--model", default="auto", choices=["auto", "linear", "nonlinear"],
                    help="linear (small motion) or nonlinear (exact large-motion model: finite rotations, element "
-                        "geometry, gravity); default auto = linear")
+                        "geometry, gravity); default auto = linear, or nonlinear for a machine with friction dampers, "
+                        "end stops or balancers")
     s.add_argument("--point", help="a probe name or x,y,z in m")
     s = add("balance", cmd_balance, "self-balancing devices ([[balancer]]): efficiency along the run-up "
             "(amplitude without / with), angle history, steady speeds", "tubdrum balance my_machine.toml --plot out/",
