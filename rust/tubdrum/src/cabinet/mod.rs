@@ -2,7 +2,7 @@
 //!
 //! q = [q_tub (6: x, y, z, α, β, γ of the tub, absolute, world axes, as without a cabinet);
 //! q_cab (6: the cabinet's translation of its centre c and its small rotation)]. A cabinet point b
-//! moves by T(b − c)·q_cab, T(r) = [I | −[r]×].
+//! moves by T(b − c)·q_cab, T(r) = (I | −r×).
 //!
 //! - **Elements** join the tub point a to the cabinet point b (the element's world end: the anchor,
 //!   or attach + ℓ₀·n̂; for a `components` element b = a, a zero-length mount). Each acts on the
@@ -573,8 +573,8 @@ impl CabinetSystem {
             .collect()
     }
 
-    /// The foot forces and the element forces at every speed, in parallel: ([speed][foot],
-    /// [speed][element]).
+    /// The foot forces and the element forces at every speed, in parallel: (`[speed][foot]`,
+    /// `[speed][element]`).
     #[allow(clippy::type_complexity)]
     pub fn forces(&self, speeds: &[f64], xs: &[CVec12]) -> (Vec<Vec<[Complex64; 3]>>, Vec<Vec<[Complex64; 3]>>) {
         speeds.par_iter().zip(xs).map(|(&w, x)| (self.foot_forces(w, x), self.link_forces(w, x))).unzip()

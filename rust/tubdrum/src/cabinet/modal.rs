@@ -195,7 +195,7 @@ pub struct Critical12 {
 pub struct Campbell12 {
     /// ω, rad/s.
     pub speeds: Vec<f64>,
-    /// Branches tracked: [speed][branch], `None` where absent.
+    /// Branches tracked: `branches[speed][branch]`, `None` where absent.
     pub branches: Vec<Vec<Option<Mode12>>>,
     /// MAC with the branch's shape at the previous speed.
     pub tracking_mac: Vec<Vec<f64>>,
