@@ -404,6 +404,19 @@ def test_results_print_short():
         assert 0 < len(repr(obj)) <= 1000, type(obj).__name__
 
 
+def test_warnings_where_a_user_could_mean_it():
+    from tubdrum.cabinet import warnings
+
+    assert warnings(tubdrum.shipped_machine("cabinet")) == []
+    assert any("without gravity" in w for w in warnings(tubdrum.Machine.from_dict(zero_g_scenario())))
+    d = tubdrum.shipped_machine("cabinet").to_dict()
+    d["foot"][2]["stiffness"] = [8e4, 8e4, 6e3]  # a soft back foot: the other diagonal carries the machine
+    m = tubdrum.Machine.from_dict(d)
+    st = m.static_equilibrium().foot_forces[:, 2]
+    assert st[2] < 0.1 * st.mean() and st[2] > 0
+    assert any("'back left'" in w and "lifts at the first shake" in w for w in warnings(m))
+
+
 def test_walking_needs_gravity_and_a_cabinet():
     d = zero_g_scenario()
     with pytest.raises(ArgumentError, match="gravity"):

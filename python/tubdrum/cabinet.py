@@ -60,6 +60,26 @@ def foot_names(machine) -> list[str]:
     return list(machine._info.get("foot_names", []))
 
 
+def warnings(machine) -> list[str]:
+    """What a user could mean but should know about a cabinet: no gravity (the feet then carry no
+    load, so the walking check refuses while the vibration analyses hold), and a foot that carries
+    less than a tenth of an equal share of the weight at rest (it lifts at the first shake)."""
+    if not has_cabinet(machine):
+        return []
+    out = []
+    if not machine.gravity > 0:
+        out.append("the cabinet stands on its feet without gravity ([environment] gravity = 0): the feet carry no "
+                   "normal load, so walking cannot be checked; the 12-coordinate vibration analyses hold")
+        return out
+    ff = _static(machine)["foot_forces"]
+    share = ff[:, 2].sum() / len(ff)
+    for n, f in zip(foot_names(machine), ff):
+        if f[2] < 0.1 * share:
+            out.append(f"foot {n!r} carries {f[2]:.1f} N at rest, less than a tenth of an equal share "
+                       f"({share:.1f} N): it lifts at the first shake")
+    return out
+
+
 # ----------------------------------------------------------------------------- matrices, statics
 def matrices(machine, speed: float, accel: float):
     from .machine import Matrices

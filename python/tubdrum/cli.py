@@ -181,6 +181,10 @@ def _check_summary(m) -> dict:
         lo, hi = m.speed_range_rpm
         warnings.append(f"no [operation] speed_rpm: the default range {lo:.0f}-{hi:.0f} rpm is used by every analysis")
     warnings += machine_warnings(m)
+    if m.has_cabinet:
+        from . import cabinet
+
+        warnings += cabinet.warnings(m)
     try:
         from ._core import audit_geometry
 
