@@ -21,7 +21,8 @@ from .units import check_speeds
 
 @dataclass(frozen=True)
 class Matrices:
-    """System matrices of M q̈ + (G + D) q̇ + A q = Q at one speed (SI units, (6, 6) float64).
+    """System matrices of M q̈ + (G + D) q̇ + A q = Q at one speed (SI units, (6, 6) float64; (12, 12)
+    with a cabinet: the tub's six coordinates, then the cabinet's, :mod:`tubdrum.cabinet`).
 
     ``A`` includes ``accel * K_ω̇`` when an acceleration was given. With gravity or a spring
     preload every matrix is the linearisation about the static equilibrium, and ``A_geometric`` is
@@ -48,12 +49,17 @@ class StaticEquilibrium:
     Attributes
     ----------
     q : (6,) float — q_s from the drawn configuration: x, y, z in m, α, β, γ in rad (finite
-        Cardan angles, R = Rx(α)·Ry(β)·Rz(γ))
+        Cardan angles, R = Rx(α)·Ry(β)·Rz(γ)); (12,) with a cabinet: the tub's six (absolute), then
+        the cabinet's sag on its feet about its centre
     sag : float, m — z of the tub's centre of mass, negative when the tub sinks
     tensions : (n_springs,) float, N — each spring's tension at q_s (NaN for a ``components``
         element, which has no axis)
     weight_shares : (n_springs + n_dampers,) float — each element's vertical force on the tub as
-        a fraction of the machine's weight (dampers carry none at rest; NaN without gravity)
+        a fraction of the machine's weight (dampers carry none at rest; NaN without gravity); with a
+        cabinet (n_springs + n_dampers + n_feet,): the elements' shares of the tub's and drum's
+        weight, then each foot's share of the whole machine's
+    foot_forces : (n_feet, 3) float, N — with a cabinet: the floor's static reaction on each foot
+        (world axes), shared by the foot stiffnesses; None without
     spring_forces : (n_springs, 3) float, N — each spring's force on the tub, world axes
     A_geometric : (6, 6) float — the part of the linearised A due to gravity and tension
     model : str — which model produced it (the exact potential, minimised by load continuation)
