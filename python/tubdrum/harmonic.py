@@ -181,6 +181,13 @@ class UnbalanceResponse:
         return self._support_arrays()["support_forces"]
 
     @property
+    def foot_forces(self) -> np.ndarray:
+        """(k, n_feet, 3) complex, N: the floor's reaction on each foot, for a machine with a
+        ``[cabinet]`` (:mod:`tubdrum.cabinet`); a machine without one has no feet."""
+        raise ArgumentError("foot_forces: the machine has no [cabinet] on [[foot]] entries; its supports are fixed "
+                            "to the ground (see support_forces for what they transmit)")
+
+    @property
     def total_force(self) -> np.ndarray:
         """(k, 3) complex, N: Σ of the support forces."""
         return self._support_arrays()["total_force"]
