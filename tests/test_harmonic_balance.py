@@ -370,6 +370,11 @@ def test_cli_frf_harmonic_balance_and_friction_study(capsys, tmp_path):
     assert (tmp_path / "friction_tradeoff.png").exists()
     assert main(["friction", "reference"]) == 2
     assert "no friction damper" in capsys.readouterr().err
+    assert main(["modes", "friction", "--friction", "stuck", "--speed", "300", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["friction"] == "stuck"
+    assert main(["campbell", "friction", "--friction", "stuck", "--speeds", "0:600:31"]) == 0
+    assert "friction dampers stuck" in capsys.readouterr().out
+    assert main(["modes", "friction", "--friction", "sticky"]) == 2
 
 
 def test_report_has_a_friction_section(tmp_path):
@@ -422,8 +427,9 @@ def n_roots(w):
 def test_a_fold_is_followed_both_ways_and_time_runs_jump_there():
     m = dead_band_machine()
     speeds = np.linspace(15.03, 30.0, 300)  # misses 20 rad/s, where the undamped y mode makes R_X singular
-    r = m.unbalance_response(speeds)
+    r = m.unbalance_response(speeds, stops=True)
     assert r.model == "harmonic-balance" and len(r.folds) == 2
+    assert len(m.unbalance_response(speeds).folds) == 0  # without the stops' forces: no fold
     w_up, w_down = r.folds  # the path meets the upper fold first, then turns back at the lower one
     assert w_up > w_down
     # every path point, on all three branches, solves the one-DOF describing-function equation
@@ -459,7 +465,7 @@ def test_a_fold_is_followed_both_ways_and_time_runs_jump_there():
     assert abs(a_low / abs(lower[0]) - 1) < 0.05, (a_low, abs(lower[0]))
     assert abs(a_up / abs(upper[0]) - 1) < 0.05, (a_up, abs(upper[0]))
     w_out = 1.05 * w_up
-    single = m.unbalance_response(np.append(speeds[speeds < w_out], w_out))
+    single = m.unbalance_response(np.append(speeds[speeds < w_out], w_out), stops=True)
     x_out = abs(single.q[-1, 0])
     assert n_roots(w_out) == 1 and x_out < 0.5 * abs(r.q[i_up, 0])
     a_jump = settle(w_out, r.q[i_up])

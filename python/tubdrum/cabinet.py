@@ -158,12 +158,6 @@ def campbell(machine, w: np.ndarray, hs: list, cross_check: bool):
 
 
 # ----------------------------------------------------------------------------- steady state
-def _curves_at(q: np.ndarray, r) -> np.ndarray:
-    """T(r)·X_tub = u + ψ × r of a tub point r (absolute), (k, 3)."""
-    r = np.asarray(r, float)
-    return q[:, :3] + np.cross(q[:, 3:6], r[None, :])
-
-
 def _cabinet_curves_at(q: np.ndarray, b, center) -> np.ndarray:
     """T(b − c)·X_cab of a cabinet point b (world), (k, 3)."""
     r = np.asarray(b, float) - np.asarray(center, float)
@@ -246,8 +240,9 @@ def _make_response_class():
             return self.foot_forces.sum(axis=1)
 
         def at(self, point) -> np.ndarray:
-            """Complex 0-peak amplitude (k, 3), m, of a tub point (absolute): u + ψ × r."""
-            return _curves_at(self.q, self.machine.point(point))
+            """Complex 0-peak amplitude (k, 3), m, of a tub point (absolute): the tub's linear point
+            map of its six coordinates (T(r) = u + ψ × r, or ∂p/∂q at the static equilibrium)."""
+            return self.machine.linear_point_motion(self.q, point)
 
         def cabinet_at(self, point) -> np.ndarray:
             """Complex 0-peak amplitude (k, 3), m, of a cabinet point [x, y, z] (world)."""
@@ -260,7 +255,7 @@ def _make_response_class():
             """Complex 0-peak amplitude (k, 3), m, of a tub point relative to the cabinet's point
             where it sits in the drawn configuration (what a gap to the cabinet sees)."""
             r = self.machine.point(point)
-            return _curves_at(self.q, r) - _cabinet_curves_at(self.q, r, _static(self.machine)["center"])
+            return self.at(r) - _cabinet_curves_at(self.q, r, _static(self.machine)["center"])
 
         def _curves(self, output):
             from .harmonic import DIRECTIONS
@@ -608,7 +603,7 @@ def sweep_evaluate(machine, paths, speeds, output, point, mode, at, *, grid=None
         except TubdrumError as e:
             raise type(e)(f"variant {i} ({dict(zip(paths, row))}): {e}") from None
         q = _core.cabinet_response(m2._native, ws, forces=False)["q"]
-        c = q if probe is None else _curves_at(q, probe)
+        c = q if probe is None else m2.linear_point_motion(q, probe)
         if mode == "full":
             full.append(c)
             continue

@@ -281,7 +281,7 @@ def steady_state_at(machine, speeds, point) -> np.ndarray:
         return np.asarray(machine.unbalance_response(w).at(r))
     except (ImportError, AttributeError, NotImplementedError, TypeError):
         x = _core.transient_steady_state(machine._native, w)
-        return x[:, :3] + np.cross(x[:, 3:], r)
+        return machine.linear_point_motion(x, r)
 
 
 @dataclass(frozen=True)
@@ -381,9 +381,7 @@ class TransientResult:
         native = self._machine._native
         if self.model == "nonlinear":
             return native.point_motion(np.ascontiguousarray(self.pose), r.tolist())
-        if self._machine.has_static_load:
-            return self.q @ native.point_map(r.tolist()).T
-        return self.q[:, :3] + np.cross(self.q[:, 3:], r)
+        return self._machine.linear_point_motion(self.q, r)
 
     def vibration_at(self, point) -> np.ndarray:
         """Displacement (k, 3) of a tub point from its static position, m: what the linear model's
@@ -413,9 +411,7 @@ class TransientResult:
         native = self._machine._native
         if self.model == "nonlinear":
             return native.point_motion(np.ascontiguousarray(self.pose), r.tolist(), np.ascontiguousarray(self.qdot))
-        if self._machine.has_static_load:
-            return self.qdot @ native.point_map(r.tolist()).T
-        return self.qdot[:, :3] + np.cross(self.qdot[:, 3:], r)
+        return self._machine.linear_point_motion(self.qdot, r)
 
     def envelope(self, point=None) -> Envelope:
         """Vibration amplitude per drum revolution against the speed in that revolution (default point:
@@ -486,6 +482,29 @@ class TransientResult:
         """The envelope against rpm with the steady-state amplitude overlaid: see :meth:`Envelope.plot`."""
         return self.envelope(point).plot(steady_state=steady_state)
 
+    def plot_contacts(self):
+        """Friction dampers' axial forces (N) and end stops' contact forces (N) against time, one
+        line each (dampers without an axis left out)."""
+        from .plotting import COLORS, new_figure, title
+
+        fig, axes = new_figure(2, 1, height=6.0, sharex=True)
+        names = list(self.support_names[self._machine.n_springs:])
+        for i, name in enumerate(names):
+            if self.damper_forces.shape[1] > i and not np.all(np.isnan(self.damper_forces[:, i])):
+                axes[0].plot(self.t, self.damper_forces[:, i], color=COLORS[i % len(COLORS)], lw=0.7, label=name)
+        axes[0].set_ylabel("damper axial force [N]\n(+ tension)")
+        if names:
+            axes[0].legend(fontsize=8, loc="upper right")
+        for j, name in enumerate(self.stop_names):
+            axes[1].plot(self.t, self.stop_forces[:, j], color=COLORS[j % len(COLORS)], lw=0.8,
+                         label=f"{name}: {int(self.stop_impacts[j])} impacts, smallest gap {1e3 * self.stop_min_gaps[j]:.2f} mm")
+        axes[1].set_ylabel("stop contact force [N]")
+        axes[1].set_xlabel("time [s]")
+        if self.stop_names:
+            axes[1].legend(fontsize=8, loc="upper right")
+        title(fig, self.machine_name, f"friction dampers and end stops ({self.model}, {self.method})")
+        return fig
+
     def plot_orbit(self, point=None, t_range=None):
         """Orbit of a point in the plane normal to the spin axis (u_x against u_z, mm), coloured by rpm."""
         from matplotlib.collections import LineCollection
@@ -545,10 +564,11 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         plane, each unbalance's ``mass``) with "dopri5"; "auto" is "nonlinear" for a machine with
         ``[[balancer]]`` devices (their balls are degrees of freedom of the exact model only), friction
         dampers or ``[[stop]]`` entries (their laws exist in the exact model only) and "linear"
-        otherwise. With friction dampers the nonlinear model runs generalized-α (method "auto"
-        takes it, ρ∞ = 0.9; "dopri5" is refused): each slider is an internal state return-mapped
-        at every step. A linear run of such a machine takes the sliders slipping (only the
-        dashpots) and sees no stop (``model`` says "linear (friction slipping)").
+        otherwise. Each friction slider is an internal state: "dopri5" (and "auto") integrate
+        the machine as a switching system, stick/slip switches located as events on the dense
+        output; "newmark" and "generalized-alpha" return-map the sliders at every step. A linear
+        run of such a machine takes the sliders slipping (only the dashpots; or stuck, on a
+        machine taken so) and sees no stop (``model`` says "linear (friction slipping)").
 
     Returns
     -------
@@ -652,7 +672,7 @@ def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
     other warnings of a run-up (:mod:`tubdrum.diagnostics`): rigid-body motion, lightly damped
     modes crossed, an under-resolved fixed step, amplitudes beyond the linear range."""
     mat = machine.matrices()
-    jp = float(-machine.matrices(accel=1.0).A[3, 5] + mat.A[3, 5])  # K_ω̇[α,γ] = −J_p
+    jp = machine.drum_polar_inertia
     tilt = float(min(mat.A[3, 3], mat.A[5, 5]))
     wdot = float(np.max(np.abs(accel))) if np.size(accel) else 0.0
     ratio = jp * wdot / tilt if tilt > 0 else (np.inf if jp * wdot > 0 else 0.0)
@@ -681,7 +701,7 @@ def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
             pts = dict(machine.probes) or {"the tub's centre of mass": np.zeros(3)}
             trans = {}
             for n, r in pts.items():
-                u = q[:, :3] + np.cross(q[:, 3:], r)
+                u = machine.linear_point_motion(q, r)
                 trans[repr(n) if n in machine.probes else n] = float(np.max(np.abs(u)))
             warnings += amplitude_warnings(machine, trans, float(np.max(np.abs(q[:, 3:]))), "excursion")
     return {"linearity_ratio": float(ratio), "warnings": warnings}
