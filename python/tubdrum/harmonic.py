@@ -560,8 +560,9 @@ class HarmonicBalanceResponse(UnbalanceResponse):
     path_speeds : (k,) float, rad/s — may turn back at folds (then a speed appears up to three times)
     speeds : the same array (so the linear response's methods apply)
     q : (k, 6) complex, 0-peak first-harmonic amplitudes (m, rad)
-    stable : (k,) bool — first-harmonic Hill stability of each point
-    growth : (k,) float, 1/s — the largest real part of the Hill eigenvalues (< 0 stable)
+    stable : (k,) bool — slow-flow stability of each point (first-order averaging of the first
+        harmonic; it agrees with the first-harmonic Hill method on the tests' paths)
+    growth : (k,) float, 1/s — the largest real part of the slow-flow eigenvalues (< 0 stable)
     is_fold : (k,) bool — the point is a turning point of the path
     folds : (n,) float, rad/s — speeds of the turning points (jumps of a slow sweep)
     elongations : (k, n_f) float, m — amplitude of each friction damper's axial elongation
@@ -601,8 +602,13 @@ class HarmonicBalanceResponse(UnbalanceResponse):
         return a[i, np.arange(a.shape[1])], self.path_speeds[i]
 
     def _refined(self, measures, speeds=None):
-        """The path's own largest values (no re-solve between points: the path is the result)."""
+        """The path's own largest values (no re-solve between points: the path is the result);
+        with ``speeds``, over the path points within their range only (a local peak)."""
         vals, at = [], []
+        sel = np.ones(len(self.path_speeds), bool)
+        if speeds is not None:
+            s = np.asarray(speeds, dtype=float)
+            sel = (self.path_speeds >= s.min()) & (self.path_speeds <= s.max())
         for kind, idx, point in measures:
             if kind == "coordinate":
                 c = self.q[:, idx]
@@ -621,11 +627,28 @@ class HarmonicBalanceResponse(UnbalanceResponse):
                 c = np.linalg.norm(self.support_forces[:, idx, :], axis=1)
             else:
                 raise ArgumentError(f"measure {kind!r} is not available on a harmonic-balance path")
-            a = np.abs(c)
+            a = np.where(sel, np.abs(c), -np.inf)
             j = int(np.argmax(a))
             vals.append(float(a[j]))
             at.append(float(self.path_speeds[j]))
         return np.asarray(vals), np.asarray(at)
+
+    def peaks(self, output="q", min_prominence: float = 0.05) -> list[Peak]:
+        """Local maxima of each direction's 0-peak amplitude along the path (in path order, so the
+        branches of a fold are not mixed), ignoring bumps smaller than ``min_prominence`` × that
+        curve's largest value; the path's own points, not refined."""
+        c, names, label = self._curves(output)
+        a = np.abs(c)
+        out = []
+        for j, name in enumerate(names):
+            y = a[:, j]
+            top = y.max() if y.size else 0.0
+            if not top > 0:
+                continue
+            for i in range(1, len(y) - 1):
+                if y[i] > y[i - 1] and y[i] >= y[i + 1] and y[i] - max(y[: i + 1].min(), y[i:].min()) >= min_prominence * top:
+                    out.append(Peak(label, name, float(self.path_speeds[i]), float(y[i])))
+        return out
 
     @property
     def warnings(self) -> list[str]:
@@ -634,7 +657,7 @@ class HarmonicBalanceResponse(UnbalanceResponse):
         if np.any(~self.stable):
             w = self.path_speeds[~self.stable] * RPM_PER_RAD_S
             out.append(f"{int(np.count_nonzero(~self.stable))} path points between {w.min():.0f} and {w.max():.0f} rpm "
-                       "are unstable (first-harmonic Hill method): a slow sweep jumps across them at the folds")
+                       "are unstable (slow flow of the first harmonic): a slow sweep jumps across them at the folds")
         return out
 
     def table(self) -> list[dict]:

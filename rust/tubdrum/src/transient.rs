@@ -29,20 +29,31 @@
 //! Outputs: q, q̇ (m, rad; m/s, rad/s), optionally q̈, the drum angle, speed and acceleration, and
 //! the support forces Fᵢ = Kᵢ·T(rᵢ)·q (springs) and Hᵢ·T(rᵢ)·q̇ (dampers), N.
 
+pub mod dop853;
 pub mod dopri;
 pub mod exact;
 pub mod hybrid;
 pub mod rhs;
+
+mod contacts;
+mod fixed;
+mod nonlinear;
+
+pub use contacts::contact_speed;
+pub use nonlinear::NONLINEAR_SCALE_CAP;
+use contacts::*;
+use fixed::*;
+use nonlinear::*;
 
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::machine::Machine;
 use nalgebra::SVector;
 use tubdrum_core::profile::{Interpolation, Profile, MAX_KNOTS};
-use tubdrum_core::nonlinear_stepper::{NonlinearState, NonlinearStepper};
-use tubdrum_core::stepper::{Scheme, State, Stepper};
-use tubdrum_core::friction::{Contacts, Sliders};
-use tubdrum_core::model::{MAX_DAMPERS, MAX_STOPS};
+
+use tubdrum_core::stepper::{Scheme, Stepper};
+use tubdrum_core::friction::Sliders;
+
 use tubdrum_core::{CVec6, Vec6};
 
 /// Largest output the host builds, bytes (a bigger request is refused up front).
@@ -70,6 +81,8 @@ pub enum Method {
     Exact,
     /// Adaptive Dormand–Prince 5(4).
     Dopri5,
+    /// Adaptive Dormand–Prince 8(5,3) ([`dop853`]), for tight tolerances (linear model).
+    Dop853,
     /// Newmark average acceleration (fixed step).
     Newmark,
     /// Generalized-α with spectral radius ρ∞ (fixed step).
@@ -83,11 +96,12 @@ impl Method {
             "auto" => Ok(Method::Auto),
             "exact" => Ok(Method::Exact),
             "dopri5" | "dp5" | "rk45" => Ok(Method::Dopri5),
+            "dop853" => Ok(Method::Dop853),
             "newmark" => Ok(Method::Newmark),
             "generalized-alpha" | "genalpha" | "gen-alpha" => Ok(Method::GeneralizedAlpha(rho_inf)),
             _ => Err(Error::argument(
                 "method",
-                format!("unknown method {name:?}; use \"auto\", \"exact\", \"dopri5\", \"newmark\" or \"generalized-alpha\""),
+                format!("unknown method {name:?}; use \"auto\", \"exact\", \"dopri5\", \"dop853\", \"newmark\" or \"generalized-alpha\""),
             )),
         }
     }
@@ -98,6 +112,7 @@ impl Method {
             Method::Auto => "auto",
             Method::Exact => "exact",
             Method::Dopri5 => "dopri5",
+            Method::Dop853 => "dop853",
             Method::Newmark => "newmark",
             Method::GeneralizedAlpha(_) => "generalized-alpha",
         }
@@ -492,6 +507,22 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
                 };
                 stats = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
             }
+            Method::Dop853 => {
+                let rhs = rhs::Rhs::new(&machine.model, profile)?;
+                let period = 2.0 * std::f64::consts::PI / wc;
+                let control = match opts.step {
+                    Some(h) => {
+                        check_steps(t_end, h)?;
+                        step_used = Some(h);
+                        dopri::Control::Fixed(h)
+                    }
+                    None => {
+                        let atol_q = opts.atol.unwrap_or(opts.rtol * response_scale(machine, profile, wc, opts));
+                        dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
+                    }
+                };
+                stats = dop853::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
+            }
             Method::Newmark | Method::GeneralizedAlpha(_) => {
                 let scheme = match method {
                     Method::GeneralizedAlpha(r) => Scheme::generalized_alpha(r)?,
@@ -548,179 +579,6 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     })
 }
 
-/// Largest response scale the nonlinear run's default atol uses, m.
-pub const NONLINEAR_SCALE_CAP: f64 = 0.05;
-
-/// The exact model's run ([`Model::Nonlinear`]) from rest at the static equilibrium (plus q₀, q̇₀).
-fn simulate_nonlinear(
-    machine: &Machine,
-    profile: &Profile<f64>,
-    t_end: f64,
-    opts: &Options,
-    t_eval: Vec<f64>,
-    wc: f64,
-    cancel: Cancel<'_>,
-) -> Result<Transient> {
-    let model = &machine.model;
-    tubdrum_core::large_motion::require_large_motion(model)?;
-    let friction = model.has_friction();
-    let method = match opts.method {
-        Method::Auto | Method::Dopri5 => Method::Dopri5,
-        Method::Newmark => Method::Newmark,
-        Method::GeneralizedAlpha(r) if r.is_finite() && (0.0..=1.0).contains(&r) => Method::GeneralizedAlpha(r),
-        Method::GeneralizedAlpha(r) => return Err(Error::argument("rho_inf", format!("must be in [0, 1] (got {r})"))),
-        Method::Exact => {
-            return Err(Error::argument(
-                "method",
-                "the nonlinear model runs with \"dopri5\" (or \"auto\"), \"newmark\" or \"generalized-alpha\"; \"exact\" is for the linear model",
-            ))
-        }
-    };
-    let q_s = model.equilibrium.map(|e| e.pose).unwrap_or_else(Vec6::zeros);
-    let k = t_eval.len();
-    let mut out_p = vec![0.0; 6 * k];
-    let mut out_v = vec![0.0; 6 * k];
-    let mut z0 = SVector::<f64, 12>::zeros();
-    z0.fixed_rows_mut::<6>(0).copy_from(&(q_s + Vec6::from_row_slice(&opts.q0)));
-    z0.fixed_rows_mut::<6>(6).copy_from(&Vec6::from_row_slice(&opts.qdot0));
-    let contacts = Contacts::new(model, &q_s);
-    let rhs = rhs::NonlinearRhs { model, profile, contacts: model.has_stops().then_some(contacts) };
-    let period = 2.0 * std::f64::consts::PI / wc;
-    let mut step_used = None;
-    let n_d = model.dampers().len();
-    let n_st = model.stops().len();
-    // each sample's sliders (at the start of the step it lies in: the return mapping from there)
-    let mut out_s = vec![0.0; n_d * k];
-    let mut emit_fixed = |i: usize, _t: f64, z: &SVector<f64, 12>, sl: &Sliders<f64>| {
-        out_p[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(0).as_slice());
-        out_v[6 * i..6 * i + 6].copy_from_slice(z.fixed_rows::<6>(6).as_slice());
-        out_s[n_d * i..n_d * i + n_d].copy_from_slice(&sl[..n_d]);
-    };
-    let mut impacts = ImpactCounter::new(n_st);
-    let stats = match method {
-        Method::Newmark | Method::GeneralizedAlpha(_) => {
-            let scheme = match method {
-                Method::GeneralizedAlpha(r) => Scheme::generalized_alpha(r)?,
-                _ => Scheme::newmark_average(),
-            };
-            // the stuck mounts and closed stops stiffen the machine: resolve their periods too
-            let wf = if model.has_friction() || model.has_stops() { contact_speed(machine).max(wc) } else { wc };
-            let per_period = if model.has_friction() { FRICTION_STEPS_PER_PERIOD } else { STEPS_PER_PERIOD };
-            let h0 = opts.step.unwrap_or(2.0 * std::f64::consts::PI / wf / per_period);
-            check_steps(t_end, h0)?;
-            step_used = Some(h0.min(t_end));
-            let mut stepper = NonlinearStepper::new(model, profile, scheme, h0)?;
-            let s = stepper.initial_state(0.0, z0.fixed_rows::<6>(0).into_owned(), z0.fixed_rows::<6>(6).into_owned())?;
-            let mut run = NonlinearRun { stepper, s, impacts: &mut impacts };
-            fixed_step(&mut run, profile, h0, t_end, &t_eval, &mut emit_fixed, cancel)?
-        }
-        _ => {
-            let control = match opts.step {
-                Some(h) => {
-                    check_steps(t_end, h)?;
-                    step_used = Some(h);
-                    dopri::Control::Fixed(h)
-                }
-                None => {
-                    // the linear steady state sets the scale, capped where the linear response of a
-                    // lightly damped machine is unbounded (0.05 m: the nonlinear motion is not)
-                    let scale = response_scale(machine, profile, wc, opts).min(NONLINEAR_SCALE_CAP);
-                    let atol_q = opts.atol.unwrap_or(opts.rtol * scale);
-                    dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
-                }
-            };
-            impacts.sampled = true;
-            if friction {
-                // the sliders' branches as events on the dense output (transient::hybrid)
-                let sys = hybrid::Hybrid::new(model, profile, contacts, &z0);
-                let mut emit = |i: usize, t: f64, z: &SVector<f64, 12>| emit_fixed(i, t, z, &sys.sliders());
-                dopri::integrate_with_events(&sys, Some(&sys), z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
-            } else {
-                let mut emit = |i: usize, t: f64, z: &SVector<f64, 12>| emit_fixed(i, t, z, &[0.0; MAX_DAMPERS]);
-                dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?
-            }
-        }
-    };
-    let (theta, speed, accel) = drum_states(profile, &t_eval);
-    let out_q: Vec<f64> = out_p.chunks_exact(6).flat_map(|p| (0..6).map(move |j| p[j] - q_s[j])).collect();
-    let qddot = if opts.accelerations {
-        let mut a = vec![0.0; 6 * k];
-        for i in 0..k {
-            let p = Vec6::from_row_slice(&out_p[6 * i..6 * i + 6]);
-            let v = Vec6::from_row_slice(&out_v[6 * i..6 * i + 6]);
-            a[6 * i..6 * i + 6].copy_from_slice(rhs::SecondOrder::accel(&rhs, t_eval[i], &p, &v).as_slice());
-        }
-        Some(a)
-    } else {
-        None
-    };
-    // support forces: what each element transmits to the cabinet, minus its static share
-    let n_sup = model.springs().len() + model.dampers().len();
-    let mut support = Vec::with_capacity(k * 3 * n_sup);
-    let mut springs = vec![(0.0, tubdrum_core::Vec3::zeros()); model.springs().len()];
-    let mut static_springs = springs.clone();
-    let mut dampers = vec![tubdrum_core::Vec3::zeros(); model.dampers().len()];
-    tubdrum_core::large_motion::spring_forces(model, &q_s, &mut static_springs);
-    for i in 0..k {
-        let p = Vec6::from_row_slice(&out_p[6 * i..6 * i + 6]);
-        let v = Vec6::from_row_slice(&out_v[6 * i..6 * i + 6]);
-        tubdrum_core::large_motion::spring_forces(model, &p, &mut springs);
-        tubdrum_core::large_motion::damper_forces(model, &p, &v, &mut dampers);
-        for ((_, f), (_, f0)) in springs.iter().zip(&static_springs) {
-            support.extend_from_slice((f0 - f).as_slice());
-        }
-        for f in &dampers {
-            support.extend_from_slice((-f).as_slice());
-        }
-    }
-    if !out_p.iter().all(|v| v.is_finite()) {
-        return Err(Error::Numerical("the nonlinear run became non-finite (gimbal lock or an unstable machine)".into()));
-    }
-    // friction dampers' and stops' outputs at the samples
-    let mut contact = ContactOutputs {
-        damper_forces: Vec::with_capacity(k * n_d),
-        n_dampers: n_d,
-        stop_forces: Vec::with_capacity(k * n_st),
-        n_stops: n_st,
-        stop_min_gaps: vec![f64::INFINITY; n_st],
-        ..Default::default()
-    };
-    let mut sl = [0.0; MAX_DAMPERS];
-    for i in 0..k {
-        let p = Vec6::from_row_slice(&out_p[6 * i..6 * i + 6]);
-        let v = Vec6::from_row_slice(&out_v[6 * i..6 * i + 6]);
-        sl[..n_d].copy_from_slice(&out_s[n_d * i..n_d * i + n_d]);
-        let cf = contacts.evaluate(model, &p, &v, &sl);
-        contact.damper_forces.extend_from_slice(&cf.damper_forces[..n_d]);
-        contact.stop_forces.extend_from_slice(&cf.stop_forces[..n_st]);
-        for (g, &gi) in contact.stop_min_gaps.iter_mut().zip(&cf.gaps[..n_st]) {
-            *g = g.min(gi);
-        }
-        if impacts.sampled {
-            impacts.record(&cf.stop_forces);
-        }
-    }
-    contact.stop_impacts = impacts.impacts[..n_st].to_vec();
-    contact.stop_peak_forces = impacts.peak[..n_st].to_vec();
-    Ok(Transient {
-        contact,
-        model: Model::Nonlinear,
-        method,
-        pose: out_p,
-        t: t_eval,
-        q: out_q,
-        qdot: out_v,
-        qddot,
-        theta,
-        speed,
-        accel,
-        support_forces: support,
-        n_supports: n_sup,
-        step: step_used,
-        stats,
-    })
-}
-
 /// θ, ω, ω̇ of the profile at the output times (rad, rad/s, rad/s²).
 fn drum_states(profile: &Profile<f64>, t_eval: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut theta = Vec::with_capacity(t_eval.len());
@@ -763,269 +621,3 @@ pub fn support_forces(machine: &Machine, q: &[f64], qdot: &[f64]) -> Vec<f64> {
     out
 }
 
-/// A fixed-step integrator and its state, as [`fixed_step`] drives it: the linear
-/// [`Stepper`] or the exact model's [`NonlinearStepper`].
-trait FixedRun {
-    fn set_step(&mut self, h: f64) -> std::result::Result<(), tubdrum_core::ModelError>;
-    fn step(&mut self) -> std::result::Result<(), tubdrum_core::ModelError>;
-    fn restart(&mut self) -> std::result::Result<(), tubdrum_core::ModelError>;
-    /// (t, q, q̇, the acceleration the Hermite of q̇ uses).
-    fn now(&self) -> (f64, Vec6<f64>, Vec6<f64>, Vec6<f64>);
-    fn set_time(&mut self, t: f64);
-    /// Right-hand-side evaluations so far, when the integrator counts them.
-    fn evaluations(&self) -> Option<u64>;
-    /// The friction sliders now, m (zero without friction dampers).
-    fn sliders(&self) -> Sliders<f64> {
-        [0.0; MAX_DAMPERS]
-    }
-}
-
-struct LinearRun<'a> {
-    stepper: Stepper<'a, f64>,
-    s: State<f64>,
-}
-
-impl FixedRun for LinearRun<'_> {
-    fn set_step(&mut self, h: f64) -> std::result::Result<(), tubdrum_core::ModelError> {
-        self.stepper.set_step(h)
-    }
-    fn step(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
-        self.stepper.step(&mut self.s)
-    }
-    fn restart(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
-        self.stepper.restart(&mut self.s)
-    }
-    fn now(&self) -> (f64, Vec6<f64>, Vec6<f64>, Vec6<f64>) {
-        (self.s.t, self.s.q, self.s.qdot, self.s.qddot)
-    }
-    fn set_time(&mut self, t: f64) {
-        self.s.t = t;
-    }
-    fn evaluations(&self) -> Option<u64> {
-        None
-    }
-}
-
-/// Counts contacts begun and the peak force per stop (module docs of [`ContactOutputs`]).
-struct ImpactCounter {
-    n: usize,
-    touching: [bool; MAX_STOPS],
-    impacts: [u64; MAX_STOPS],
-    peak: [f64; MAX_STOPS],
-    /// Counted on the output samples (not at the integrator's steps).
-    sampled: bool,
-}
-
-impl ImpactCounter {
-    fn new(n: usize) -> Self {
-        ImpactCounter { n, touching: [false; MAX_STOPS], impacts: [0; MAX_STOPS], peak: [0.0; MAX_STOPS], sampled: false }
-    }
-    fn record(&mut self, forces: &[f64; MAX_STOPS]) {
-        for i in 0..self.n.min(MAX_STOPS) {
-            let on = forces[i] > 0.0;
-            if on && !self.touching[i] {
-                self.impacts[i] += 1;
-            }
-            self.touching[i] = on;
-            self.peak[i] = self.peak[i].max(forces[i]);
-        }
-    }
-}
-
-/// The exact model's run: q is the pose, and q̇'s Hermite uses the model's q̈ = f(t, q, q̇).
-struct NonlinearRun<'a, 'b> {
-    stepper: NonlinearStepper<'a, f64>,
-    s: NonlinearState<f64>,
-    impacts: &'b mut ImpactCounter,
-}
-
-impl FixedRun for NonlinearRun<'_, '_> {
-    fn set_step(&mut self, h: f64) -> std::result::Result<(), tubdrum_core::ModelError> {
-        self.stepper.set_step(h)
-    }
-    fn step(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
-        self.stepper.step(&mut self.s)?;
-        if self.impacts.n > 0 {
-            let cf = self.stepper.contact_forces(&self.s.q, &self.s.qdot, &self.s.sliders);
-            self.impacts.record(&cf.stop_forces);
-        }
-        Ok(())
-    }
-    fn sliders(&self) -> Sliders<f64> {
-        self.s.sliders
-    }
-    fn restart(&mut self) -> std::result::Result<(), tubdrum_core::ModelError> {
-        self.stepper.restart(&mut self.s)
-    }
-    fn now(&self) -> (f64, Vec6<f64>, Vec6<f64>, Vec6<f64>) {
-        (self.s.t, self.s.q, self.s.qdot, self.s.qddot)
-    }
-    fn set_time(&mut self, t: f64) {
-        self.s.t = t;
-    }
-    fn evaluations(&self) -> Option<u64> {
-        Some(self.stepper.evaluations())
-    }
-}
-
-/// What [`fixed_step`] calls at each output sample: (index, t, [q; q̇], the sliders at the start
-/// of the step the sample lies in).
-type FixedEmit<'e> = dyn FnMut(usize, f64, &SVector<f64, 12>, &Sliders<f64>) + 'e;
-
-/// Runs a fixed-step integrator with steps of at most `h_max`, landing a step on every profile
-/// knot inside (0, t_end) and restarting the acceleration where ω̇ jumps (second order across
-/// knots), and interpolates the outputs at `t_eval`: q by the cubic Hermite through (q, q̇) at the
-/// step ends, q̇ by the one through (q̇, a).
-fn fixed_step(
-    run: &mut dyn FixedRun,
-    profile: &Profile<f64>,
-    h_max: f64,
-    t_end: f64,
-    t_eval: &[f64],
-    emit: &mut FixedEmit<'_>,
-    cancel: Cancel<'_>,
-) -> Result<Stats> {
-    let num = |e: tubdrum_core::ModelError| Error::Numerical(format!("fixed-step integration: {e}"));
-    let mut next = 0usize;
-    let pack = |q: &Vec6<f64>, v: &Vec6<f64>| {
-        let mut z = SVector::<f64, 12>::zeros();
-        z.fixed_rows_mut::<6>(0).copy_from(q);
-        z.fixed_rows_mut::<6>(6).copy_from(v);
-        z
-    };
-    {
-        let (_, q, v, _) = run.now();
-        while next < t_eval.len() && t_eval[next] <= 0.0 {
-            emit(next, t_eval[next], &pack(&q, &v), &run.sliders());
-            next += 1;
-        }
-    }
-    let mut ends: Vec<f64> = profile.times().iter().copied().filter(|&b| b > 0.0 && b < t_end).collect();
-    ends.push(t_end);
-    let mut n_total = 0u64;
-    let mut ta = 0.0;
-    for (si, &tb) in ends.iter().enumerate() {
-        let n = ((tb - ta) / h_max * (1.0 - 1e-12)).ceil().max(1.0) as u64;
-        let h = (tb - ta) / n as f64;
-        run.set_step(h).map_err(num)?;
-        for i in 0..n {
-            if i % CANCEL_EVERY == 0 {
-                cancel.check()?;
-            }
-            let (t0, q0, v0, a0) = run.now();
-            let s0 = run.sliders();
-            run.step().map_err(num)?;
-            if i + 1 == n {
-                run.set_time(tb);
-            }
-            let (t1s, q1, v1, a1) = run.now();
-            let last_overall = si + 1 == ends.len() && i + 1 == n;
-            let t1 = if last_overall { f64::INFINITY } else { t1s };
-            let hh = t1s - t0;
-            while next < t_eval.len() && t_eval[next] <= t1 {
-                let tau = ((t_eval[next] - t0) / hh).clamp(0.0, 1.0);
-                let (h00, h10, h01, h11) = hermite(tau);
-                let q = q0 * h00 + v0 * (hh * h10) + q1 * h01 + v1 * (hh * h11);
-                let v = v0 * h00 + a0 * (hh * h10) + v1 * h01 + a1 * (hh * h11);
-                emit(next, t_eval[next], &pack(&q, &v), &s0);
-                next += 1;
-            }
-        }
-        n_total += n;
-        if profile.is_kink(tb) {
-            run.restart().map_err(num)?;
-        }
-        ta = tb;
-    }
-    Ok(Stats { n_steps: n_total, n_rejected: 0, n_rhs: run.evaluations().unwrap_or(n_total) })
-}
-
-/// Cubic Hermite basis at τ ∈ [0, 1].
-fn hermite(tau: f64) -> (f64, f64, f64, f64) {
-    let t2 = tau * tau;
-    let t3 = t2 * tau;
-    (2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + tau, -2.0 * t3 + 3.0 * t2, t3 - t2)
-}
-
-/// The highest undamped natural circular frequency with every finite-mount friction slider stuck
-/// (k_m·n̂n̂ᵀ at its attachment) and every stop closed (k_c along its normal; radial: in the XZ
-/// plane), rad/s: the fixed step's default resolves it (a rigid mount's stated stiffness is left
-/// out; the step damps it, ρ∞ < 1).
-pub fn contact_speed(machine: &Machine) -> f64 {
-    use tubdrum_core::Mat3;
-    let m = &machine.model;
-    let mut a = m.stiffness_matrix();
-    // a machine taken stuck has the mounts in A already
-    let slipping = m.friction_state == tubdrum_core::describing::FrictionState::Slipping;
-    for e in m.dampers().iter().filter(|_| slipping) {
-        if let Some(k) = e.friction.and_then(|f| f.mount_stiffness) {
-            let t = e.transfer;
-            a += t.transpose() * (e.direction * e.direction.transpose() * k) * t;
-        }
-    }
-    for s in m.stops() {
-        let t = tubdrum_core::large_motion::point_map(m, &s.attach);
-        let p = match s.normal {
-            Some(n) => n * n.transpose(),
-            None => Mat3::from_diagonal(&tubdrum_core::Vec3::new(1.0, 0.0, 1.0)),
-        };
-        a += t.transpose() * (p * s.stiffness) * t;
-    }
-    match tubdrum_core::modal::undamped_modes(&m.mass_matrix(), &a) {
-        Ok(modes) => modes.eigenvalues.iter().fold(0.0f64, |x, &l| x.max(l.max(0.0).sqrt())),
-        Err(_) => 0.0,
-    }
-}
-
-/// The linear run's friction and stop outputs: dashpot forces along the drawn axes (with the
-/// sliders stuck also the mount's k_m·Δℓ, Δℓ = −n̂·T(a)·q), no contact force, and the smallest gap
-/// of each stop from its linearised motion about the static equilibrium.
-fn linear_contact_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> ContactOutputs {
-    use tubdrum_core::element::Form;
-    let m = &machine.model;
-    let k = q.len() / 6;
-    let n_d = m.dampers().len();
-    let n_st = m.stops().len();
-    let q_s = m.equilibrium.map(|e| e.pose).unwrap_or_else(Vec6::zeros);
-    let maps: Vec<_> = m
-        .stops()
-        .iter()
-        .map(|s| {
-            let u0 = tubdrum_core::large_motion::point_position(&q_s, &s.attach) - s.attach;
-            (u0, tubdrum_core::large_motion::point_map(m, &s.attach))
-        })
-        .collect();
-    let mut out = ContactOutputs {
-        damper_forces: Vec::with_capacity(k * n_d),
-        n_dampers: n_d,
-        stop_forces: vec![0.0; k * n_st],
-        n_stops: n_st,
-        stop_impacts: vec![0; n_st],
-        stop_peak_forces: vec![0.0; n_st],
-        stop_min_gaps: vec![f64::INFINITY; n_st],
-        friction_state: m.has_friction().then_some(match m.friction_state {
-            tubdrum_core::describing::FrictionState::Stuck => "stuck",
-            tubdrum_core::describing::FrictionState::Slipping => "slipping",
-        }),
-    };
-    let stuck = m.friction_state == tubdrum_core::describing::FrictionState::Stuck;
-    for i in 0..k {
-        let qi = Vec6::from_row_slice(&q[6 * i..6 * i + 6]);
-        let vi = Vec6::from_row_slice(&qdot[6 * i..6 * i + 6]);
-        for e in m.dampers() {
-            let mount = match e.friction.and_then(|f| f.mount_stiffness) {
-                Some(k_m) if stuck => -k_m * e.direction.dot(&(e.transfer * qi)),
-                _ => 0.0,
-            };
-            out.damper_forces.push(match e.form {
-                Form::Components => f64::NAN,
-                _ => -e.direction.dot(&tubdrum_core::Machine::element_force(e, &vi)) + mount,
-            });
-        }
-        for ((s, (u0, map)), g) in m.stops().iter().zip(&maps).zip(out.stop_min_gaps.iter_mut()) {
-            let (d, _) = tubdrum_core::friction::stop_approach(s, &(u0 + map * qi));
-            *g = g.min(s.clearance - d);
-        }
-    }
-    out
-}
