@@ -127,7 +127,17 @@ def _estimator_inputs():
 STOPS = _core.Machine.from_dict({**REF.to_dict(), "stop": [
     {"attach": [0.0, 0.3, 0.0], "clearance": 0.03, "direction": "radial", "stiffness": 1e5}]})
 
+CAB = tubdrum.shipped_machine("cabinet")._native
+
 CALLS = {
+    "cabinet_matrices": lambda: _core.cabinet_matrices(CAB, 10.0),
+    "cabinet_static": lambda: _core.cabinet_static(CAB),
+    "cabinet_undamped_modes": lambda: _core.cabinet_undamped_modes(CAB),
+    "cabinet_modes": lambda: _core.cabinet_modes(CAB, 60.0),
+    "cabinet_campbell": lambda: _core.cabinet_campbell(CAB, SPEEDS),
+    "cabinet_response": lambda: _core.cabinet_response(CAB, SPEEDS),
+    "cabinet_forces": lambda: _core.cabinet_forces(CAB, SPEEDS, _core.cabinet_response(CAB, SPEEDS)["q"]),
+    "cabinet_walking": lambda: _core.cabinet_walking(CAB, SPEEDS),
     "Machine.matrices": lambda: REF.matrices(),
     "Machine.undamped_modes": lambda: REF.undamped_modes(),
     "Machine.info": lambda: REF.info(),

@@ -63,6 +63,41 @@ class MachineInfo(TypedDict):
     unbalances: list[tuple[float, float, float]]  # (U kg·m, axial m, phase rad)
     damper_friction: list[Optional[tuple[float, Optional[float]]]]  # (F_f N, k_m N/m or None) per damper
     stops: list[Any]
+    cabinet: bool  # a [cabinet] on [[foot]] entries: the 12-coordinate model
+    foot_names: list[str]
+
+class CabinetStaticDict(TypedDict):
+    q: FloatArray  # (12,) the tub's six (absolute), then the cabinet's, m and rad
+    foot_forces: FloatArray  # (n_feet, 3) N, the floor's static reaction on each foot
+    weight: float  # N, the whole machine's
+    link_maps: FloatArray  # (e, 3, 12) q -> relative displacement of each element's ends
+    link_tensors: FloatArray  # (e, 3, 3) K or H, world axes
+    cabinet_points: FloatArray  # (e, 3) each element's cabinet end, m
+    foot_maps: FloatArray  # (n_feet, 3, 12)
+    foot_names: list[str]
+    center: list[float]  # the cabinet's centre, m
+
+class CabinetResponseDict(TypedDict, total=False):
+    q: ComplexArray  # (k, 12)
+    foot_forces: ComplexArray  # (k, n_feet, 3) N, the floor's reaction on each foot
+    support_forces: ComplexArray  # (k, e, 3) N, each element's force on the cabinet
+
+class CabinetForcesDict(TypedDict):
+    foot_forces: ComplexArray  # (k, n_feet, 3) N
+    support_forces: ComplexArray  # (k, e, 3) N
+
+class WalkingDict(TypedDict):
+    margin: FloatArray  # (k, n_feet) N, min over a revolution of mu N - |F_t|
+    min_normal: FloatArray  # (k, n_feet) N
+    yaw_margin: FloatArray  # (k,) N m
+    slip_speeds: FloatArray  # (n_feet,) rad/s, NaN: never
+    lift_off_speeds: FloatArray  # (n_feet,) rad/s, NaN: never
+    yaw_slip_speed: Optional[float]
+    walk_speed: Optional[float]
+    static_normal: FloatArray  # (n_feet,) N
+    min_margin: FloatArray  # (n_feet,) N, the smallest over the range, refined between grid speeds
+    min_yaw_margin: float  # N m, likewise
+    speeds: FloatArray  # (k,) rad/s
 
 class StaticEquilibriumDict(TypedDict):
     q: FloatArray  # (6,) from the drawn configuration, m and rad
@@ -395,6 +430,18 @@ def evaluate_layouts(machine: Machine, paths: Sequence[str], values: FloatArray,
 def response_curves(machine: Machine, point: FloatArray, speeds: FloatArray) -> tuple[ComplexArray, ComplexArray]: ...
 def refined_peaks(machine: Machine, speeds: FloatArray, measures: Sequence[tuple[str, int, Sequence[float]]],
                   unbalances: Optional[Sequence[UnbalanceTuple]] = None) -> tuple[FloatArray, FloatArray]: ...
+# the cabinet's 12-coordinate model (tubdrum.cabinet)
+def cabinet_matrices(machine: Machine, speed: float = 0.0, accel: float = 0.0) -> MatricesDict: ...
+def cabinet_forcing(machine: Machine, speed: float) -> ComplexArray: ...
+def cabinet_forcing_at(machine: Machine, theta: float, speed: float, accel: float) -> FloatArray: ...
+def cabinet_static(machine: Machine) -> CabinetStaticDict: ...
+def cabinet_point_map(machine: Machine, point: Sequence[float]) -> FloatArray: ...
+def cabinet_undamped_modes(machine: Machine) -> UndampedModesDict: ...
+def cabinet_modes(machine: Machine, speed: float) -> ModesDict: ...
+def cabinet_campbell(machine: Machine, speeds: FloatArray, harmonics: Sequence[float] = ...) -> CampbellDict: ...
+def cabinet_response(machine: Machine, speeds: FloatArray, forces: bool = True) -> CabinetResponseDict: ...
+def cabinet_forces(machine: Machine, speeds: FloatArray, q: ComplexArray) -> CabinetForcesDict: ...
+def cabinet_walking(machine: Machine, speeds: FloatArray) -> WalkingDict: ...
 
 class FirmwareDemodulator:
     """The core's streaming synchronous demodulator (tubdrum_core::firmware::demod) in f32 or f64;

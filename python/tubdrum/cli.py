@@ -46,7 +46,7 @@ def _machine(path):
 
     if path is None or path == "reference":
         return reference_machine()
-    if path in ("hanging", "friction") and not os.path.exists(path):
+    if path in ("hanging", "friction", "cabinet") and not os.path.exists(path):
         from .machine import shipped_machine
 
         return shipped_machine(path)
@@ -160,8 +160,14 @@ def _check_summary(m) -> dict:
         "matrices_si": {"M": mat.M.tolist(), "G_per_rad_s": m.matrices(speed=1.0).G.tolist(),
                         "D": mat.D.tolist(), "A": mat.A.tolist()},
     }
+    if m.has_cabinet:
+        cab = m.to_dict()["cabinet"]
+        out["cabinet"] = {"mass_kg": cab["mass"], "center_m": cab["center"], "feet": m.foot_names,
+                          "model": "linear, 12 coordinates (tub + cabinet on its feet)"}
     if m.has_static_load:
         st = m.static_equilibrium()
+        if st.foot_forces is not None:
+            out["cabinet"]["static_foot_forces_n"] = st.foot_forces.tolist()
         out["gravity_m_s2"] = m.gravity
         out["static_equilibrium"] = {
             "q": st.q.tolist(), "sag_m": st.sag,
@@ -175,6 +181,10 @@ def _check_summary(m) -> dict:
         lo, hi = m.speed_range_rpm
         warnings.append(f"no [operation] speed_rpm: the default range {lo:.0f}-{hi:.0f} rpm is used by every analysis")
     warnings += machine_warnings(m)
+    if m.has_cabinet:
+        from . import cabinet
+
+        warnings += cabinet.warnings(m)
     try:
         from ._core import audit_geometry
 
@@ -195,7 +205,7 @@ def cmd_check(args) -> int:
         _emit_json(s)
         return 0
     print(f"{m.name}: valid")
-    print(f"  total mass        {m.total_mass:.2f} kg")
+    print(f"  total mass        {m.total_mass:.2f} kg" + (" (tub + drum; the cabinet's below)" if m.has_cabinet else ""))
     c = m.center_of_mass * 1e3
     print(f"  centre of mass    ({fmt.num(c[0], 1)}, {fmt.num(c[1], 1)}, {fmt.num(c[2], 1)}) mm from the tub's centre of mass")
     if s.get("stiffness_center_m") is not None:
@@ -222,6 +232,12 @@ def cmd_check(args) -> int:
                 print(f"  tension           {names[i]}: {fmt.num(t, 1)} N{share_txt}")
             elif share is not None and share != 0:
                 print(f"  support           {names[i]}: carries {share:.1%} of the weight")
+    if "cabinet" in s:
+        cab = s["cabinet"]
+        print(f"  cabinet           {fmt.num(cab['mass_kg'], 2)} kg on {len(cab['feet'])} feet: 12 coordinates "
+              f"(the tub's six, then the cabinet's about its centre)")
+        for name, ff in zip(cab["feet"], cab.get("static_foot_forces_n", [])):
+            print(f"  foot              {name}: static load {fmt.num(ff[2], 1)} N")
     f = ", ".join(fmt.num(v, 3) for v in s["natural_frequencies_hz"])
     about = "about the static equilibrium" if m.has_static_load else "at rest"
     print(f"  natural freqs     {f} Hz (undamped, {about})")
@@ -345,6 +361,11 @@ def cmd_frf(args) -> int:
                        [units.from_rad_s(speeds)] + [amp[:, j] * 1e3 for j in range(3)])
     fpk, _ = r.support_force_peaks()
     out["support_force_peaks_n"] = {n: float(fpk[i]) for i, n in enumerate(m.support_names)}
+    if m.has_cabinet:
+        ffp, ffw = r.foot_force_peaks()
+        out["foot_force_peaks_n"] = {n: float(ffp[i]) for i, n in enumerate(m.foot_names)}
+        out["floor_force_peak_n"] = float(ffp[-1])
+        out["floor_force_peak_" + units.key("speed")] = float(units.from_rad_s(ffw[-1]))
     out["warnings"] = r.warnings
     validity = r.linear_validity
     out["linear_validity"] = {"strain": validity.strain, "element": validity.element,
@@ -356,6 +377,12 @@ def cmd_frf(args) -> int:
         print("\n  support forces (peak of |F|, N, refined):")
         for i, n in enumerate(m.support_names):
             print(f"    {n:<16} {fmt.num(fpk[i], 1):>9} N")
+        if m.has_cabinet:
+            print("\n  foot forces (the floor's dynamic reaction, peak of |F|, N, refined; 12-coordinate model):")
+            for n in m.foot_names:
+                print(f"    {n:<16} {fmt.num(out['foot_force_peaks_n'][n], 1):>9} N")
+            print(f"    {'total floor force':<16} {fmt.num(out['floor_force_peak_n'], 1):>9} N at "
+                  f"{fmt.num(out['floor_force_peak_' + units.key('speed')], 1)} {units.label}")
         if clear is not None:
             print(f"\n  end stops (clearance margin = clearance - static approach - orbit excursion; {clear.model}):")
             for row in out["stops"]:
@@ -367,6 +394,8 @@ def cmd_frf(args) -> int:
     if args.plot:
         _save_plot(r.plot(points[0]), args.plot, "response", args.svg)
         _save_plot(r.plot("total_force", title="Total force transmitted to the cabinet"), args.plot, "support_force", args.svg)
+        if m.has_cabinet:
+            _save_plot(r.plot("floor_force", title="Total force on the floor"), args.plot, "floor_force", args.svg)
     return 0
 
 
@@ -581,6 +610,25 @@ def cmd_balance(args) -> int:
     if args.plot:
         _save_plot(eff.plot(), args.plot, "balancer_envelopes", args.svg)
         _save_plot(balancer.plot_angles(eff.with_run, devices), args.plot, "balancer_angles", args.svg)
+    return 0
+
+
+def cmd_walking(args) -> int:
+    m = _machine(args.file)
+    if not m.has_cabinet:
+        raise errors.ArgumentError(f"{args.file}: the machine has no [cabinet] on [[foot]] entries; walking needs them")
+    units = Units(args)
+    w = _speeds(args, m, units, n_default=400)
+    wk = m.walking(w)
+    if args.json:
+        out = {"name": m.name, **wk.to_dict()}
+        out[units.key("speeds")] = [float(v) for v in units.from_rad_s(wk.speeds)]
+        _emit_json(out)
+    else:
+        print(m.name)
+        print(wk.table())
+    if args.plot:
+        _save_plot(wk.plot(), args.plot, "walking", args.svg)
     return 0
 
 
@@ -860,6 +908,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--ramp", metavar="SECONDS:SPEED", help="linear ramp from rest (default: the file's profile)")
     s.add_argument("--steady", metavar="SPEED[,SPEED...]", help="also the efficiency at these steady speeds (chosen unit)")
     s.add_argument("--point", help="a probe name or x,y,z in m (default: the first probe)")
+    s = add("walking", cmd_walking, "does the cabinet walk? each foot's friction margin (slide, lift-off) and the yaw "
+            "margin over a revolution, against speed", "tubdrum walking cabinet --plot out/",
+            [common, speed_units, outputs, speeds])
     s = add("audit", cmd_audit, "check the paper's five layout requirements and what each miss costs",
             "tubdrum audit reference", [common, outputs])
     s.add_argument("--strict", action="store_true", help="exit 1 when a rule fails")
@@ -869,7 +920,7 @@ def build_parser() -> argparse.ArgumentParser:
             "tubdrum optimize reference --vary 'spring[*].angle_deg=60:85' --vary 'damper[*].attach[1]=-0.1:0.1'",
             [common, outputs])
     s.add_argument("--vary", action="append", metavar="PATH=LO:HI", help="a parameter and its bounds (repeatable)")
-    s.add_argument("--objective", default="peak_amplitude", help="peak_amplitude | top_speed_amplitude | peak_force")
+    s.add_argument("--objective", default="peak_amplitude", help="peak_amplitude | top_speed_amplitude | peak_force | walking_margin (with a cabinet)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--maxiter", type=int, default=30)
     s.add_argument("-o", "--output", help="write the optimised machine as TOML to this file")

@@ -181,6 +181,13 @@ class UnbalanceResponse:
         return self._support_arrays()["support_forces"]
 
     @property
+    def foot_forces(self) -> np.ndarray:
+        """(k, n_feet, 3) complex, N: the floor's reaction on each foot, for a machine with a
+        ``[cabinet]`` (:mod:`tubdrum.cabinet`); a machine without one has no feet."""
+        raise ArgumentError("foot_forces: the machine has no [cabinet] on [[foot]] entries; its supports are fixed "
+                            "to the ground (see support_forces for what they transmit)")
+
+    @property
     def total_force(self) -> np.ndarray:
         """(k, 3) complex, N: Σ of the support forces."""
         return self._support_arrays()["total_force"]
@@ -506,7 +513,11 @@ def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "au
         hint = f" (did you mean {near[0]!r}?)" if near else ""
         raise ArgumentError(f"model: unknown model {model!r}{hint}; allowed: \"linear\", \"harmonic-balance\", \"auto\"")
     if model == "auto":
-        model = "harmonic-balance" if (machine.has_friction and friction is None and unbalances is None) else "linear"
+        model = "harmonic-balance" if (machine.has_friction and friction is None and unbalances is None
+                                       and not machine.has_cabinet) else "linear"
+    if model == "harmonic-balance" and machine.has_cabinet:
+        raise ArgumentError("model: the harmonic balance does not take a [cabinet]; use model=\"linear\" with "
+                            "friction=\"stuck\" or \"slipping\" for the 12-coordinate response")
     if model == "harmonic-balance":
         if friction is not None:
             raise ArgumentError("friction: the harmonic balance models the friction dampers themselves; "
@@ -526,6 +537,12 @@ def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "au
     w = as_speeds(speeds)
     tup = None if unbalances is None else _unbalance_tuples(unbalances)
     m, state = machine._friction_view(friction)
+    if m.has_cabinet:
+        from . import cabinet
+
+        r = cabinet.unbalance_response(m, w, unbalances)
+        r.friction = state
+        return r
     d = _core.unbalance_response(m._native, w, tup, supports=False)
     r = UnbalanceResponse(m, w, d, unbalances)
     r.friction = state

@@ -21,7 +21,8 @@ from .units import check_speeds
 
 @dataclass(frozen=True)
 class Matrices:
-    """System matrices of M q̈ + (G + D) q̇ + A q = Q at one speed (SI units, (6, 6) float64).
+    """System matrices of M q̈ + (G + D) q̇ + A q = Q at one speed (SI units, (6, 6) float64; (12, 12)
+    with a cabinet: the tub's six coordinates, then the cabinet's, :mod:`tubdrum.cabinet`).
 
     ``A`` includes ``accel * K_ω̇`` when an acceleration was given. With gravity or a spring
     preload every matrix is the linearisation about the static equilibrium, and ``A_geometric`` is
@@ -48,12 +49,17 @@ class StaticEquilibrium:
     Attributes
     ----------
     q : (6,) float — q_s from the drawn configuration: x, y, z in m, α, β, γ in rad (finite
-        Cardan angles, R = Rx(α)·Ry(β)·Rz(γ))
+        Cardan angles, R = Rx(α)·Ry(β)·Rz(γ)); (12,) with a cabinet: the tub's six (absolute), then
+        the cabinet's sag on its feet about its centre
     sag : float, m — z of the tub's centre of mass, negative when the tub sinks
     tensions : (n_springs,) float, N — each spring's tension at q_s (NaN for a ``components``
         element, which has no axis)
     weight_shares : (n_springs + n_dampers,) float — each element's vertical force on the tub as
-        a fraction of the machine's weight (dampers carry none at rest; NaN without gravity)
+        a fraction of the machine's weight (dampers carry none at rest; NaN without gravity); with a
+        cabinet (n_springs + n_dampers + n_feet,): the elements' shares of the tub's and drum's
+        weight, then each foot's share of the whole machine's
+    foot_forces : (n_feet, 3) float, N — with a cabinet: the floor's static reaction on each foot
+        (world axes), shared by the foot stiffnesses; None without
     spring_forces : (n_springs, 3) float, N — each spring's force on the tub, world axes
     A_geometric : (6, 6) float — the part of the linearised A due to gravity and tension
     model : str — which model produced it (the exact potential, minimised by load continuation)
@@ -66,6 +72,7 @@ class StaticEquilibrium:
     spring_forces: np.ndarray
     A_geometric: np.ndarray
     model: str = "exact potential (large-motion model), stable minimum by load continuation"
+    foot_forces: np.ndarray = None  # (n_feet, 3) N with a cabinet: the floor's static reaction on each foot
 
     def __repr__(self) -> str:
         t = ", ".join(f"{v:.1f}" for v in self.tensions if np.isfinite(v))
@@ -235,10 +242,21 @@ class Machine:
     # ----------------------------------------------------------------- matrices
     def matrices(self, speed: float = 0.0, accel: float = 0.0, friction: str | None = None) -> Matrices:
         """M, G(ω), D and A + ω̇·K_ω̇ at ``speed`` (rad/s) and ``accel`` (rad/s²); ``friction``:
-        the friction dampers "stuck" or "slipping" (default), see :meth:`with_friction_state`."""
+        the friction dampers "stuck" or "slipping" (default), see :meth:`with_friction_state`;
+        (12, 12) with a cabinet (:mod:`tubdrum.cabinet`)."""
         m, state = self._friction_view(friction)
-        d = m._native.matrices(check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
-        return _tag(Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"], A_geometric=d["A_geometric"]), state)
+        if m.has_cabinet:
+            from . import cabinet
+
+            mat = cabinet.matrices(m, check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
+            return _tag(mat, state)
+        return _tag(m.tub_matrices(speed, accel), state)
+
+    def tub_matrices(self, speed: float = 0.0, accel: float = 0.0) -> Matrices:
+        """The tub's own (6, 6) matrices, its elements' world ends held fixed (with a cabinet: the
+        cabinet held in its drawn pose)."""
+        d = self._native.matrices(check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
+        return _tag(Matrices(M=d["M"], G=d["G"], D=d["D"], A=d["A"], A_geometric=d["A_geometric"]), self.friction_state)
 
     # ----------------------------------------------------------------- friction dampers
     @property
@@ -273,6 +291,17 @@ class Machine:
     def gravity(self) -> float:
         """g, m/s² (``[environment] gravity``; 0 is the paper's model without gravity)."""
         return float(self._info["gravity"])
+
+    @property
+    def has_cabinet(self) -> bool:
+        """True when the scenario has a ``[cabinet]`` on ``[[foot]]`` entries: the linear analyses
+        then have 12 coordinates (:mod:`tubdrum.cabinet`)."""
+        return bool(self._info.get("cabinet", False))
+
+    @property
+    def foot_names(self) -> list[str]:
+        """Names of the ``[[foot]]`` entries in result order (empty without a cabinet)."""
+        return list(self._info.get("foot_names", []))
 
     @property
     def drum_polar_inertia(self) -> float:
@@ -311,13 +340,21 @@ class Machine:
         -46.2
         """
         d = self._native.static_equilibrium()
+        if self.has_cabinet:
+            from . import cabinet
+
+            return cabinet.static_equilibrium(self, d)
         return StaticEquilibrium(q=d["q"], sag=float(d["q"][2]), tensions=d["tensions"],
                                  weight_shares=d["weight_shares"], spring_forces=d["spring_forces"],
                                  A_geometric=d["A_geometric"])
 
     def point_map(self, point) -> np.ndarray:
         """The (3, 6) map from the linear q to the displacement of a tub point (probe name or
-        [x, y, z], m): T(r) = [I | −[r]×], or ∂p/∂q at the static equilibrium."""
+        [x, y, z], m): T(r) = [I | −[r]×], or ∂p/∂q at the static equilibrium; (3, 12) with a cabinet."""
+        if self.has_cabinet:
+            from . import cabinet
+
+            return cabinet.point_map(self, point)
         return self._native.point_map(self.point(point).tolist())
 
     def nonlinear_acceleration(self, pose, pose_rate, theta: float, speed: float, accel: float = 0.0) -> np.ndarray:
@@ -345,12 +382,18 @@ class Machine:
                                                    _scalar("speed", speed), _scalar("accel", accel))
 
     def forcing(self, speed: float) -> np.ndarray:
-        """Complex forcing amplitude F (6,) at constant ``speed`` (rad/s): Q(t) = Re(F e^{iωt})."""
+        """Complex forcing amplitude F (6,) at constant ``speed`` (rad/s): Q(t) = Re(F e^{iωt});
+        (12,) with a cabinet (zero on the cabinet's rows)."""
+        if self.has_cabinet:
+            return _core.cabinet_forcing(self._native, check_speeds(_scalar("speed", speed), "speed"))
         return self._native.forcing(check_speeds(_scalar("speed", speed), "speed"))
 
     def forcing_at(self, theta: float, speed: float, accel: float = 0.0) -> np.ndarray:
         """Generalized force Q(t) (6,) at drum angle ``theta`` (rad), ``speed`` (rad/s), ``accel`` (rad/s²),
-        including the drive reaction −J_p·ω̇ on β."""
+        including the drive reaction −J_p·ω̇ on β; (12,) with a cabinet."""
+        if self.has_cabinet:
+            return _core.cabinet_forcing_at(self._native, _scalar("theta", theta),
+                                            check_speeds(_scalar("speed", speed), "speed"), _scalar("accel", accel))
         return self._native.forcing_at(_scalar("theta", theta), check_speeds(_scalar("speed", speed), "speed"),
                                        _scalar("accel", accel))
 
@@ -361,6 +404,10 @@ class Machine:
         from .modal import UndampedModes
 
         m, state = self._friction_view(friction)
+        if m.has_cabinet:
+            from . import cabinet
+
+            return _tag(cabinet.undamped_modes(m), state)
         return _tag(UndampedModes._from_native(m, m._native.undamped_modes()), state)
 
     # Each analysis lives in its own module (modal, harmonic, sweep, transient, audit); the
@@ -431,6 +478,13 @@ class Machine:
 
         return simulate(self, profile, t_end, t_eval=t_eval, method=method, rtol=rtol, atol=atol, step=step,
                         rho_inf=rho_inf, q0=q0, qdot0=qdot0, accelerations=accelerations, model=model)
+
+    def walking(self, speeds=None):
+        """Walking margins of the cabinet's feet (slide, lift-off, yaw) over ``speeds`` (rad/s):
+        see :func:`tubdrum.cabinet.walking`."""
+        from .cabinet import walking
+
+        return walking(self, speeds)
 
     def balancer_efficiency(self, profile=None, *, t_end=None, probe=None, speeds=None, settle=None, rtol: float = 1e-7):
         """The ``[[balancer]]`` devices' efficiency, the paper's measure (front-edge amplitude
@@ -551,14 +605,15 @@ def load(path: str | os.PathLike) -> Machine:
 
 #: The machines shipped inside the package, by name: the reference front loader in the paper's
 #: model (no gravity) and the same machine hanging on its springs under gravity.
-SHIPPED_MACHINES = ("reference", "hanging", "friction")
+SHIPPED_MACHINES = ("reference", "hanging", "friction", "cabinet")
 
 
 def shipped_machine(name: str) -> Machine:
     """A machine shipped with the package: ``"reference"`` (paper Table 1 + assumed geometry, the
     paper's model without gravity), ``"hanging"`` (the same tub with gravity, its springs' tension
-    giving the pendulum stiffness) or ``"friction"`` (the reference tub on Jenkins friction dampers,
-    with a radial end stop at the front ring)."""
+    giving the pendulum stiffness), ``"friction"`` (the reference tub on Jenkins friction dampers,
+    with a radial end stop at the front ring) or ``"cabinet"`` (the hanging machine in its cabinet
+    on four rubber feet: the 12-coordinate model)."""
     if name not in SHIPPED_MACHINES:
         raise ArgumentError(f"name: unknown shipped machine {name!r}; allowed: {', '.join(SHIPPED_MACHINES)}")
     text = resources.files("tubdrum").joinpath(f"machines/{name}.toml").read_text(encoding="utf-8")

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 pub mod audit;
 pub mod balancer;
+pub mod cabinet;
 pub mod clearance;
 pub mod convert;
 pub mod firmware;
@@ -181,6 +182,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     clearance::register(m)?;
     audit::register(m)?;
     balancer::register(m)?;
+    cabinet::register(m)?;
     firmware::register(m)?;
     Ok(())
 }

@@ -232,6 +232,8 @@ impl PyMachine {
             unb.append((u.amount, u.axial, u.phase))?;
         }
         d.set_item("unbalances", unb)?;
+        d.set_item("cabinet", s.cabinet.is_some())?;
+        d.set_item("foot_names", s.feet.iter().map(|f| f.name.clone()).collect::<Vec<_>>())?;
         // each damper's friction slider: (F_f N, k_m N/m or None), or None for a viscous damper
         let fr: Vec<Option<(f64, Option<f64>)>> =
             m.model.dampers().iter().map(|e| e.friction.map(|f| (f.force, f.mount_stiffness))).collect();

@@ -68,6 +68,7 @@
 
 pub mod audit;
 pub mod balancer;
+pub mod cabinet;
 pub mod cancel;
 pub mod clearance;
 pub mod error;

@@ -130,6 +130,10 @@ pub fn with_friction_state(machine: &crate::Machine, state: &str) -> Result<crat
     }
     let mut m = machine.clone();
     m.model = m.model.with_friction_state(st);
+    if m.cabinet.is_some() {
+        // the cabinet's 12-coordinate system holds the tub's matrices: rebuilt from the new ones
+        m.cabinet = Some(crate::cabinet::CabinetSystem::new(&m.scenario, &m.model)?);
+    }
     Ok(m)
 }
 
