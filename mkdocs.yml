@@ -61,7 +61,6 @@ nav:
   - Sweeps on a cluster: distributed.md
   - Architecture: architecture.md
 exclude_docs: |
-  pending/
   gen_schema.py
   gen_examples.py
   hooks.py
