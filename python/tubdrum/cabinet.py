@@ -494,13 +494,15 @@ class Walking:
     def table(self) -> str:
         lines = [f"walking check, {len(self.speeds)} speeds {self.speeds_rpm[0]:.0f}–{self.speeds_rpm[-1]:.0f} rpm "
                  f"({self.model})",
-                 "foot            static N [N]   μ    min margin [N] (at rpm)   slides at [rpm]  lifts at [rpm]"]
+                 "foot            static N [N]   μ    min margin [N] (near rpm)  slides at [rpm]  lifts at [rpm]"]
         for j, n in enumerate(self.foot_names):
             k = int(np.argmin(self.margin[:, j]))
+            # the minimum refined between grid speeds (a resonance narrower than the grid hides from it)
+            low = self.margin[k, j] if self.min_margin is None else min(float(self.min_margin[j]), float(self.margin[k, j]))
             sl = self.slip_speeds[j] * RPM_PER_RAD_S
             lf = self.lift_off_speeds[j] * RPM_PER_RAD_S
             lines.append(f"{n:<15} {self.static_normal[j]:12.1f} {self.friction_coefficients[j]:5.2f} "
-                         f"{self.margin[k, j]:14.1f} ({self.speeds_rpm[k]:6.0f})   "
+                         f"{low:14.1f} ({self.speeds_rpm[k]:6.0f})   "
                          f"{'never' if not np.isfinite(sl) else f'{sl:.0f}':>14}  {'never' if not np.isfinite(lf) else f'{lf:.0f}':>13}")
         k = int(np.argmin(self.yaw_margin))
         ys = self.yaw_slip_speed
