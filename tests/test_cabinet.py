@@ -530,8 +530,9 @@ def test_round_trip_and_shipped_machine():
     assert m.forcing(10.0).shape == (12,) and m.point_map("front edge top").shape == (3, 12)
     m2 = m.with_changes({"foot[*].friction_coefficient": 0.4, "cabinet.mass": 30.0})
     assert [f["friction_coefficient"] for f in m2.to_dict()["foot"]] == [0.4] * 4
-    with pytest.raises(ArgumentError, match="cabinet"):
-        m.simulate(tubdrum.Profile.constant(10.0), 0.1)
+    # a machine on its feet runs in time with the feet as floor contacts (tests/test_cabinet_feet.py)
+    run = m.simulate(tubdrum.Profile.constant(10.0), 0.1)
+    assert run.q.shape[1] == 12 and run.foot_forces.shape[1:] == (4, 3) and "Coulomb" in run.model
     from tubdrum.optimize import optimize
 
     with pytest.raises(ArgumentError, match="walking_margin"):

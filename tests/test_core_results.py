@@ -131,6 +131,7 @@ CAB = tubdrum.shipped_machine("cabinet")._native
 
 CALLS = {
     "cabinet_matrices": lambda: _core.cabinet_matrices(CAB, 10.0),
+    "cabinet_simulate": lambda: _core.cabinet_simulate(CAB, "linear", [(0.0, 0.0), (0.2, 20.0)], 0.2, 1e-3, 10),
     "cabinet_static": lambda: _core.cabinet_static(CAB),
     "cabinet_undamped_modes": lambda: _core.cabinet_undamped_modes(CAB),
     "cabinet_modes": lambda: _core.cabinet_modes(CAB, 60.0),

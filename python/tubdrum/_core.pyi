@@ -363,6 +363,18 @@ class SpeedLimitDict(TypedDict):
     force_at_top: float
 
 
+class CabinetSimulateDict(TypedDict):
+    t: FloatArray  # (k,) s
+    q: FloatArray  # (k, 12)
+    qdot: FloatArray  # (k, 12)
+    foot_forces: FloatArray  # (k, n_feet, 3) N, the floor's reaction, static part included
+    slide: FloatArray  # (k, n_feet, 2) m
+    first_slip: list[Optional[float]]  # s, per foot
+    first_lift: list[Optional[float]]
+    steps: int
+    step: float
+    model: str
+
 class Machine:
     """A validated machine (immutable): scenario plus the f64 core model."""
 
@@ -432,6 +444,9 @@ def refined_peaks(machine: Machine, speeds: FloatArray, measures: Sequence[tuple
                   unbalances: Optional[Sequence[UnbalanceTuple]] = None) -> tuple[FloatArray, FloatArray]: ...
 # the cabinet's 12-coordinate model (tubdrum.cabinet)
 def cabinet_matrices(machine: Machine, speed: float = 0.0, accel: float = 0.0) -> MatricesDict: ...
+def cabinet_simulate(machine: Machine, kind: str, points: Sequence[tuple[float, float]], t_end: float, step: float,
+                     every: int = 1, q0: Optional[Sequence[float]] = None, qdot0: Optional[Sequence[float]] = None,
+                     contacts: bool = True) -> CabinetSimulateDict: ...
 def cabinet_forcing(machine: Machine, speed: float) -> ComplexArray: ...
 def cabinet_forcing_at(machine: Machine, theta: float, speed: float, accel: float) -> FloatArray: ...
 def cabinet_static(machine: Machine) -> CabinetStaticDict: ...

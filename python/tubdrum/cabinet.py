@@ -771,3 +771,142 @@ def optimize_walking(machine, vary, *, speeds=None, seed: int = 0, maxiter: int 
     after = _walking_figures(best, verify)
     return WalkingOptimization(best, machine, dict(zip(names, map(float, xb))), dict(zip(names, x0)),
                                dict(zip(names, bounds)), before, after, count[0], time.perf_counter() - t0)
+
+
+# ----------------------------------------------------------------------------- the feet in time
+@dataclass(frozen=True)
+class CabinetTransient:
+    """A time history of a machine on its feet (:func:`simulate`).
+
+    Attributes
+    ----------
+    t : (k,) s. q, qdot : (k, 12) — the tub's six (absolute), then the cabinet's, about the static
+        pose (m, rad). speed : (k,) rad/s, the drum's.
+    foot_forces : (k, n_feet, 3) N — the floor's reaction on each foot, world axes, static part
+        included (its z component is the normal load N; 0 while the foot is lifted).
+    slide : (k, n_feet, 2) m — each foot's slide on the floor (world x, y): the cabinet's drift.
+    first_slip_time, first_lift_time : (n_feet,) s — when each foot first slipped / lifted (NaN: never);
+    first_slip_speed, first_lift_speed : (n_feet,) rad/s — the drum speed then.
+    walk_time, walk_speed : the first of these over all feet (None: the machine did not walk).
+    model : str — "12 coordinates (tub + cabinet, linear), feet as unilateral contacts with Coulomb
+        friction", or the linear model with the feet as springs.
+    """
+
+    __repr__ = short_repr
+
+    machine_name: str
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    speed: np.ndarray
+    foot_forces: np.ndarray
+    slide: np.ndarray
+    first_slip_time: np.ndarray
+    first_lift_time: np.ndarray
+    first_slip_speed: np.ndarray
+    first_lift_speed: np.ndarray
+    foot_names: list
+    step: float
+    steps: int
+    model: str
+    _machine: object = None
+
+    @property
+    def walk_time(self) -> float | None:
+        t = np.concatenate([self.first_slip_time, self.first_lift_time])
+        return None if not np.isfinite(t).any() else float(np.nanmin(t))
+
+    @property
+    def walk_speed(self) -> float | None:
+        w = np.concatenate([self.first_slip_speed, self.first_lift_speed])
+        return None if not np.isfinite(w).any() else float(np.nanmin(w))
+
+    def at(self, point) -> np.ndarray:
+        """Absolute displacement (k, 3) of a tub point (probe name or [x, y, z], m)."""
+        return self.q @ point_map(self._machine, point).T
+
+    def summary(self) -> str:
+        lines = [f"{self.machine_name}: {len(self.t)} samples to {self.t[-1]:.2f} s, step {self.step:.3g} s ({self.model})"]
+        for j, n in enumerate(self.foot_names):
+            sl, lf = self.first_slip_speed[j], self.first_lift_speed[j]
+            drift = float(np.hypot(*self.slide[-1, j]))
+            lines.append(f"  {n:<15} N {self.foot_forces[:, j, 2].min():8.1f}…{self.foot_forces[:, j, 2].max():8.1f} N; "
+                         f"slides {'never' if not np.isfinite(sl) else f'from {sl * RPM_PER_RAD_S:.1f} rpm'}; "
+                         f"lifts {'never' if not np.isfinite(lf) else f'from {lf * RPM_PER_RAD_S:.1f} rpm'}; drift {drift * 1e3:.2f} mm")
+        ws = self.walk_speed
+        lines.append("walks from " + (f"{ws * RPM_PER_RAD_S:.1f} rpm" if ws is not None else "nowhere in this run"))
+        return "\n".join(lines)
+
+
+def default_step(machine, top_speed: float) -> float:
+    """A fixed step resolving the highest undamped natural frequency (40 steps per period) and the
+    drum's revolution at the top speed (64 steps), s."""
+    f = float(np.max(undamped_modes(machine).frequencies_hz))
+    periods = [1.0 / f / 40.0] if f > 0 else []
+    if top_speed > 0:
+        periods.append(2.0 * np.pi / top_speed / 64.0)
+    return min(periods) if periods else 1e-3
+
+
+def simulate(machine, profile, t_end: float, step: float | None = None, *, contacts: bool = True,
+             start: str = "rest", q0=None, qdot0=None, max_samples: int = 20000) -> CabinetTransient:
+    """The machine on its feet in time along ``profile`` (a :class:`tubdrum.Profile`) to ``t_end`` (s).
+
+    ``contacts=True`` (the default) makes the feet unilateral contacts with Coulomb friction on the
+    floor (the tub and cabinet stay the 12-coordinate linear structure); ``False`` keeps them linear
+    springs. ``start``: "rest" (at the static pose) or "steady" (the
+    linear steady state at the profile's initial speed, so a run at constant speed shows at once whether
+    that state holds on the feet, and a slow run-up starts without a start-up transient).
+    ``q0``, ``qdot0``: 12 numbers each about the static pose (with ``start="rest"``). ``step`` (s):
+    default :func:`default_step`. At most ``max_samples`` samples are kept.
+    """
+    from .transient import Profile
+
+    if not isinstance(profile, Profile):
+        raise ArgumentError(f"profile: expected a tubdrum.Profile, got {type(profile).__name__}")
+    if start not in ("rest", "steady"):
+        raise ArgumentError(f"start: expected \"rest\" or \"steady\", got {start!r}")
+    try:
+        t_end = float(t_end)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"t_end: expected a time in s, got {t_end!r}") from None
+    if not (np.isfinite(t_end) and t_end > 0):
+        raise ArgumentError(f"t_end: must be a finite time > 0, s (got {t_end!r})")
+    h = default_step(machine, float(profile.max_speed)) if step is None else float(step)
+    if not (np.isfinite(h) and h > 0):
+        raise ArgumentError(f"step: must be a finite time > 0, s (got {step!r})")
+    n = int(np.ceil(t_end / h))
+    h = t_end / n  # the last step lands on t_end
+    every = max(1, n // max(1, int(max_samples)))
+    def twelve(name, v):
+        if v is None:
+            return None
+        try:
+            a = np.asarray(v, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise ArgumentError(f"{name}: expected 12 numbers (the tub's six, then the cabinet's), got {v!r}") from None
+        if a.size != 12 or not np.all(np.isfinite(a)):
+            raise ArgumentError(f"{name}: expected 12 finite numbers (the tub's six, then the cabinet's), got {a.size}")
+        return [float(x) for x in a]
+
+    q0, qd0 = twelve("q0", q0), twelve("qdot0", qdot0)
+    if start == "steady" and (q0 is not None or qd0 is not None):
+        raise ArgumentError("start: \"steady\" sets the initial state itself; give q0/qdot0 with start=\"rest\"")
+    if start == "steady":
+        w = float(profile.speed(np.array([0.0]))[0])
+        x = unbalance_response(machine, np.array([w])).q[0]
+        q0, qd0 = [float(v) for v in x.real], [float(v) for v in (1j * w * x).real]
+    d = _core.cabinet_simulate(machine._native, profile.kind, profile._points, t_end, h, every, q0, qd0, bool(contacts))
+    t = np.asarray(d["t"])
+    speed = np.asarray(profile.speed(t))
+
+    def times(v):
+        return np.array([np.nan if x is None else float(x) for x in v])
+
+    ts, tl = times(d["first_slip"]), times(d["first_lift"])
+    at_speed = lambda tt: np.where(np.isfinite(tt), profile.speed(np.nan_to_num(tt)), np.nan)  # noqa: E731
+    return CabinetTransient(machine_name=machine.name, t=t, q=np.asarray(d["q"]), qdot=np.asarray(d["qdot"]), speed=speed,
+                            foot_forces=np.asarray(d["foot_forces"]), slide=np.asarray(d["slide"]),
+                            first_slip_time=ts, first_lift_time=tl, first_slip_speed=at_speed(ts),
+                            first_lift_speed=at_speed(tl), foot_names=foot_names(machine), step=float(d["step"]),
+                            steps=int(d["steps"]), model=str(d["model"]), _machine=machine)

@@ -500,6 +500,8 @@ def cmd_simulate(args) -> int:
         raise errors.ArgumentError(f"--t-end: must be a finite time > 0 s, got {t_end:g}")
     point = _point_arg(m, args.point) or (next(iter(m.probes)) if m.probes else [0.0, 0.0, 0.0])
     tr = m.simulate(profile, t_end, method=args.method, model=args.model)
+    if getattr(m, "has_cabinet", False):
+        return _simulate_on_feet(args, m, tr, units)
     env = tr.envelope(point)
     validity = tr.linear_validity
     out = {"name": m.name, "model": tr.model, "method": tr.method, "t_end_s": float(t_end), "samples": int(len(tr.t)),
@@ -553,6 +555,39 @@ def cmd_simulate(args) -> int:
         if tr.stop_names or m.has_friction:
             _save_plot(tr.plot_contacts(), args.plot, "contacts", args.svg)
         _save_plot(tr.plot_envelope(point), args.plot, "envelope", args.svg)
+    return 0
+
+
+def _simulate_on_feet(args, m, tr, units) -> int:
+    """`simulate` of a machine on its feet: each foot's load range, when it slips or lifts, the drift."""
+    sp = lambda w: None if not np.isfinite(w) else float(units.from_rad_s(w))  # noqa: E731
+    out = {"name": m.name, "model": tr.model, "t_end_s": float(tr.t[-1]), "samples": int(len(tr.t)), "step_s": tr.step,
+           "walk_" + units.key("speed"): None if tr.walk_speed is None else float(units.from_rad_s(tr.walk_speed)),
+           "feet": [{"foot": n, "normal_min_n": float(tr.foot_forces[:, j, 2].min()),
+                     "normal_max_n": float(tr.foot_forces[:, j, 2].max()),
+                     "slips_at_" + units.key("speed"): sp(tr.first_slip_speed[j]),
+                     "lifts_at_" + units.key("speed"): sp(tr.first_lift_speed[j]),
+                     "drift_mm": float(np.hypot(*tr.slide[-1, j]) * 1e3)} for j, n in enumerate(tr.foot_names)]}
+    if args.json:
+        _emit_json(out)
+    else:
+        print(tr.summary())
+    if args.plot:
+        from .plotting import new_figure
+
+        fig, (ax1, ax2) = new_figure(nrows=2, height=6.0, sharex=True)
+        x = units.from_rad_s(tr.speed)
+        for j, n in enumerate(tr.foot_names):
+            ax1.plot(x, tr.foot_forces[:, j, 2], lw=0.6, label=n)
+            ax2.plot(x, np.hypot(tr.slide[:, j, 0], tr.slide[:, j, 1]) * 1e3, lw=1.0, label=n)
+        ax1.set_ylabel("normal load N [N]")
+        ax1.axhline(0.0, color="k", lw=0.8)
+        ax1.legend(fontsize=8)
+        ax2.set_ylabel("slide on the floor [mm]")
+        ax2.set_xlabel(f"drum speed [{units.label}]")
+        feet = "feet as floor contacts (Coulomb friction, lift-off)" if "Coulomb" in tr.model else "feet as linear springs"
+        ax1.set_title(f"{m.name}\n{feet}; tub + cabinet linear, 12 coordinates", fontsize=9)
+        _save_plot(fig, args.plot, "feet", args.svg)
     return 0
 
 

@@ -577,10 +577,20 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
     TransientResult
     """
     if getattr(machine, "has_cabinet", False):
-        raise ArgumentError("machine: time integration with a [cabinet] is not available (neither the 12-coordinate "
-                            "linear model nor the feet as contacts in the nonlinear one); the steady-state, modal "
-                            "and walking analyses take the cabinet. Remove [cabinet] and [[foot]] to integrate the "
-                            "tub with its supports fixed to the ground")
+        # on its feet: the 12-coordinate structure with the feet as floor contacts (or linear springs)
+        from . import cabinet
+
+        if model not in ("auto", "nonlinear", "linear"):
+            raise ArgumentError(f"model: expected \"auto\", \"nonlinear\" or \"linear\", got {model!r}")
+        unsupported = {"t_eval": t_eval is not None, "method": method not in ("auto", "rk4"), "atol": atol is not None,
+                       "accelerations": bool(accelerations)}
+        bad = [k for k, v in unsupported.items() if v]
+        if bad:
+            raise ArgumentError(f"{bad[0]}: a machine with a [cabinet] runs the fixed-step RK4 model of its feet "
+                                "(tubdrum.cabinet.simulate); it takes profile, t_end, step, q0, qdot0 and model only")
+        if not isinstance(profile, Profile):
+            profile = Profile.constant(float(profile)) if isinstance(profile, (int, float)) and not isinstance(profile, bool) else profile
+        return cabinet.simulate(machine, profile, t_end, step, contacts=(model != "linear"), q0=q0, qdot0=qdot0)
     if isinstance(profile, (int, float, np.floating, np.integer)) and not isinstance(profile, bool):
         profile = Profile.constant(float(profile))
     if not isinstance(profile, Profile):

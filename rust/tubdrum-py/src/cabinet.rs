@@ -263,9 +263,69 @@ fn cabinet_walking<'py>(py: Python<'py>, machine: PyRef<'py, PyMachine>, speeds:
     Ok(d)
 }
 
+fn twelve(name: &str, v: Option<Vec<f64>>) -> tubdrum::Result<Option<[f64; NQ]>> {
+    match v {
+        None => Ok(None),
+        Some(v) => <[f64; NQ]>::try_from(v.as_slice())
+            .map(Some)
+            .map_err(|_| tubdrum::Error::argument(name, format!("must hold 12 numbers (the tub's six, then the cabinet's), got {}", v.len()))),
+    }
+}
+
+/// The machine on its feet in time (`tubdrum::cabinet::feet`): from rest (or q0, qdot0) along the
+/// profile (`kind`, `points` as for `transient_simulate`) with a fixed `step` (s), every `every`-th
+/// step kept; `contacts=False` keeps the linear feet.
+#[pyfunction]
+#[pyo3(signature = (machine, kind, points, t_end, step, every=1, q0=None, qdot0=None, contacts=true))]
+#[allow(clippy::too_many_arguments)]
+fn cabinet_simulate<'py>(
+    py: Python<'py>,
+    machine: PyRef<'py, PyMachine>,
+    kind: &str,
+    points: Vec<(f64, f64)>,
+    t_end: f64,
+    step: f64,
+    every: u64,
+    q0: Option<Vec<f64>>,
+    qdot0: Option<Vec<f64>>,
+    contacts: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let sys = system(py, &machine)?;
+    let prof = crate::transient::profile(kind, &points).map_err(|e| crate::to_py_err(py, e))?;
+    let q0 = twelve("q0", q0).map_err(|e| crate::to_py_err(py, e))?;
+    let v0 = twelve("qdot0", qdot0).map_err(|e| crate::to_py_err(py, e))?;
+    let r = crate::run_cancellable(py, true, move |cancel| {
+        tubdrum::cabinet::feet::simulate(&sys, &prof, t_end, step, every, q0, v0, contacts, cancel)
+    })?;
+    let k = r.t.len();
+    let nf = r.first_slip.len();
+    let d = PyDict::new(py);
+    d.set_item("t", Array1::from_vec(r.t.clone()).into_pyarray(py))?;
+    let rows = |src: &Vec<[f64; NQ]>| Array2::from_shape_fn((k, NQ), |(i, j)| src.get(i).and_then(|x| x.get(j)).copied().unwrap_or(f64::NAN));
+    d.set_item("q", rows(&r.q).into_pyarray(py))?;
+    d.set_item("qdot", rows(&r.qdot).into_pyarray(py))?;
+    d.set_item(
+        "foot_forces",
+        Array3::from_shape_fn((k, nf, 3), |(i, j, c)| r.foot_forces.get(i).and_then(|x| x.get(j)).and_then(|x| x.get(c)).copied().unwrap_or(f64::NAN))
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "slide",
+        Array3::from_shape_fn((k, nf, 2), |(i, j, c)| r.slide.get(i).and_then(|x| x.get(j)).and_then(|x| x.get(c)).copied().unwrap_or(f64::NAN))
+            .into_pyarray(py),
+    )?;
+    d.set_item("first_slip", r.first_slip.clone())?;
+    d.set_item("first_lift", r.first_lift.clone())?;
+    d.set_item("steps", r.steps)?;
+    d.set_item("step", r.step)?;
+    d.set_item("model", if r.contacts { tubdrum::cabinet::feet::MODEL_NAME } else { tubdrum::cabinet::feet::LINEAR_MODEL_NAME })?;
+    Ok(d)
+}
+
 /// Registers this module's functions on `tubdrum._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cabinet_matrices, m)?)?;
+    m.add_function(wrap_pyfunction!(cabinet_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(cabinet_forcing, m)?)?;
     m.add_function(wrap_pyfunction!(cabinet_forcing_at, m)?)?;
     m.add_function(wrap_pyfunction!(cabinet_static, m)?)?;

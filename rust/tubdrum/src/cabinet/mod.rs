@@ -24,6 +24,7 @@
 //! - **Static foot loads**: F_j,s = −K_j·T(f_j − c)·q_cab,s, statically indeterminate and shared by
 //!   the foot stiffnesses; they sum to the machine's weight.
 
+pub mod feet;
 pub mod modal;
 pub mod walking;
 
