@@ -367,7 +367,8 @@ def _cabinet_section(m, warnings) -> str:
         sl = wk.slip_speeds[j]
         rows.append([n, ", ".join(fmt.num(v * 1e3, 0) for v in f["point"]), ", ".join(f"{v:.3g}" for v in f["stiffness"]),
                      fmt.num(f["friction_coefficient"], 2), fmt.num(st.foot_forces[j, 2], 1),
-                     f"{fmt.num(wk.margin[k, j], 1)} at {fmt.num(wk.speeds_rpm[k], 0)} rpm",
+                     f"{fmt.num(min(float(wk.margin[k, j]), float(wk.min_margin[j]) if wk.min_margin is not None else np.inf), 1)}"
+                     f" near {fmt.num(wk.speeds_rpm[k], 0)} rpm",
                      "never" if not np.isfinite(sl) else f"{fmt.num(sl * 30 / np.pi, 0)} rpm"])
     cab = d["cabinet"]
     out = [f"<p>The cabinet ({fmt.num(cab['mass'], 1)} kg, centre "
@@ -398,8 +399,42 @@ def _cabinet_section(m, warnings) -> str:
                    f"force U·ω²): largest {fmt.num(float(tr[k]), 3)} at {fmt.num(w[k] * 30 / np.pi, 0)} rpm, "
                    f"{fmt.num(float(tr[-1]), 3)} at {fmt.num(w[-1] * 30 / np.pi, 0)} rpm.</p>")
         out.append(_img(fig, "floor transmissibility against speed"))
-    out.append("<p>Time integration (run-ups) does not take the cabinet; the run-up section is left out.</p>")
+    out.append(_feet_runup(m))
     return "".join(out)
+
+
+def _feet_runup(m) -> str:
+    """A run-up on the feet in time (the feet as floor contacts): each foot's normal load and slide."""
+    from . import cabinet
+    from .plotting import new_figure, title
+    from .transient import Profile
+
+    try:
+        prof = Profile.from_machine(m)
+        t_end = prof.duration
+    except errors.ArgumentError:
+        prof, t_end = Profile.ramp(20.0, m.speed_range[1]), 20.0
+    run = cabinet.simulate(m, prof, t_end)
+    x = run.speed * 30 / np.pi
+    fig, (ax1, ax2) = new_figure(2, 1, height=6.0, sharex=True)
+    for j, n in enumerate(run.foot_names):
+        ax1.plot(x, run.foot_forces[:, j, 2], lw=0.6, label=n)
+        ax2.plot(x, np.hypot(run.slide[:, j, 0], run.slide[:, j, 1]) * 1e3, lw=1.0, label=n)
+    ax1.axhline(0.0, color="k", lw=0.8)
+    ax1.set_ylabel("normal load N [N]")
+    ax1.legend(fontsize=8)
+    ax2.set_ylabel("slide on the floor [mm]")
+    ax2.set_xlabel("drum speed [rpm]")
+    title(fig, m.name, f"Run-up on the feet in time, {t_end:g} s (feet as floor contacts)")
+    ws = run.walk_speed
+    verdict = (f"a foot first slips or lifts at {fmt.num(ws * 30 / np.pi, 1)} rpm" if ws is not None else
+               "no foot slips or lifts")
+    return (f"<p>Run-up along the file's profile ({t_end:g} s) with the feet as unilateral contacts with Coulomb "
+            f"friction on the floor ({run.model}): {verdict}. Normal loads "
+            f"{fmt.num(float(run.foot_forces[:, :, 2].min()), 1)}–{fmt.num(float(run.foot_forces[:, :, 2].max()), 1)} N. "
+            "A run-up passes a lightly damped resonance before its amplitude builds, so it can stay on its feet where "
+            "the steady margin above is negative: the steady margin is the conservative verdict.</p>"
+            + _img(fig, "feet run-up: normal loads and slides"))
 
 
 def _friction_section(m, warnings) -> str:
@@ -521,7 +556,7 @@ def write_report(m, outdir, *, force: bool = False, progress: bool = False, svg:
         rep.section("End stops and clearance", lambda w: _clearance_section(m, w))
     if m.has_cabinet:
         rep.section("Cabinet, feet and floor: walking", lambda w: _cabinet_section(m, w))
-    else:  # time integration does not take the cabinet
+    else:  # a machine on its feet runs up in the cabinet section
         rep.section("Run-up through resonance", lambda w: _runup_section(m, w))
     rep.section("Layout audit (the paper's requirements)", lambda w: _audit_section(m, w))
     if m.to_dict().get("balancer"):
