@@ -150,6 +150,7 @@ CALLS = {
     "support_amplitudes": lambda: _core.support_amplitudes(REF, SPEEDS, _core.unbalance_response(REF, SPEEDS)["q"]),
     "harmonic_balance": lambda: _core.harmonic_balance(FRIC, SPEEDS),
     "harmonic_balance_batch": lambda: _core.harmonic_balance_batch([FRIC], SPEEDS),
+    "multi_harmonic_balance": lambda: _core.multi_harmonic_balance(FRIC, SPEEDS, 2),
     "sweep": lambda: _core.sweep(REF, ["drum.center"], SPEEDS, grid=[[0.0, 0.05]]),
     "transient_simulate": lambda: _core.transient_simulate(REF, "linear", _RAMP, 0.5),
     "clearance_margins": lambda: _core.clearance_margins(STOPS, SPEEDS, np.zeros((len(SPEEDS), 1, 3), complex)),

@@ -214,7 +214,8 @@ def test_harmonic_balance_against_long_nonlinear_time_runs(rpm, tol):
     peak 11.5 % in x. There the front edge moves 15 mm on 0.2 m elements (the large-motion
     geometry alone gives 5 %: with ten times longer elements 2 % at 90 rpm) and one damper is at
     the stick-slip limit, where the first harmonic misses the loop's 3rd harmonic (4.5 % of the
-    first in the time run): the single-harmonic method's limit, stated here rather than hidden."""
+    first in the time run): the single-harmonic method's limit, stated here rather than hidden. The
+    multi-harmonic balance of the large-motion model closes it (the next test: 0.03 % at the peak)."""
     m = tubdrum.shipped_machine("friction")
     w = tubdrum.rpm(rpm)
     t_end, n_per = 40.0, 10
@@ -226,6 +227,65 @@ def test_harmonic_balance_against_long_nonlinear_time_runs(rpm, tol):
     j = int(np.argmax(hb))
     err = first_harmonic_amplitude(tr.t, a[:, j], w) / hb[j] - 1
     assert abs(err) < tol, err
+
+
+@pytest.mark.parametrize("rpm, start", [(60.0, 30.0), (88.8, 30.0), (300.0, 150.0)])
+def test_multi_harmonic_balance_against_long_nonlinear_time_runs(rpm, start):
+    """The multi-harmonic balance of the large-motion model (7 harmonics) against the first harmonic
+    of a 40 s constant-speed run of the same model, at the front edge, below, at and above
+    resonance: within 2 % in every direction. Measured: 300 rpm 1e-4; 88.8 rpm (the peak, where the
+    first-harmonic balance of the linearised structure is 11.5 % off) 0.03 %; 60 rpm 1.1 %, where
+    the stuck dampers leave the run's start-up transient undamped (its revolutions still differ by
+    30 %), so the run, not the balance, limits the figure."""
+    m = tubdrum.shipped_machine("friction")
+    w = tubdrum.rpm(rpm)
+    t_end, n_per = 40.0, 10
+    tr = m.simulate(tubdrum.Profile.constant(w), t_end, model="nonlinear",
+                    t_eval=np.linspace(t_end - n_per * 2 * np.pi / w, t_end, 2000))
+    a = tr.at("front edge top")
+    r = m.unbalance_response(tubdrum.rpm(np.linspace(start, rpm, 40)), model="harmonic-balance", harmonics=7)
+    assert r.harmonics == 7 and "large-motion" in r.structure and "large-motion" in repr(r)
+    hb = np.abs(r.at("front edge top")[-1])
+    for j in range(3):
+        err = hb[j] / first_harmonic_amplitude(tr.t, a[:, j], w) - 1
+        assert abs(err) < 0.02, (j, err)
+    assert np.all(r.residuals < 1e-8)
+
+
+def test_multi_harmonic_outputs_are_consistent():
+    """q is the first harmonic of q_harmonics; .at is point_harmonics' first harmonic; with a small
+    motion the exact point kinematics reduce to T(r)·X (to first order in the motion); the support
+    forces' sum balances the first harmonic of the tub's inertia and unbalance (checked loosely: the
+    total's size against the first-harmonic balance's)."""
+    m = tubdrum.shipped_machine("friction")
+    w = tubdrum.rpm(np.linspace(300.0, 600.0, 5))
+    r = m.unbalance_response(w, model="harmonic-balance", harmonics=3)
+    assert r.q_harmonics.shape == (5, 4, 6)
+    np.testing.assert_array_equal(r.q, r.q_harmonics[:, 1, :])
+    ph = r.point_harmonics("front edge top")
+    np.testing.assert_array_equal(r.at("front edge top"), ph[:, 1, :])
+    lin = m.linear_point_motion(r.q, "front edge top")
+    assert np.max(np.abs(ph[:, 1, :] - lin)) < 0.05 * np.max(np.abs(lin))
+    hb1 = m.unbalance_response(w, model="harmonic-balance")
+    np.testing.assert_allclose(np.abs(r.total_force), np.abs(hb1.total_force), rtol=0.1, atol=1.0)
+
+
+@pytest.mark.parametrize("kw, field", [
+    ({"harmonics": 0}, "harmonics"), ({"harmonics": 16}, "harmonics"), ({"harmonics": 2.5}, "harmonics"),
+    ({"harmonics": True}, "harmonics"), ({"harmonics": "3"}, "harmonics"),
+    ({"harmonics": 3, "samples": 5}, "samples"), ({"harmonics": 3, "samples": 3.0}, "samples"),
+    ({"harmonics": 1, "samples": 64}, "samples"), ({"harmonics": 3, "samples": 10 ** 6}, "samples"),
+])
+def test_multi_harmonic_bad_arguments(kw, field):
+    m = tubdrum.shipped_machine("friction")
+    with pytest.raises(tubdrum.ArgumentError, match=field):
+        m.unbalance_response(tubdrum.rpm(np.linspace(300.0, 400.0, 3)), model="harmonic-balance", **kw)
+
+
+def test_multi_harmonic_needs_the_harmonic_balance():
+    m = tubdrum.shipped_machine("friction")
+    with pytest.raises(tubdrum.ArgumentError, match="harmonics.*harmonic-balance"):
+        m.unbalance_response(tubdrum.rpm(np.array([300.0])), model="linear", harmonics=3)
 
 
 # ---------------------------------------------------------------- linear analyses: stuck / slipping

@@ -169,6 +169,13 @@ class HarmonicBalanceDict(TypedDict):
     newton_iterations: int
     model: str
 
+class MultiHarmonicBalanceDict(HarmonicBalanceDict):
+    harmonics: ComplexArray  # (k, H + 1, 6) harmonics 0..H of q - q_s
+    residuals: FloatArray  # (k,) relative
+    iterations: npt.NDArray[np.uint64]  # (k,) Newton iterations per point
+    jacobians: int
+    samples: int
+
 class HarmonicBalanceBatchDict(TypedDict):
     peak: FloatArray
     peak_speed: FloatArray
@@ -406,6 +413,9 @@ def unbalance_response(machine: Machine, speeds: FloatArray, unbalances: Optiona
                        supports: bool = True) -> UnbalanceResponseDict: ...
 def support_amplitudes(machine: Machine, speeds: FloatArray, q: ComplexArray) -> SupportAmplitudesDict: ...
 def harmonic_balance(machine: Machine, speeds: FloatArray, stops: bool = False) -> HarmonicBalanceDict: ...
+def multi_harmonic_balance(machine: Machine, speeds: FloatArray, harmonics: int, stops: bool = False,
+                           samples: Optional[int] = None) -> MultiHarmonicBalanceDict: ...
+def multi_harmonic_point(machine: Machine, harmonics: ComplexArray, point: Sequence[float], samples: int) -> ComplexArray: ...
 def with_friction_state(machine: Machine, state: str) -> Machine: ...
 def describing_function(force: float, mount_stiffness: Optional[float], amplitudes: FloatArray) -> tuple[FloatArray, FloatArray]: ...
 def harmonic_balance_batch(machines: Sequence[Machine], speeds: FloatArray, point: Optional[Sequence[float]] = None,

@@ -488,7 +488,8 @@ MODELS = ("linear", "harmonic-balance", "auto")
 
 
 def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "auto",
-                       friction: str | None = None, stops: bool = False) -> UnbalanceResponse:
+                       friction: str | None = None, stops: bool = False, harmonics: int = 1,
+                       samples: int | None = None) -> UnbalanceResponse:
     """Steady-state response of ``machine`` at ``speeds`` (rad/s, finite, ≥ 0).
 
     ``model``: "linear" (the linear steady state; friction dampers taken ``friction`` = "slipping",
@@ -499,6 +500,14 @@ def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "au
     the end stops' contact forces into the harmonic balance (the first harmonic over the orbit's
     contact arcs: a stiffening that can fold the resonance); by default stops, as in the linear
     response, only set the clearance margins (:meth:`Machine.clearance`).
+
+    ``harmonics`` (harmonic balance only): 1, the default, is the first-harmonic balance of the
+    linearised structure with describing functions; 2 to 15 is the multi-harmonic balance of the
+    large-motion model (alternating frequency–time: the exact element geometry, finite rotations,
+    gravity and each friction loop's higher harmonics; ``samples`` per revolution, default
+    32·harmonics, at least 64). It is what a long constant-speed run of the large-motion model
+    settles to (7 harmonics: within 0.1 % of it at the friction machine's resonance peak), and
+    costs about 100× the first-harmonic balance.
 
     ``unbalances`` replaces the machine's ``[[unbalance]]`` list: a list of dicts with ``amount``
     (kg·m, or ``mass`` kg and ``radius`` m), ``axial`` (m, default the drum's centre) and
@@ -518,6 +527,10 @@ def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "au
     if model == "harmonic-balance" and machine.has_cabinet:
         raise ArgumentError("model: the harmonic balance does not take a [cabinet]; use model=\"linear\" with "
                             "friction=\"stuck\" or \"slipping\" for the 12-coordinate response")
+    harmonics = _check_harmonics(harmonics, samples)
+    if harmonics > 1 and model != "harmonic-balance":
+        raise ArgumentError(f"harmonics: {harmonics} harmonics are a harmonic balance; use model=\"harmonic-balance\" "
+                            "(a linear response has one harmonic)")
     if model == "harmonic-balance":
         if friction is not None:
             raise ArgumentError("friction: the harmonic balance models the friction dampers themselves; "
@@ -525,7 +538,7 @@ def unbalance_response(machine, speeds, unbalances: Any = None, model: str = "au
         if unbalances is not None:
             raise ArgumentError("unbalances: the harmonic balance uses the machine's own unbalances; change them "
                                 "with m.with_changes(...)")
-        return harmonic_balance(machine, speeds, stops=stops)
+        return harmonic_balance(machine, speeds, stops=stops, harmonics=harmonics, samples=samples)
     if stops:
         raise ArgumentError("stops: only the harmonic balance takes the stops' contact forces; a linear response "
                             "gives their clearance margins (m.clearance)")
@@ -570,6 +583,13 @@ class HarmonicBalanceResponse(UnbalanceResponse):
     support_forces, total_force, total_moment : as the linear response; a friction damper's
         force is its dashpot's iω·H·T·X plus the first harmonic of its slider-and-mount chain
     model : "harmonic-balance"
+    harmonics : int — 1: the first-harmonic balance of the linearised structure with describing
+        functions; > 1: the multi-harmonic balance of the large-motion model (``structure`` says which)
+    structure : str — the equations balanced
+    q_harmonics : (k, H + 1, 6) complex — harmonics 0..H of q − q_s (h = 0 the mean offset), only
+        with harmonics > 1 (then ``q`` is the first harmonic, ``at`` uses the exact point
+        kinematics and the support forces are the first harmonics of the exact element forces)
+    residuals : (k,) float — each point's relative residual (harmonics > 1)
     steps, rejected, newton_iterations : what the continuation cost
     """
 
@@ -589,12 +609,36 @@ class HarmonicBalanceResponse(UnbalanceResponse):
         self.steps = int(d["steps"])
         self.rejected = int(d["rejected"])
         self.newton_iterations = int(d["newton_iterations"])
+        self.q_harmonics = d.get("harmonics")
+        self.harmonics = 1 if self.q_harmonics is None else int(self.q_harmonics.shape[1]) - 1
+        self.samples = d.get("samples")
+        self.residuals = d.get("residuals")
+        self.structure = ("linearised structure, describing functions" if self.harmonics == 1 else
+                          f"large-motion model, {self.harmonics} harmonics, {self.samples} samples per revolution")
 
     def __repr__(self) -> str:
         f = ", ".join(f"{x * RPM_PER_RAD_S:.1f}" for x in self.folds) or "none"
         return (f"<HarmonicBalanceResponse {self.machine_name!r}: {len(self.path_speeds)} path points "
                 f"{self.speeds_rpm.min():.0f}–{self.speeds_rpm.max():.0f} rpm, folds at [{f}] rpm, "
-                f"{int(np.count_nonzero(~self.stable))} unstable points (model harmonic-balance)>")
+                f"{int(np.count_nonzero(~self.stable))} unstable points (model harmonic-balance, {self.structure})>")
+
+    def point_harmonics(self, point) -> np.ndarray:
+        """(k, H + 1, 3) complex, m: harmonics 0..H of a tub point's displacement (a probe name or
+        [x, y, z] m) by the exact point kinematics p = r + R·a (harmonics > 1; with one harmonic,
+        the first harmonic T(r)·X in slot 1 and a zero mean)."""
+        if self.harmonics == 1:
+            out = np.zeros((len(self.path_speeds), 2, 3), complex)
+            out[:, 1] = self.machine.linear_point_motion(self.q, point)
+            return out
+        r = [float(v) for v in self.machine.point(point)]
+        return _core.multi_harmonic_point(self.machine._native, self.q_harmonics, r, int(self.samples))
+
+    def at(self, point) -> np.ndarray:
+        """Complex 0-peak first-harmonic amplitude (k, 3), m, of a tub point (a probe name or
+        [x, y, z] m): T(r)·X with one harmonic, the exact kinematics' first harmonic with more."""
+        if self.harmonics == 1:
+            return self.machine.linear_point_motion(self.q, point)
+        return self.point_harmonics(point)[:, 1, :]
 
     def _path_max(self, curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         a = np.abs(curves)
@@ -613,9 +657,9 @@ class HarmonicBalanceResponse(UnbalanceResponse):
             if kind == "coordinate":
                 c = self.q[:, idx]
             elif kind == "direction":
-                c = self.machine.linear_point_motion(self.q, point)[:, idx]
+                c = self.at(point)[:, idx]
             elif kind == "orbit":
-                u = self.machine.linear_point_motion(self.q, point)
+                u = self.at(point)
                 c = np.array([np.linalg.svd(np.stack([x.real, x.imag], axis=1), compute_uv=False)[0] for x in u])
             elif kind == "total_force":
                 c = self.total_force[:, idx]
@@ -658,6 +702,12 @@ class HarmonicBalanceResponse(UnbalanceResponse):
             w = self.path_speeds[~self.stable] * RPM_PER_RAD_S
             out.append(f"{int(np.count_nonzero(~self.stable))} path points between {w.min():.0f} and {w.max():.0f} rpm "
                        "are unstable (slow flow of the first harmonic): a slow sweep jumps across them at the folds")
+        if self.residuals is not None and np.any(self.residuals > 1e-8):
+            bad = self.residuals > 1e-8
+            w = self.path_speeds[bad] * RPM_PER_RAD_S
+            out.append(f"{int(np.count_nonzero(bad))} points between {w.min():.0f} and {w.max():.0f} rpm converged only to a "
+                       f"relative residual of {self.residuals.max():.1e} (Newton stalled at a kink of the friction "
+                       "loops); their amplitudes are good to about that fraction")
         return out
 
     def table(self) -> list[dict]:
@@ -670,11 +720,32 @@ class HarmonicBalanceResponse(UnbalanceResponse):
                 for i, w in enumerate(self.path_speeds)]
 
 
-def harmonic_balance(machine, speeds, stops: bool = False) -> HarmonicBalanceResponse:
+def _check_harmonics(harmonics, samples) -> int:
+    """``harmonics`` as an int in 1..15 and ``samples`` None or an int ≥ 4·harmonics + 2, or
+    ArgumentError naming the argument."""
+    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or not 1 <= int(harmonics) <= 15:
+        raise ArgumentError(f"harmonics: must be an integer from 1 to 15 (got {harmonics!r}); 1 is the first-harmonic "
+                            "balance, more the multi-harmonic balance of the large-motion model")
+    h = int(harmonics)
+    if samples is not None:
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 4 * h + 2 <= int(samples) <= 16384:
+            raise ArgumentError(f"samples: must be an integer from 4·harmonics + 2 = {4 * h + 2} to 16384 per revolution "
+                                f"(got {samples!r}), or None for the default")
+        if h == 1:
+            raise ArgumentError("samples: the first-harmonic balance (harmonics=1) is solved in closed form and takes no samples")
+    return h
+
+
+def harmonic_balance(machine, speeds, stops: bool = False, harmonics: int = 1,
+                     samples: int | None = None) -> HarmonicBalanceResponse:
     """The harmonic-balance steady state of a machine with friction dampers over ``speeds``
     (rad/s, strictly increasing), continued through folds: :class:`HarmonicBalanceResponse`.
     One Rust call for the whole path (GIL released). ``stops``: include the end stops' contact
-    forces (see :func:`unbalance_response`).
+    forces (see :func:`unbalance_response`). ``harmonics`` > 1: at every point of the
+    first-harmonic path, the multi-harmonic balance of the large-motion model (``samples`` per
+    revolution), solved by Newton from the previous point's state (a sweep up in speed: where the
+    exact model folds it lands on the branch a slow run-up reaches, helped there by a short time run
+    of the exact model).
 
     Examples
     --------
@@ -690,7 +761,12 @@ def harmonic_balance(machine, speeds, stops: bool = False) -> HarmonicBalanceRes
                             "machine is linear, use model=\"linear\"")
     k = w.size
     check_result_bytes(600.0 * k, "speeds", f"a harmonic-balance path over {k} speeds")
-    d = _core.harmonic_balance(machine._native, w, bool(stops))
+    h = _check_harmonics(harmonics, samples)
+    if h == 1:
+        d = _core.harmonic_balance(machine._native, w, bool(stops))
+    else:
+        check_result_bytes(600.0 * k * (h + 1), "speeds", f"a {h}-harmonic balance over {k} speeds")
+        d = _core.multi_harmonic_balance(machine._native, w, h, bool(stops), None if samples is None else int(samples))
     r = HarmonicBalanceResponse(machine, d)
     r.with_stops = bool(stops)
     return r

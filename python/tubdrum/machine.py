@@ -436,13 +436,15 @@ class Machine:
         return connectivity(self, threshold=threshold)
 
     def unbalance_response(self, speeds, unbalances=None, model: str = "auto", friction: str | None = None,
-                           stops: bool = False):
+                           stops: bool = False, harmonics: int = 1, samples: int | None = None):
         """Steady-state unbalance response over ``speeds`` (rad/s): see
         :func:`tubdrum.harmonic.unbalance_response` (``model`` "linear", "harmonic-balance" or
-        "auto"; ``friction`` "stuck" or "slipping" for the linear one)."""
+        "auto"; ``friction`` "stuck" or "slipping" for the linear one; ``harmonics`` > 1: the
+        multi-harmonic balance of the large-motion model)."""
         from .harmonic import unbalance_response
 
-        return unbalance_response(self, speeds, unbalances, model=model, friction=friction, stops=stops)
+        return unbalance_response(self, speeds, unbalances, model=model, friction=friction, stops=stops,
+                                  harmonics=harmonics, samples=samples)
 
     def clearance(self, speeds=None, model: str = "auto", response=None, friction: str | None = None):
         """The end stops' clearance margins of a steady response: see :func:`tubdrum.clearance.clearance`

@@ -98,6 +98,130 @@ fn harmonic_balance<'py>(
     Ok(d)
 }
 
+/// Multi-harmonic balance of the large-motion model along the first-harmonic path over `speeds`
+/// (rad/s, increasing): `harmonics` harmonics, `samples` per period (None: 32·H, at least 64),
+/// `stops` the end stops' contact in the balance. Dict with the keys of `harmonic_balance` (q the
+/// first harmonic of q − q_s, support forces from the exact element forces; stable, growth, fold,
+/// steps from the first-harmonic path) plus harmonics (k, H + 1, 6) complex (h = 0 the mean offset
+/// from q_s), residuals (k,) relative, iterations (k,), jacobians (total), samples.
+#[pyfunction]
+#[pyo3(signature = (machine, speeds, harmonics, stops=false, samples=None))]
+fn multi_harmonic_balance<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    speeds: PyReadonlyArray1<'py, f64>,
+    harmonics: usize,
+    stops: bool,
+    samples: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let w: Vec<f64> = speeds.as_array().to_vec();
+    let m = machine.inner.clone();
+    let out = run_cancellable(py, true, move |cancel| {
+        let r = tubdrum::harmonic_balance::machine_response_multi(&m, &w, stops, harmonics, samples, cancel)?;
+        let k = r.solutions.len();
+        let h = r.balance.harmonics();
+        let flat: Vec<Complex64> = r.q().iter().flat_map(|z| z.iter().copied()).collect();
+        let q = Array2::from_shape_vec((k, 6), flat).map_err(|_| shape_err("q"))?;
+        let hs: Vec<Complex64> = r.harmonics().iter().flat_map(|z| z.iter().copied()).collect();
+        let hs = Array3::from_shape_vec((k, h + 1, 6), hs).map_err(|_| shape_err("harmonics"))?;
+        let nf = r.first.friction.len();
+        let el = Array2::from_shape_vec((k, nf), r.elongations()).map_err(|_| shape_err("elongations"))?;
+        let s = r.supports();
+        let forces = Array3::from_shape_vec((k, s.n, 3), s.forces).map_err(|_| shape_err("support_forces"))?;
+        let tf = Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?;
+        let tm = Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?;
+        let pts = &r.first.path.points;
+        let sols = &r.solutions;
+        Ok((
+            Array1::from(r.path_speeds()),
+            q,
+            hs,
+            (pts.iter().map(|p| p.stable).collect::<Vec<_>>(), Array1::from(pts.iter().map(|p| p.growth).collect::<Vec<_>>()), pts.iter().map(|p| p.fold).collect::<Vec<_>>()),
+            el,
+            r.first.friction.iter().map(|f| f.damper).collect::<Vec<_>>(),
+            (forces, tf, tm),
+            (r.first.path.steps, r.first.path.rejected, sols.iter().map(|s| s.iterations).sum::<usize>()),
+            (
+                Array1::from(sols.iter().map(|s| s.residual).collect::<Vec<_>>()),
+                Array1::from(sols.iter().map(|s| s.iterations as u64).collect::<Vec<_>>()),
+                sols.iter().map(|s| s.jacobians).sum::<usize>(),
+                r.balance.samples(),
+            ),
+        ))
+    })?;
+    let (ws, q, hs, (stable, growth, fold), el, idx, (forces, tf, tm), (steps, rejected, newton), (res, its, jacs, n)) = out;
+    let d = PyDict::new(py);
+    d.set_item("path_speeds", ws.into_pyarray(py))?;
+    d.set_item("q", q.into_pyarray(py))?;
+    d.set_item("harmonics", hs.into_pyarray(py))?;
+    d.set_item("stable", Array1::from(stable).into_pyarray(py))?;
+    d.set_item("growth", growth.into_pyarray(py))?;
+    d.set_item("fold", Array1::from(fold).into_pyarray(py))?;
+    d.set_item("elongations", el.into_pyarray(py))?;
+    d.set_item("friction_dampers", idx)?;
+    d.set_item("support_forces", forces.into_pyarray(py))?;
+    d.set_item("total_force", tf.into_pyarray(py))?;
+    d.set_item("total_moment", tm.into_pyarray(py))?;
+    d.set_item("steps", steps)?;
+    d.set_item("rejected", rejected)?;
+    d.set_item("newton_iterations", newton)?;
+    d.set_item("residuals", res.into_pyarray(py))?;
+    d.set_item("iterations", its.into_pyarray(py))?;
+    d.set_item("jacobians", jacs)?;
+    d.set_item("samples", n)?;
+    d.set_item("model", tubdrum::harmonic_balance::MODEL_NAME)?;
+    Ok(d)
+}
+
+/// Harmonics h = 0..H (k, H + 1, 3) complex, m, of tub point `point` [x, y, z] (m) from a
+/// multi-harmonic balance's `harmonics` (k, H + 1, 6) of q − q_s, by the exact point kinematics
+/// over `samples` per period.
+#[pyfunction]
+fn multi_harmonic_point<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    harmonics: numpy::PyReadonlyArray3<'py, Complex64>,
+    point: [f64; 3],
+    samples: usize,
+) -> PyResult<Bound<'py, numpy::PyArray3<Complex64>>> {
+    let a = harmonics.as_array();
+    let (k, h1, six) = a.dim();
+    if six != 6 || h1 < 2 {
+        return Err(crate::to_py_err(py, tubdrum::Error::argument(
+            "harmonics",
+            format!("must have shape (k, H + 1, 6) with H >= 1 (got ({k}, {h1}, {six}))"),
+        )));
+    }
+    let h = h1 - 1;
+    let mut xs = Vec::with_capacity(k);
+    for i in 0..k {
+        let mut x = vec![0.0; 6 * (2 * h + 1)];
+        let at = |j: usize, c: usize| a.get([i, j, c]).copied().unwrap_or_default();
+        for c in 0..6 {
+            if let Some(v) = x.get_mut(c) {
+                *v = at(0, c).re;
+            }
+            for j in 1..=h {
+                if let Some(v) = x.get_mut(6 * (2 * j - 1) + c) {
+                    *v = at(j, c).re;
+                }
+                if let Some(v) = x.get_mut(6 * (2 * j) + c) {
+                    *v = -at(j, c).im;
+                }
+            }
+        }
+        xs.push(x);
+    }
+    let m = machine.inner.clone();
+    let out = crate::run(py, move || {
+        let b = tubdrum::harmonic_balance::multi::MultiHarmonic::new(&m.model, h, samples, false)?;
+        let v = nalgebra::Vector3::new(point[0], point[1], point[2]);
+        let flat: Vec<Complex64> = xs.iter().flat_map(|x| b.point_harmonics(x, &v)).flat_map(|z| z.iter().copied().collect::<Vec<_>>()).collect();
+        Array3::from_shape_vec((k, h + 1, 3), flat).map_err(|_| shape_err("point harmonics"))
+    })?;
+    Ok(out.into_pyarray(py))
+}
+
 /// Harmonic-balance paths of many machines (variants) over the same `speeds`, in parallel, one
 /// call with the GIL released: dict with peak (n, dim) 0-peak maximum over each path, peak_speed
 /// (n, dim) rad/s, end (n, dim) at the last speed, end_force (n,) N (0-peak total support force
@@ -175,6 +299,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(with_friction_state, m)?)?;
     m.add_function(wrap_pyfunction!(harmonic_balance, m)?)?;
     m.add_function(wrap_pyfunction!(harmonic_balance_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(multi_harmonic_balance, m)?)?;
+    m.add_function(wrap_pyfunction!(multi_harmonic_point, m)?)?;
     m.add_function(wrap_pyfunction!(describing_function, m)?)?;
     Ok(())
 }

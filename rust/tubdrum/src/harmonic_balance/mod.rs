@@ -47,6 +47,7 @@ use tubdrum_core::harmonic::HarmonicSystem;
 use tubdrum_core::{Complex, CVec3, CVec6, Mat6, Vec3};
 
 mod continuation;
+pub mod multi;
 mod response;
 
 pub use continuation::*;

@@ -238,3 +238,115 @@ pub fn batch(machines: &[crate::Machine], speeds: &[f64], output: BatchOutput, c
         .collect();
     res.into_iter().collect()
 }
+
+/// A multi-harmonic balance of the large-motion model at the speeds of a first-harmonic path
+/// ([`super::multi`]), with the first-harmonic balance it started from.
+#[derive(Clone, Debug)]
+pub struct MultiResponse {
+    /// The first-harmonic response (its seed and path; the friction dampers).
+    pub first: HbResponse,
+    /// The balance (its machine, harmonics and samples).
+    pub balance: super::multi::MultiHarmonic,
+    /// One periodic state per path point of `first`.
+    pub solutions: Vec<super::multi::Solution>,
+}
+
+impl MultiResponse {
+    /// ω of every path point, rad/s.
+    pub fn path_speeds(&self) -> Vec<f64> {
+        self.solutions.iter().map(|s| s.speed).collect()
+    }
+
+    /// X₁ of every path point (the first harmonic of q − q_s).
+    pub fn q(&self) -> Vec<CVec6<f64>> {
+        self.solutions.iter().map(|s| s.harmonic(1)).collect()
+    }
+
+    /// Harmonics h = 0..H of q − q_s at every path point, point-major.
+    pub fn harmonics(&self) -> Vec<CVec6<f64>> {
+        let h = self.balance.harmonics();
+        self.solutions.iter().flat_map(|s| (0..=h).map(move |k| s.harmonic(k))).collect()
+    }
+
+    /// Harmonics h = 0..H of tub point r's displacement (exact kinematics) at every path point,
+    /// point-major.
+    pub fn point_harmonics(&self, r: [f64; 3]) -> Vec<CVec3<f64>> {
+        let a = Vec3::new(r[0], r[1], r[2]);
+        self.solutions.iter().flat_map(|s| self.balance.point_harmonics(&s.x, &a)).collect()
+    }
+
+    /// Each friction damper's first-harmonic elongation amplitude (m) per path point, point-major.
+    pub fn elongations(&self) -> Vec<f64> {
+        self.solutions.iter().flat_map(|s| self.balance.elongation_amplitudes(&s.x, s.speed)).collect()
+    }
+
+    /// The first harmonics of the support forces from the exact element forces.
+    pub fn supports(&self) -> crate::harmonic::SupportAmplitudes {
+        let k = self.solutions.len();
+        let mut forces = Vec::new();
+        let mut total_force = Vec::with_capacity(3 * k);
+        let mut total_moment = Vec::with_capacity(3 * k);
+        let mut n = 0;
+        for s in &self.solutions {
+            let (f, t, m) = self.balance.support_first_harmonics(&s.x, s.speed);
+            n = f.len();
+            forces.extend(f.iter().flat_map(|v| v.iter().copied()));
+            total_force.extend(t.iter().copied());
+            total_moment.extend(m.iter().copied());
+        }
+        crate::harmonic::SupportAmplitudes { n, forces, total_force, total_moment }
+    }
+}
+
+/// The multi-harmonic balance of the large-motion model of a host machine with friction dampers
+/// over `speeds`, with `harmonics` harmonics and `samples` samples per period (None: the default):
+/// the first-harmonic path ([`machine_response`]), then at each of its points the periodic state
+/// by Newton from the previous point's ([`super::multi::MultiHarmonic::follow`]: a sweep up in
+/// speed, which lands on the branch a slow run-up reaches where the exact model folds). Errors as
+/// [`machine_response`], for a machine without large-motion data (element lengths, unbalance
+/// masses), and where Newton fails.
+pub fn machine_response_multi(
+    machine: &crate::Machine,
+    speeds: &[f64],
+    stops: bool,
+    harmonics: usize,
+    samples: Option<usize>,
+    cancel: Cancel<'_>,
+) -> Result<MultiResponse> {
+    let n = samples.unwrap_or_else(|| super::multi::default_samples(harmonics));
+    let balance = super::multi::MultiHarmonic::new(&machine.model, harmonics, n, stops)?;
+    let first = machine_response(machine, speeds, stops, cancel)?;
+    let path: Vec<(f64, CVec6<f64>)> = first.path.points.iter().map(|p| (p.speed, p.q)).collect();
+    let relax = |w: f64, prev: &super::multi::Solution| relaxed_guess(machine, &balance, w, prev);
+    let solutions = balance.follow(&path, &relax, cancel)?;
+    Ok(MultiResponse { first, balance, solutions })
+}
+
+/// Periods of the settling run of [`relaxed_guess`].
+const RELAX_PERIODS: f64 = 40.0;
+
+/// A guess for the balance at speed w where Newton from the previous state `prev` failed: the
+/// exact model run in time at constant w for [`RELAX_PERIODS`] revolutions from `prev`'s state at
+/// θ = 0 (the sliders relaxed there), its last revolution sampled at the balance's angles and
+/// projected on the series.
+fn relaxed_guess(machine: &crate::Machine, b: &super::multi::MultiHarmonic, w: f64, prev: &super::multi::Solution) -> Option<Vec<f64>> {
+    if !(w > 0.0) {
+        return None;
+    }
+    let period = 2.0 * std::f64::consts::PI / w;
+    let t_end = RELAX_PERIODS * period;
+    let n = b.samples();
+    let t_eval: Vec<f64> = (0..n).map(|j| t_end - period + period * j as f64 / n as f64).collect();
+    let (q0, qdot0) = b.initial_state(prev);
+    let profile = tubdrum_core::profile::Profile::constant(w).ok()?;
+    let opts = crate::transient::Options {
+        model: crate::transient::Model::Nonlinear,
+        t_eval: Some(t_eval),
+        q0: q0.into(),
+        qdot0: qdot0.into(),
+        ..Default::default()
+    };
+    let run = crate::transient::simulate(machine, &profile, t_end, &opts).ok()?;
+    let poses: Vec<tubdrum_core::Vec6<f64>> = run.pose.chunks_exact(6).map(tubdrum_core::Vec6::from_row_slice).collect();
+    (poses.len() == n).then(|| b.series_of(&poses))
+}
