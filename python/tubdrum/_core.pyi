@@ -175,6 +175,7 @@ class MultiHarmonicBalanceDict(HarmonicBalanceDict):
     iterations: npt.NDArray[np.uint64]  # (k,) Newton iterations per point
     jacobians: int
     samples: int
+    skipped_speeds: FloatArray  # rad/s
 
 class HarmonicBalanceBatchDict(TypedDict):
     peak: FloatArray

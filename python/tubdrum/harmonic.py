@@ -589,7 +589,10 @@ class HarmonicBalanceResponse(UnbalanceResponse):
     q_harmonics : (k, H + 1, 6) complex — harmonics 0..H of q − q_s (h = 0 the mean offset), only
         with harmonics > 1 (then ``q`` is the first harmonic, ``at`` uses the exact point
         kinematics and the support forces are the first harmonics of the exact element forces)
-    residuals : (k,) float — each point's relative residual (harmonics > 1)
+    residuals : (k,) float — each point's relative residual (harmonics > 1; converged below 1e-8)
+    skipped_speeds : (n,) float, rad/s — speeds of the first-harmonic path where no guess of the
+        multi-harmonic balance converged (to 1e-4); they are left out of every array and named
+        in ``warnings``
     steps, rejected, newton_iterations : what the continuation cost
     """
 
@@ -613,14 +616,16 @@ class HarmonicBalanceResponse(UnbalanceResponse):
         self.harmonics = 1 if self.q_harmonics is None else int(self.q_harmonics.shape[1]) - 1
         self.samples = d.get("samples")
         self.residuals = d.get("residuals")
+        self.skipped_speeds = np.asarray(d.get("skipped_speeds", np.zeros(0)), dtype=float)
         self.structure = ("linearised structure, describing functions" if self.harmonics == 1 else
                           f"large-motion model, {self.harmonics} harmonics, {self.samples} samples per revolution")
 
     def __repr__(self) -> str:
         f = ", ".join(f"{x * RPM_PER_RAD_S:.1f}" for x in self.folds) or "none"
+        skip = f", {self.skipped_speeds.size} speeds not converged" if self.skipped_speeds.size else ""
         return (f"<HarmonicBalanceResponse {self.machine_name!r}: {len(self.path_speeds)} path points "
                 f"{self.speeds_rpm.min():.0f}–{self.speeds_rpm.max():.0f} rpm, folds at [{f}] rpm, "
-                f"{int(np.count_nonzero(~self.stable))} unstable points (model harmonic-balance, {self.structure})>")
+                f"{int(np.count_nonzero(~self.stable))} unstable points{skip} (model harmonic-balance, {self.structure})>")
 
     def point_harmonics(self, point) -> np.ndarray:
         """(k, H + 1, 3) complex, m: harmonics 0..H of a tub point's displacement (a probe name or
@@ -702,6 +707,10 @@ class HarmonicBalanceResponse(UnbalanceResponse):
             w = self.path_speeds[~self.stable] * RPM_PER_RAD_S
             out.append(f"{int(np.count_nonzero(~self.stable))} path points between {w.min():.0f} and {w.max():.0f} rpm "
                        "are unstable (slow flow of the first harmonic): a slow sweep jumps across them at the folds")
+        if self.skipped_speeds.size:
+            rpm = ", ".join(f"{x * RPM_PER_RAD_S:.1f}" for x in self.skipped_speeds)
+            out.append(f"the multi-harmonic balance did not converge at {self.skipped_speeds.size} speeds ({rpm} rpm); "
+                       "they are left out of the path (fewer harmonics, or harmonics=1, may reach them)")
         if self.residuals is not None and np.any(self.residuals > 1e-8):
             bad = self.residuals > 1e-8
             w = self.path_speeds[bad] * RPM_PER_RAD_S

@@ -103,7 +103,8 @@ fn harmonic_balance<'py>(
 /// `stops` the end stops' contact in the balance. Dict with the keys of `harmonic_balance` (q the
 /// first harmonic of q − q_s, support forces from the exact element forces; stable, growth, fold,
 /// steps from the first-harmonic path) plus harmonics (k, H + 1, 6) complex (h = 0 the mean offset
-/// from q_s), residuals (k,) relative, iterations (k,), jacobians (total), samples.
+/// from q_s), residuals (k,) relative, iterations (k,), jacobians (total), samples, skipped_speeds
+/// (rad/s: path points where no guess converged, left out of every array).
 #[pyfunction]
 #[pyo3(signature = (machine, speeds, harmonics, stops=false, samples=None))]
 fn multi_harmonic_balance<'py>(
@@ -130,7 +131,9 @@ fn multi_harmonic_balance<'py>(
         let forces = Array3::from_shape_vec((k, s.n, 3), s.forces).map_err(|_| shape_err("support_forces"))?;
         let tf = Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?;
         let tm = Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?;
-        let pts = &r.first.path.points;
+        let pts: Vec<&tubdrum::harmonic_balance::PathPoint> =
+            r.first.path.points.iter().zip(&r.solved).filter(|(_, s)| **s).map(|(p, _)| p).collect();
+        let skipped: Vec<f64> = r.first.path.points.iter().zip(&r.solved).filter(|(_, s)| !**s).map(|(p, _)| p.speed).collect();
         let sols = &r.solutions;
         Ok((
             Array1::from(r.path_speeds()),
@@ -146,10 +149,11 @@ fn multi_harmonic_balance<'py>(
                 Array1::from(sols.iter().map(|s| s.iterations as u64).collect::<Vec<_>>()),
                 sols.iter().map(|s| s.jacobians).sum::<usize>(),
                 r.balance.samples(),
+                Array1::from(skipped),
             ),
         ))
     })?;
-    let (ws, q, hs, (stable, growth, fold), el, idx, (forces, tf, tm), (steps, rejected, newton), (res, its, jacs, n)) = out;
+    let (ws, q, hs, (stable, growth, fold), el, idx, (forces, tf, tm), (steps, rejected, newton), (res, its, jacs, n, skipped)) = out;
     let d = PyDict::new(py);
     d.set_item("path_speeds", ws.into_pyarray(py))?;
     d.set_item("q", q.into_pyarray(py))?;
@@ -169,6 +173,7 @@ fn multi_harmonic_balance<'py>(
     d.set_item("iterations", its.into_pyarray(py))?;
     d.set_item("jacobians", jacs)?;
     d.set_item("samples", n)?;
+    d.set_item("skipped_speeds", skipped.into_pyarray(py))?;
     d.set_item("model", tubdrum::harmonic_balance::MODEL_NAME)?;
     Ok(d)
 }

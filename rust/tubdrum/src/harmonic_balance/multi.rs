@@ -49,9 +49,12 @@ pub fn default_samples(harmonics: usize) -> usize {
 const MAX_ITERATIONS: usize = 60;
 /// Convergence: ‖R‖ ≤ this × ‖R‖ at q = q_s (the unbalance's forcing at that speed).
 const RESIDUAL_TOLERANCE: f64 = 1e-10;
-/// A stalled Newton's state is still taken when ‖R‖ ≤ this × ‖R‖ at q = q_s (results report each
-/// point's residual, and warn above 1e-8).
-const ACCEPT_TOLERANCE: f64 = 1e-4;
+/// A state is converged when ‖R‖ ≤ this × ‖R‖ at q = q_s (Newton stalled short of the tolerance
+/// at a kink of the residual).
+pub const CONVERGED: f64 = 1e-8;
+/// A stalled Newton's best state is still returned, flagged (its `residual` above [`CONVERGED`]),
+/// when ‖R‖ ≤ this × ‖R‖ at q = q_s; else the solve fails.
+const STALL_LIMIT: f64 = 1e-4;
 
 /// One converged periodic state.
 #[derive(Clone, Debug)]
@@ -375,58 +378,116 @@ impl MultiHarmonic {
                     jacobians += 1;
                     fresh = true;
                 }
-                None if rn <= ACCEPT_TOLERANCE * r_ref => {
-                    // at a kink of the piecewise-smooth residual (a sample switching between
-                    // sticking and slipping) Newton can stall short of the tolerance; a residual this
-                    // small moves the amplitude by about as little
-                    return Ok(Solution { speed: w, x: x.as_slice().to_vec(), iterations: it, jacobians, residual: rn / r_ref });
-                }
                 None => {
+                    // Newton's direction does not reduce ‖R‖ even with a fresh Jacobian (a kink of the
+                    // piecewise-smooth residual, a sample switching between sticking and slipping):
+                    // Levenberg–Marquardt steps, which turn towards steepest descent as μ grows
+                    if let Some((xt, rt, rtn)) = self.levenberg_step(jac.as_ref(), &x, &r, rn, w) {
+                        x = xt;
+                        r = rt;
+                        rn = rtn;
+                        *jac = Some(self.jacobian(x.as_slice(), w, &r));
+                        jacobians += 1;
+                        continue;
+                    }
+                    if rn <= STALL_LIMIT * r_ref {
+                        // stalled short of the tolerance at a kink: the best state, its residual
+                        // reported (the caller tries other guesses and results flag it)
+                        return Ok(Solution { speed: w, x: x.as_slice().to_vec(), iterations: it, jacobians, residual: rn / r_ref });
+                    }
                     return Err(not_converged(
                         w,
                         &format!("Newton stalled at a relative residual {:.1e} after {it} iterations", rn / r_ref),
-                    ))
+                    ));
                 }
             }
         }
-        if rn <= tol {
+        if rn <= STALL_LIMIT * r_ref {
             return Ok(Solution { speed: w, x: x.as_slice().to_vec(), iterations: MAX_ITERATIONS, jacobians, residual: rn / r_ref });
         }
         Err(not_converged(w, &format!("no convergence in {MAX_ITERATIONS} iterations (relative residual {:.1e})", rn / r_ref)))
     }
 
+    /// A Levenberg–Marquardt step (JᵀJ + μ·max diag(JᵀJ)·I)·Δx = −Jᵀ·R for μ = 1e-8 … 1 in turn:
+    /// the first that reduces ‖R‖.
+    fn levenberg_step(
+        &self,
+        jac: Option<&DMatrix<f64>>,
+        x: &DVector<f64>,
+        r: &DVector<f64>,
+        rn: f64,
+        w: f64,
+    ) -> Option<(DVector<f64>, DVector<f64>, f64)> {
+        let j = jac?;
+        let jt = j.transpose();
+        let a = &jt * j;
+        let g = &jt * r;
+        let d = a.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for mu in [1e-8, 1e-6, 1e-4, 1e-2, 1.0] {
+            let m = a.clone() + DMatrix::identity(a.nrows(), a.ncols()) * (mu * d);
+            let Some(ch) = m.cholesky() else { continue };
+            let xt = x + ch.solve(&(-&g));
+            let rt = self.residual_vec(xt.as_slice(), w);
+            let rtn = rt.norm();
+            if rtn.is_finite() && rtn < rn * (1.0 - 1e-6) {
+                return Some((xt, rt, rtn));
+            }
+        }
+        None
+    }
+
     /// The periodic states along a first-harmonic path: at each (ω, X₁) in order, Newton from the
-    /// previous point's state, halving the speed step (up to 5 times) where that fails. Where the
+    /// previous point's state, halving the speed step (up to 3 times) where that fails. Where the
     /// exact model folds past the last state's branch, Newton has nothing near to converge to: then
     /// `relax(ω, previous)` is asked for a guess (the series of a time run at ω started from the
-    /// previous state, which settles on the branch a slow run-up reaches), and last X₁ alone.
+    /// previous state, which settles on the branch a slow run-up reaches), and last X₁ alone; the
+    /// lowest residual is kept. `None` where every guess failed (the next point starts from the
+    /// last state found): results leave such speeds out and name them.
     pub fn follow(
         &self,
         path: &[(f64, CVec6<f64>)],
         relax: &dyn Fn(f64, &Solution) -> Option<Vec<f64>>,
         cancel: Cancel<'_>,
-    ) -> Result<Vec<Solution>> {
-        let mut out: Vec<Solution> = Vec::with_capacity(path.len());
+    ) -> Result<Vec<Option<Solution>>> {
+        let mut out: Vec<Option<Solution>> = Vec::with_capacity(path.len());
+        let mut last: Option<Solution> = None;
         let mut jac = None;
         for (w, x1) in path {
             cancel.check()?;
-            let sol = match out.last() {
-                Some(prev) => match self.step_to(prev, *w, &mut jac, 5) {
-                    Ok(s) => s,
-                    Err(e) => {
-                        jac = None;
-                        let relaxed = relax(*w, prev).and_then(|g| self.solve_at(*w, &g, &mut jac).ok());
-                        match relaxed {
-                            Some(s) => s,
-                            None => {
-                                jac = None;
-                                self.solve_at(*w, &self.seed(x1), &mut jac).map_err(|_| e)?
-                            }
-                        }
-                    }
-                },
-                None => self.solve_at(*w, &self.seed(x1), &mut jac)?,
+            let mut best = match &last {
+                Some(prev) => self.step_to(prev, *w, &mut jac, 3),
+                None => self.solve_at(*w, &self.seed(x1), &mut jac),
             };
+            let converged = |r: &Result<Solution>| r.as_ref().is_ok_and(|s| s.residual <= CONVERGED);
+            if !converged(&best) {
+                // other guesses: a settling run of the exact model from the last state, then X₁ alone
+                let mut candidates = Vec::new();
+                if let Some(g) = last.as_ref().and_then(|prev| relax(*w, prev)) {
+                    jac = None;
+                    candidates.push(self.solve_at(*w, &g, &mut jac));
+                }
+                if !candidates.iter().any(converged) {
+                    jac = None;
+                    candidates.push(self.solve_at(*w, &self.seed(x1), &mut jac));
+                }
+                for c in candidates {
+                    let better = match (&c, &best) {
+                        (Ok(a), Ok(b)) => a.residual < b.residual,
+                        (Ok(_), Err(_)) => true,
+                        _ => false,
+                    };
+                    if better {
+                        best = c;
+                    }
+                }
+            }
+            let sol = best.ok();
+            if sol.is_none() {
+                jac = None;
+            }
+            if let Some(s) = &sol {
+                last = Some(s.clone());
+            }
             out.push(sol);
             cancel.advance(1);
         }
@@ -469,9 +530,9 @@ impl MultiHarmonic {
     /// (`depth` more halvings).
     fn step_to(&self, from: &Solution, w: f64, jac: &mut Option<DMatrix<f64>>, depth: u32) -> Result<Solution> {
         match self.solve_at(w, &from.x, jac) {
-            Ok(s) => Ok(s),
+            Ok(s) if s.residual <= CONVERGED || depth == 0 => Ok(s),
             Err(e) if depth == 0 => Err(e),
-            Err(_) => {
+            _ => {
                 *jac = None;
                 let mid = self.step_to(from, 0.5 * (from.speed + w), jac, depth - 1)?;
                 let mut s = self.step_to(&mid, w, jac, depth - 1)?;

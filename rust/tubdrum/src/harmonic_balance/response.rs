@@ -247,8 +247,10 @@ pub struct MultiResponse {
     pub first: HbResponse,
     /// The balance (its machine, harmonics and samples).
     pub balance: super::multi::MultiHarmonic,
-    /// One periodic state per path point of `first`.
+    /// The periodic states, at the path points of `first` where the balance converged.
     pub solutions: Vec<super::multi::Solution>,
+    /// Which path points of `first` have a state in `solutions` (in order).
+    pub solved: Vec<bool>,
 }
 
 impl MultiResponse {
@@ -318,8 +320,15 @@ pub fn machine_response_multi(
     let first = machine_response(machine, speeds, stops, cancel)?;
     let path: Vec<(f64, CVec6<f64>)> = first.path.points.iter().map(|p| (p.speed, p.q)).collect();
     let relax = |w: f64, prev: &super::multi::Solution| relaxed_guess(machine, &balance, w, prev);
-    let solutions = balance.follow(&path, &relax, cancel)?;
-    Ok(MultiResponse { first, balance, solutions })
+    let states = balance.follow(&path, &relax, cancel)?;
+    let solved: Vec<bool> = states.iter().map(Option::is_some).collect();
+    let solutions: Vec<super::multi::Solution> = states.into_iter().flatten().collect();
+    if solutions.is_empty() && !path.is_empty() {
+        return Err(Error::Numerical(
+            "the multi-harmonic balance converged at none of the speeds; try fewer harmonics, or harmonics=1 (the first-harmonic balance)".into(),
+        ));
+    }
+    Ok(MultiResponse { first, balance, solutions, solved })
 }
 
 /// Periods of the settling run of [`relaxed_guess`].
