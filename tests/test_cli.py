@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import tubdrum
@@ -193,6 +194,19 @@ def test_frf_coarse_grid_reports_the_refined_peak():
     # the example: the grid alone gave 3.3 mm at 5 speeds, against 15.3 mm; refined, the
     # 5-speed answer agrees with the 20001-speed one (itself refined; grid step 0.06 rpm)
     assert coarse == pytest.approx(fine, rel=1e-3) and fine > 15.0
+
+
+def test_frf_multi_harmonic_balance_names_its_model_and_matches_the_api():
+    rc, out, err = run("frf", "friction", "--balance-harmonics", "3", "--speeds", "280:300:3", "--json",
+                       "--point", "front edge top")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert "large-motion model, 3 harmonics" in d["model"]
+    m = tubdrum.shipped_machine("friction")
+    r = m.unbalance_response(tubdrum.rpm(np.linspace(280.0, 300.0, 3)), model="harmonic-balance", harmonics=3)
+    np.testing.assert_allclose(d["path"]["amplitude_mm"], np.abs(r.at("front edge top")) * 1e3, rtol=1e-12)
+    rc, _, err = run("frf", "reference", "--model", "linear", "--balance-harmonics", "3")
+    assert rc != 0 and "--balance-harmonics" in err and "Traceback" not in err
 
 
 def test_demo_and_audit_name_their_measures():

@@ -325,13 +325,18 @@ def cmd_frf(args) -> int:
     m = _machine(args.file)
     units = Units(args)
     speeds = _speeds(args, m, units)
-    r = m.unbalance_response(speeds, model=args.model, friction=args.friction)
+    if args.balance_harmonics != 1 and args.model == "linear":
+        from .errors import ArgumentError
+
+        raise ArgumentError("--balance-harmonics: more than one harmonic is a harmonic balance; use --model harmonic-balance")
+    r = m.unbalance_response(speeds, model=args.model, friction=args.friction,
+                             **({"harmonics": args.balance_harmonics} if args.balance_harmonics != 1 else {}))
     hb = r.model == "harmonic-balance"
     point = _point_arg(m, args.point)
     points = [point] if point is not None else (list(m.probes) or [[0.0, 0.0, 0.0]])
     scale, amp_label = (2.0, "peak-to-peak") if args.ptp else (1.0, "0-peak")
     peaks_how = "largest on the path" if hb else "refined between grid speeds"
-    model_name = "harmonic-balance" if hb else ("linear" + (f" (friction {r.friction})" if r.friction else ""))
+    model_name = f"harmonic-balance: {r.structure}" if hb else ("linear" + (f" (friction {r.friction})" if r.friction else ""))
     out = {"name": m.name, "model": model_name, "amplitude": amp_label,
            "peaks": f"largest single-direction amplitude, {peaks_how}", "points": []}
     if not args.json:
@@ -418,8 +423,12 @@ def _hb_path(r, point, units, scale, quiet) -> dict:
     name = point if isinstance(point, str) else "point"
     folds = ", ".join(f"{fmt.num(v, 1)}" for v in units.from_rad_s(r.folds))
     folds = f"folds at {folds} {units.label}" if folds else "no folds"
-    print(f"  harmonic-balance path: {n} points ({r.steps} continuation steps, {r.newton_iterations} Newton "
-          f"iterations); {folds}; {uns.size} unstable points (slow-flow stability)")
+    if getattr(r, "harmonics", 1) > 1:
+        print(f"  multi-harmonic balance at the {n} points of the first-harmonic path ({r.newton_iterations} Newton "
+              f"iterations); stability and folds below are the first-harmonic balance's: {folds}, {uns.size} unstable points")
+    else:
+        print(f"  harmonic-balance path: {n} points ({r.steps} continuation steps, {r.newton_iterations} Newton "
+              f"iterations); {folds}; {uns.size} unstable points (slow-flow stability)")
     print(f"    {'speed [' + units.label + ']':>14} {name + ' x, y, z [mm]':>34}  stable  fold")
     for i in sorted(show):
         a = amp[i] * 1e3
@@ -920,6 +929,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "through folds); default auto = harmonic-balance for a machine with friction dampers")
     s.add_argument("--friction", choices=["stuck", "slipping"],
                    help="with --model linear: friction dampers stuck (k_m in place of the slider) or slipping")
+    s.add_argument("--balance-harmonics", type=int, default=1, metavar="H",
+                   help="harmonic balance: 1 (default) the first-harmonic balance of the linearised structure; 2 to 15 "
+                        "the multi-harmonic balance of the large-motion model (exact geometry and friction loops; "
+                        "about 100x slower)")
     s = add("friction", cmd_friction, "friction dampers: resonance amplitude against the force to the cabinet at "
             "1200 rpm over the friction force (harmonic balance), and the min-max optimum",
             "tubdrum friction friction --frictions 10,20,40,80,160 --plot out/", [common, speed_units, outputs, speeds])
