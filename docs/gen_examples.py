@@ -664,6 +664,9 @@ def theory_friction():
         a = np.abs(r.at("front edge top")).max(axis=1) * 1e3
         ax.plot(tubdrum.to_rpm(r.path_speeds), a, color=col, lw=1.5, zorder=z,
                 label=f"harmonic balance, F_f = {f_f * mult:.0f} N")
+    mh = m.unbalance_response(speeds[::4], model="harmonic-balance", harmonics=7)
+    ax.plot(tubdrum.to_rpm(mh.path_speeds), np.abs(mh.at("front edge top")).max(axis=1) * 1e3, color="C3", lw=1.2,
+            zorder=4, label=f"multi-harmonic balance, large-motion model (7 harmonics), F_f = {f_f:.0f} N")
     for state, ls in (("stuck", ":"), ("slipping", "--")):
         r = m.unbalance_response(speeds, model="linear", friction=state)
         ax.plot(tubdrum.to_rpm(speeds), np.abs(r.at("front edge top")).max(axis=1) * 1e3, color="0.45", lw=1, ls=ls,

@@ -446,7 +446,20 @@ def _friction_section(m, warnings) -> str:
     hb = m.unbalance_response(w, model="harmonic-balance")
     warnings += hb.warnings
     probe = next(iter(m.probes), None) or [0.0, 0.0, 0.0]
-    rows, resp, labels = [], [hb], ["harmonic balance"]
+    rows, resp, labels = [], [hb], ["harmonic balance (first harmonic, linearised)"]
+    # the multi-harmonic balance of the large-motion model up to 2.5x the first-harmonic peak speed
+    # (about 120 points: a few seconds), where the linearisation and the single harmonic matter
+    peak_w = hb.path_speeds[int(np.argmax(np.abs(hb.at(next(iter(m.probes), None) or [0.0, 0.0, 0.0])).max(axis=1)))]
+    wm = w[w <= 2.5 * peak_w]
+    wm = wm[:: max(1, len(wm) // 120)]
+    if wm.size >= 2:
+        try:
+            mh = m.unbalance_response(wm, model="harmonic-balance", harmonics=5)
+            warnings += mh.warnings
+            resp.append(mh)
+            labels.append("multi-harmonic balance, large-motion model (5 harmonics)")
+        except errors.TubdrumError as e:  # e.g. no large-motion data (element lengths)
+            rows.append(["multi-harmonic balance, large-motion model", _esc(str(e)), "", ""])
     for state in ("slipping", "stuck"):
         try:
             resp.append(m.unbalance_response(w, model="linear", friction=state))
@@ -456,14 +469,17 @@ def _friction_section(m, warnings) -> str:
     for r, lab in zip(resp, labels):
         amp = np.abs(r.at(probe))
         i, j = np.unravel_index(int(np.argmax(amp)), amp.shape)
+        top = fmt.num(amp[-1].max() * 1e3, 3) if r.speeds[-1] >= w[-1] else "—"
         rows.insert(len(rows), [lab, fmt.num(amp[i, j] * 1e3, 3), "xyz"[j] + f" at {fmt.num(r.speeds[i] * 30 / np.pi, 0)}",
-                                fmt.num(amp[-1].max() * 1e3, 3)])
+                                top])
     folds = ", ".join(fmt.num(v * 30 / np.pi, 1) for v in hb.folds)
     folds = f"folds at {folds} rpm" if folds else "no folds"
     out = [f"<p>Each friction damper is a Jenkins element (slider F_f in series with its mount k_m, the dashpot beside "
            f"it). The harmonic balance replaces it by its describing function on the damper's elongation amplitude and "
            f"follows the path in speed by pseudo-arc-length continuation ({len(hb.path_speeds)} points, "
            f"{folds}, {int(np.count_nonzero(~hb.stable))} points unstable by the slow flow of the first harmonic). The "
+           f"multi-harmonic balance solves the large-motion model instead (exact geometry and rotations, each friction "
+           f"loop's higher harmonics; first harmonics shown): what a long constant-speed run settles to. The "
            f"linear analyses take the sliders stuck (k_m in place of the slider) or slipping (slider absent): the two "
            f"bounds the friction damper moves between.</p>",
            _table([f"{probe}", "largest 0-peak [mm]", "direction, at [rpm]", "at top speed [mm]"], rows, 1)]
