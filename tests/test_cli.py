@@ -201,7 +201,7 @@ def test_frf_multi_harmonic_balance_names_its_model_and_matches_the_api():
                        "--point", "front edge top")
     assert rc == 0, err
     d = json.loads(out)
-    assert "large-motion model, 3 harmonics" in d["model"]
+    assert d["model"] == "harmonic-balance" and "large-motion model, 3 harmonics" in d["structure"]
     m = tubdrum.shipped_machine("friction")
     r = m.unbalance_response(tubdrum.rpm(np.linspace(280.0, 300.0, 3)), model="harmonic-balance", harmonics=3)
     np.testing.assert_allclose(d["path"]["amplitude_mm"], np.abs(r.at("front edge top")) * 1e3, rtol=1e-12)

@@ -336,11 +336,13 @@ def cmd_frf(args) -> int:
     points = [point] if point is not None else (list(m.probes) or [[0.0, 0.0, 0.0]])
     scale, amp_label = (2.0, "peak-to-peak") if args.ptp else (1.0, "0-peak")
     peaks_how = "largest on the path" if hb else "refined between grid speeds"
-    model_name = f"harmonic-balance: {r.structure}" if hb else ("linear" + (f" (friction {r.friction})" if r.friction else ""))
+    model_name = "harmonic-balance" if hb else ("linear" + (f" (friction {r.friction})" if r.friction else ""))
     out = {"name": m.name, "model": model_name, "amplitude": amp_label,
            "peaks": f"largest single-direction amplitude, {peaks_how}", "points": []}
+    if hb:
+        out["structure"] = r.structure
     if not args.json:
-        print(f"{m.name}\nSteady-state unbalance response ({model_name}), {fmt.num(units.from_rad_s(speeds[0]), 0)}–{fmt.num(units.from_rad_s(speeds[-1]), 0)} {units.label} "
+        print(f"{m.name}\nSteady-state unbalance response ({model_name}{': ' + r.structure if hb else ''}), {fmt.num(units.from_rad_s(speeds[0]), 0)}–{fmt.num(units.from_rad_s(speeds[-1]), 0)} {units.label} "
               f"({len(speeds)} speeds), {amp_label} amplitudes per direction; peaks {peaks_how}\n")
     if hb:
         out["path"] = _hb_path(r, points[0], units, scale, args.json)
