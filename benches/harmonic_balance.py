@@ -6,7 +6,9 @@
 1. The harmonic-balance path of the shipped friction machine over 1000 speeds from 30 to 1200 rpm
    (one Rust call: continuation, a Newton solve at every speed, Hill stability at every point):
    best of R repeats; the cost per path point and per continuation step.
-2. The same steady states by tubdrum's own time integration (the nonlinear model with the Jenkins
+2. The multi-harmonic balance of the large-motion model (`--harmonics`, default 7) over
+   `--multi-speeds` of those speeds (default 300): its cost per point, once (it takes seconds).
+3. The same steady states by tubdrum's own time integration (the nonlinear model with the Jenkins
    return mapping, generalized-alpha, default step): constant-speed runs from rest of `--settle`
    seconds (40 s: the tests' runs, after which the slipping states agree with an 80 s run to 0.1 %)
    at `--samples` speeds spread over the range; the mean wall time per run times 1000 is the
@@ -33,6 +35,8 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--settle", type=float, default=40.0, help="simulated seconds per constant-speed run")
     ap.add_argument("--samples", type=int, default=5, help="sampled speeds for the time runs")
+    ap.add_argument("--harmonics", type=int, default=7, help="harmonics of the multi-harmonic balance")
+    ap.add_argument("--multi-speeds", type=int, default=300, help="speeds of the multi-harmonic balance")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
 
@@ -45,6 +49,12 @@ def main() -> int:
         r = m.unbalance_response(w, model="harmonic-balance")
         best = min(best, time.perf_counter() - t0)
     n = len(r.path_speeds)
+
+    wm = tubdrum.rpm(np.linspace(30.0, 1200.0, a.multi_speeds))
+    t0 = time.perf_counter()
+    rm = m.unbalance_response(wm, model="harmonic-balance", harmonics=a.harmonics)
+    multi_wall = time.perf_counter() - t0
+    n_multi = len(rm.path_speeds)
 
     sample = tubdrum.rpm(np.linspace(60.0, 1200.0, a.samples))
     walls = []
@@ -61,6 +71,10 @@ def main() -> int:
         "time_runs_sampled_rpm": (sample * 30 / np.pi).round(1).tolist(), "settle_s": a.settle,
         "time_run_wall_s": walls, "time_per_run_s": per_run, "time_extrapolated_s": extrapolated,
         "ratio": extrapolated / best,
+        "multi_harmonics": a.harmonics, "multi_speeds": a.multi_speeds, "multi_points": n_multi,
+        "multi_skipped": int(rm.skipped_speeds.size), "multi_wall_s": multi_wall,
+        "multi_per_point_ms": multi_wall / max(n_multi, 1) * 1e3,
+        "multi_ratio_to_time_runs": per_run / (multi_wall / max(n_multi, 1)),
     }
     if a.json:
         print(json.dumps(out, indent=1))
@@ -74,6 +88,10 @@ def main() -> int:
               f"{', '.join(f'{v:.2f}' for v in walls)} s; mean {per_run:.2f} s per steady state")
         print(f"extrapolated to {a.speeds} steady states: {extrapolated:.0f} s; harmonic balance is "
               f"{out['ratio']:.0f}x faster")
+        print(f"multi-harmonic balance of the large-motion model, {a.harmonics} harmonics, {a.multi_speeds} speeds: "
+              f"{multi_wall:.1f} s, {n_multi} points ({out['multi_skipped']} not converged), "
+              f"{out['multi_per_point_ms']:.1f} ms per point: {out['multi_ratio_to_time_runs']:.1f}x faster than a "
+              f"{a.settle:g} s time run per steady state")
     return 0
 
 

@@ -206,6 +206,16 @@ def test_friction_machine_peak_matches_the_reference_viscous_peak():
     assert np.all(r.elongations[-1] > 2 * 56.276 / 5.0e4)
 
 
+def long_constant_speed_run(m, rpm):
+    """A 40 s run of the large-motion model from rest at constant speed, its last 10 revolutions
+    sampled 2000 times: (the run, the front edge's displacement (k, 3), ω)."""
+    w = tubdrum.rpm(rpm)
+    t_end, n_per = 40.0, 10
+    tr = m.simulate(tubdrum.Profile.constant(w), t_end, model="nonlinear",
+                    t_eval=np.linspace(t_end - n_per * 2 * np.pi / w, t_end, 2000))
+    return tr, tr.at("front edge top"), w
+
+
 @pytest.mark.parametrize("rpm, tol", [(60.0, 0.02), (300.0, 0.02), (88.8, 0.13)])
 def test_harmonic_balance_against_long_nonlinear_time_runs(rpm, tol):
     """The first harmonic of a 40 s constant-speed nonlinear run (its last 10 revolutions) against
@@ -217,11 +227,7 @@ def test_harmonic_balance_against_long_nonlinear_time_runs(rpm, tol):
     first in the time run): the single-harmonic method's limit, stated here rather than hidden. The
     multi-harmonic balance of the large-motion model closes it (the next test: 0.03 % at the peak)."""
     m = tubdrum.shipped_machine("friction")
-    w = tubdrum.rpm(rpm)
-    t_end, n_per = 40.0, 10
-    tr = m.simulate(tubdrum.Profile.constant(w), t_end, model="nonlinear",
-                    t_eval=np.linspace(t_end - n_per * 2 * np.pi / w, t_end, 2000))
-    a = tr.at("front edge top")
+    tr, a, w = long_constant_speed_run(m, rpm)
     grid = tubdrum.rpm(np.linspace(30.0, rpm, 300))
     hb = np.abs(m.unbalance_response(grid, model="harmonic-balance").at("front edge top")[-1])
     j = int(np.argmax(hb))
@@ -238,11 +244,7 @@ def test_multi_harmonic_balance_against_long_nonlinear_time_runs(rpm, start):
     the stuck dampers leave the run's start-up transient undamped (its revolutions still differ by
     30 %), so the run, not the balance, limits the figure."""
     m = tubdrum.shipped_machine("friction")
-    w = tubdrum.rpm(rpm)
-    t_end, n_per = 40.0, 10
-    tr = m.simulate(tubdrum.Profile.constant(w), t_end, model="nonlinear",
-                    t_eval=np.linspace(t_end - n_per * 2 * np.pi / w, t_end, 2000))
-    a = tr.at("front edge top")
+    tr, a, w = long_constant_speed_run(m, rpm)
     r = m.unbalance_response(tubdrum.rpm(np.linspace(start, rpm, 40)), model="harmonic-balance", harmonics=7)
     assert r.harmonics == 7 and "large-motion" in r.structure and "large-motion" in repr(r)
     hb = np.abs(r.at("front edge top")[-1])

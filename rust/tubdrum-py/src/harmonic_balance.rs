@@ -25,6 +25,74 @@ fn with_friction_state(py: Python<'_>, machine: &PyMachine, state: String) -> Py
     Ok(PyMachine { inner: Arc::new(out) })
 }
 
+/// The arrays every harmonic-balance path returns (one per path point), built with the GIL
+/// released and turned into the result dict with it.
+struct PathArrays {
+    speeds: Array1<f64>,
+    q: Array2<Complex64>,
+    stable: Vec<bool>,
+    growth: Array1<f64>,
+    fold: Vec<bool>,
+    elongations: Array2<f64>,
+    friction_dampers: Vec<usize>,
+    supports: (Array3<Complex64>, Array2<Complex64>, Array2<Complex64>),
+    /// Continuation steps, rejected steps, Newton iterations.
+    cost: (usize, usize, usize),
+}
+
+impl PathArrays {
+    /// From the path's speeds, X per point, the first-harmonic path points they stand at, each
+    /// friction damper's elongation amplitude (point-major), the support forces and the cost.
+    fn new(
+        speeds: Vec<f64>,
+        q: &[tubdrum_core::CVec6<f64>],
+        points: &[&tubdrum::harmonic_balance::PathPoint],
+        elongations: Vec<f64>,
+        friction: &[tubdrum::harmonic_balance::FrictionElement],
+        s: tubdrum::harmonic::SupportAmplitudes,
+        cost: (usize, usize, usize),
+    ) -> tubdrum::Result<Self> {
+        let k = q.len();
+        let flat: Vec<Complex64> = q.iter().flat_map(|z| z.iter().copied()).collect();
+        Ok(PathArrays {
+            speeds: Array1::from(speeds),
+            q: Array2::from_shape_vec((k, 6), flat).map_err(|_| shape_err("q"))?,
+            stable: points.iter().map(|p| p.stable).collect(),
+            growth: Array1::from(points.iter().map(|p| p.growth).collect::<Vec<_>>()),
+            fold: points.iter().map(|p| p.fold).collect(),
+            elongations: Array2::from_shape_vec((k, friction.len()), elongations).map_err(|_| shape_err("elongations"))?,
+            friction_dampers: friction.iter().map(|f| f.damper).collect(),
+            supports: (
+                Array3::from_shape_vec((k, s.n, 3), s.forces).map_err(|_| shape_err("support_forces"))?,
+                Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?,
+                Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?,
+            ),
+            cost,
+        })
+    }
+
+    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        let (forces, tf, tm) = self.supports;
+        let (steps, rejected, newton) = self.cost;
+        d.set_item("path_speeds", self.speeds.into_pyarray(py))?;
+        d.set_item("q", self.q.into_pyarray(py))?;
+        d.set_item("stable", Array1::from(self.stable).into_pyarray(py))?;
+        d.set_item("growth", self.growth.into_pyarray(py))?;
+        d.set_item("fold", Array1::from(self.fold).into_pyarray(py))?;
+        d.set_item("elongations", self.elongations.into_pyarray(py))?;
+        d.set_item("friction_dampers", self.friction_dampers)?;
+        d.set_item("support_forces", forces.into_pyarray(py))?;
+        d.set_item("total_force", tf.into_pyarray(py))?;
+        d.set_item("total_moment", tm.into_pyarray(py))?;
+        d.set_item("steps", steps)?;
+        d.set_item("rejected", rejected)?;
+        d.set_item("newton_iterations", newton)?;
+        d.set_item("model", tubdrum::harmonic_balance::MODEL_NAME)?;
+        Ok(d)
+    }
+}
+
 /// Harmonic balance continued over `speeds` (rad/s, increasing; `stops`: the end stops' contact
 /// forces in the balance): dict with path_speeds (k,),
 /// q (k, 6) complex, stable (k,) bool, growth (k,) 1/s, fold (k,) bool, elongations (k, n_f) m,
@@ -41,61 +109,20 @@ fn harmonic_balance<'py>(
     let w: Vec<f64> = speeds.as_array().to_vec();
     let m = machine.inner.clone();
     let long = w.len() >= 1 << 12;
-    type Out = (
-        Array1<f64>,
-        Array2<Complex64>,
-        Vec<bool>,
-        Array1<f64>,
-        Vec<bool>,
-        Array2<f64>,
-        Vec<usize>,
-        (Array3<Complex64>, Array2<Complex64>, Array2<Complex64>),
-        (usize, usize, usize),
-    );
-    let out: Out = run_cancellable(py, long, move |cancel| {
+    let out = run_cancellable(py, long, move |cancel| {
         let r = tubdrum::harmonic_balance::machine_response(&m, &w, stops, cancel)?;
-        let k = r.path.points.len();
-        let mut flat = Vec::with_capacity(k * 6);
-        for p in &r.path.points {
-            flat.extend_from_slice(p.q.as_slice());
-        }
-        let q = Array2::from_shape_vec((k, 6), flat).map_err(|_| shape_err("q"))?;
-        let nf = r.friction.len();
-        let el = Array2::from_shape_vec((k, nf), r.elongations()).map_err(|_| shape_err("elongations"))?;
-        let s = r.supports();
-        let n = s.n;
-        let forces = Array3::from_shape_vec((k, n, 3), s.forces).map_err(|_| shape_err("support_forces"))?;
-        let tf = Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?;
-        let tm = Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?;
-        Ok((
-            Array1::from(r.path_speeds()),
-            q,
-            r.path.points.iter().map(|p| p.stable).collect(),
-            Array1::from(r.path.points.iter().map(|p| p.growth).collect::<Vec<_>>()),
-            r.path.points.iter().map(|p| p.fold).collect(),
-            el,
-            r.friction.iter().map(|f| f.damper).collect(),
-            (forces, tf, tm),
+        let points: Vec<&tubdrum::harmonic_balance::PathPoint> = r.path.points.iter().collect();
+        PathArrays::new(
+            r.path_speeds(),
+            &r.q(),
+            &points,
+            r.elongations(),
+            &r.friction,
+            r.supports(),
             (r.path.steps, r.path.rejected, r.path.newton_iterations),
-        ))
+        )
     })?;
-    let (ws, q, stable, growth, fold, el, idx, (forces, tf, tm), (steps, rejected, newton)) = out;
-    let d = PyDict::new(py);
-    d.set_item("path_speeds", ws.into_pyarray(py))?;
-    d.set_item("q", q.into_pyarray(py))?;
-    d.set_item("stable", Array1::from(stable).into_pyarray(py))?;
-    d.set_item("growth", growth.into_pyarray(py))?;
-    d.set_item("fold", Array1::from(fold).into_pyarray(py))?;
-    d.set_item("elongations", el.into_pyarray(py))?;
-    d.set_item("friction_dampers", idx)?;
-    d.set_item("support_forces", forces.into_pyarray(py))?;
-    d.set_item("total_force", tf.into_pyarray(py))?;
-    d.set_item("total_moment", tm.into_pyarray(py))?;
-    d.set_item("steps", steps)?;
-    d.set_item("rejected", rejected)?;
-    d.set_item("newton_iterations", newton)?;
-    d.set_item("model", tubdrum::harmonic_balance::MODEL_NAME)?;
-    Ok(d)
+    out.into_dict(py)
 }
 
 /// Multi-harmonic balance of the large-motion model along the first-harmonic path over `speeds`
@@ -117,34 +144,31 @@ fn multi_harmonic_balance<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let w: Vec<f64> = speeds.as_array().to_vec();
     let m = machine.inner.clone();
-    let out = run_cancellable(py, true, move |cancel| {
+    type Extra = (Array3<Complex64>, Array1<f64>, Array1<u64>, usize, usize, Array1<f64>);
+    let (path, extra): (PathArrays, Extra) = run_cancellable(py, true, move |cancel| {
         let r = tubdrum::harmonic_balance::machine_response_multi(&m, &w, stops, harmonics, samples, cancel)?;
         let k = r.solutions.len();
         let h = r.balance.harmonics();
-        let flat: Vec<Complex64> = r.q().iter().flat_map(|z| z.iter().copied()).collect();
-        let q = Array2::from_shape_vec((k, 6), flat).map_err(|_| shape_err("q"))?;
         let hs: Vec<Complex64> = r.harmonics().iter().flat_map(|z| z.iter().copied()).collect();
         let hs = Array3::from_shape_vec((k, h + 1, 6), hs).map_err(|_| shape_err("harmonics"))?;
-        let nf = r.first.friction.len();
-        let el = Array2::from_shape_vec((k, nf), r.elongations()).map_err(|_| shape_err("elongations"))?;
-        let s = r.supports();
-        let forces = Array3::from_shape_vec((k, s.n, 3), s.forces).map_err(|_| shape_err("support_forces"))?;
-        let tf = Array2::from_shape_vec((k, 3), s.total_force).map_err(|_| shape_err("total_force"))?;
-        let tm = Array2::from_shape_vec((k, 3), s.total_moment).map_err(|_| shape_err("total_moment"))?;
-        let pts: Vec<&tubdrum::harmonic_balance::PathPoint> =
-            r.first.path.points.iter().zip(&r.solved).filter(|(_, s)| **s).map(|(p, _)| p).collect();
-        let skipped: Vec<f64> = r.first.path.points.iter().zip(&r.solved).filter(|(_, s)| !**s).map(|(p, _)| p.speed).collect();
+        let all = &r.first.path.points;
+        let points: Vec<&tubdrum::harmonic_balance::PathPoint> = all.iter().zip(&r.solved).filter(|(_, s)| **s).map(|(p, _)| p).collect();
+        let skipped: Vec<f64> = all.iter().zip(&r.solved).filter(|(_, s)| !**s).map(|(p, _)| p.speed).collect();
         let sols = &r.solutions;
+        let newton = sols.iter().map(|s| s.iterations).sum::<usize>();
+        let path = PathArrays::new(
+            r.path_speeds(),
+            &r.q(),
+            &points,
+            r.elongations(),
+            &r.first.friction,
+            r.supports(),
+            (r.first.path.steps, r.first.path.rejected, newton),
+        )?;
         Ok((
-            Array1::from(r.path_speeds()),
-            q,
-            hs,
-            (pts.iter().map(|p| p.stable).collect::<Vec<_>>(), Array1::from(pts.iter().map(|p| p.growth).collect::<Vec<_>>()), pts.iter().map(|p| p.fold).collect::<Vec<_>>()),
-            el,
-            r.first.friction.iter().map(|f| f.damper).collect::<Vec<_>>(),
-            (forces, tf, tm),
-            (r.first.path.steps, r.first.path.rejected, sols.iter().map(|s| s.iterations).sum::<usize>()),
+            path,
             (
+                hs,
                 Array1::from(sols.iter().map(|s| s.residual).collect::<Vec<_>>()),
                 Array1::from(sols.iter().map(|s| s.iterations as u64).collect::<Vec<_>>()),
                 sols.iter().map(|s| s.jacobians).sum::<usize>(),
@@ -153,28 +177,14 @@ fn multi_harmonic_balance<'py>(
             ),
         ))
     })?;
-    let (ws, q, hs, (stable, growth, fold), el, idx, (forces, tf, tm), (steps, rejected, newton), (res, its, jacs, n, skipped)) = out;
-    let d = PyDict::new(py);
-    d.set_item("path_speeds", ws.into_pyarray(py))?;
-    d.set_item("q", q.into_pyarray(py))?;
+    let (hs, res, its, jacs, n, skipped) = extra;
+    let d = path.into_dict(py)?;
     d.set_item("harmonics", hs.into_pyarray(py))?;
-    d.set_item("stable", Array1::from(stable).into_pyarray(py))?;
-    d.set_item("growth", growth.into_pyarray(py))?;
-    d.set_item("fold", Array1::from(fold).into_pyarray(py))?;
-    d.set_item("elongations", el.into_pyarray(py))?;
-    d.set_item("friction_dampers", idx)?;
-    d.set_item("support_forces", forces.into_pyarray(py))?;
-    d.set_item("total_force", tf.into_pyarray(py))?;
-    d.set_item("total_moment", tm.into_pyarray(py))?;
-    d.set_item("steps", steps)?;
-    d.set_item("rejected", rejected)?;
-    d.set_item("newton_iterations", newton)?;
     d.set_item("residuals", res.into_pyarray(py))?;
     d.set_item("iterations", its.into_pyarray(py))?;
     d.set_item("jacobians", jacs)?;
     d.set_item("samples", n)?;
     d.set_item("skipped_speeds", skipped.into_pyarray(py))?;
-    d.set_item("model", tubdrum::harmonic_balance::MODEL_NAME)?;
     Ok(d)
 }
 

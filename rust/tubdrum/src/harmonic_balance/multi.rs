@@ -279,27 +279,31 @@ impl MultiHarmonic {
         r
     }
 
-    /// ∂R/∂x by forward differences at (x, ω) with R(x) = r.
+    /// ∂R/∂x by forward differences at (x, ω) with R(x) = r, its columns in parallel (each a
+    /// whole residual: the sliders' history couples every sample to the perturbed coefficient).
     pub fn jacobian(&self, x: &[f64], w: f64, r: &DVector<f64>) -> DMatrix<f64> {
+        use rayon::prelude::*;
         let n = self.unknowns();
         let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-9);
-        let mut jac = DMatrix::zeros(n, n);
-        let mut xp = x.to_vec();
-        let mut rp = DVector::zeros(n);
-        for k in 0..n {
-            let xk = x.get(k).copied().unwrap_or(0.0);
-            let h = 1e-7 * xk.abs().max(1e-2 * scale);
-            if let Some(v) = xp.get_mut(k) {
-                *v = xk + h;
-            }
-            self.residual(&xp, w, rp.as_mut_slice());
-            if let Some(v) = xp.get_mut(k) {
-                *v = xk;
-            }
-            let mut col = jac.column_mut(k);
-            col.copy_from(&((&rp - r) / h));
-        }
-        jac
+        let cols: Vec<DVector<f64>> = (0..n)
+            .into_par_iter()
+            .map_init(
+                || (x.to_vec(), DVector::zeros(n)),
+                |(xp, rp), k| {
+                    let xk = x.get(k).copied().unwrap_or(0.0);
+                    let h = 1e-7 * xk.abs().max(1e-2 * scale);
+                    if let Some(v) = xp.get_mut(k) {
+                        *v = xk + h;
+                    }
+                    self.residual(xp, w, rp.as_mut_slice());
+                    if let Some(v) = xp.get_mut(k) {
+                        *v = xk;
+                    }
+                    (&*rp - r) / h
+                },
+            )
+            .collect();
+        DMatrix::from_columns(&cols)
     }
 
     /// The periodic state at speed ω by Newton from `guess` (module docs), reusing and updating
