@@ -64,26 +64,8 @@ pub fn largest_radius(s: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     }
     // golden section on [th0 − step, th0 + step] (one maximum inside: the two of a degree-2
     // trigonometric polynomial are at least a grid step apart)
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut lo, mut hi) = (th0 - step, th0 + step);
-    let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
-    let (mut f1, mut f2) = (r2(x1), r2(x2));
-    for _ in 0..80 {
-        if f1 > f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - g * (hi - lo);
-            f1 = r2(x1);
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + g * (hi - lo);
-            f2 = r2(x2);
-        }
-    }
-    best.max(f1).max(f2).sqrt()
+    let (_, top) = crate::search::golden_max(th0 - step, th0 + step, 80, |x| Ok(r2(x)), |_, _| false).unwrap_or((th0, best));
+    best.max(top).sqrt()
 }
 
 /// The static displacement p(q_s, a) − a of each stop point (m, world axes; zero without a

@@ -77,6 +77,7 @@ pub mod harmonic_balance;
 pub mod machine;
 pub mod modal;
 pub mod scenario;
+pub mod search;
 pub mod speeds;
 pub mod sweep;
 pub mod transient;

@@ -75,33 +75,6 @@ pub struct Metrics {
     pub top_speed_force: f64,
 }
 
-/// Golden-section search for the maximum of `f` on [a, b]; returns (x, f(x)).
-fn golden_max(mut a: f64, mut b: f64, f: &dyn Fn(f64) -> Result<f64>) -> Result<(f64, f64)> {
-    let r = 0.5 * (5f64.sqrt() - 1.0);
-    let mut x1 = b - r * (b - a);
-    let mut x2 = a + r * (b - a);
-    let (mut f1, mut f2) = (f(x1)?, f(x2)?);
-    for _ in 0..40 {
-        if f1 > f2 {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - r * (b - a);
-            f1 = f(x1)?;
-        } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + r * (b - a);
-            f2 = f(x2)?;
-        }
-        if (b - a) <= 1e-7 * b {
-            break;
-        }
-    }
-    Ok(if f1 > f2 { (x1, f1) } else { (x2, f2) })
-}
-
 /// Most local maxima of a sampled curve that are refined (largest first).
 pub const MAX_REFINED_PEAKS: usize = 8;
 
@@ -129,7 +102,7 @@ fn refine_local_maxima(speeds: &[f64], values: &[f64], f: &dyn Fn(f64) -> Result
                 Err(Error::Numerical(_)) => Ok(f64::INFINITY),
                 r => r,
             };
-            let (x, fx) = golden_max(a, b, &g)?;
+            let (x, fx) = crate::search::golden_max(a, b, 40, g, |a, b| b - a <= 1e-7 * b)?;
             if fx > v {
                 w = x;
                 v = fx;

@@ -67,26 +67,9 @@ pub fn min_over_phase<F: Fn(f64) -> f64>(f: F) -> f64 {
     order.sort_by(|&a, &b| vals[a].total_cmp(&vals[b]));
     let mut best = vals[order[0]];
     for &i in order.iter().take(2) {
-        let (mut a, mut b) = (i as f64 * h - h, i as f64 * h + h);
-        let g = 0.5 * (5f64.sqrt() - 1.0);
-        let mut x1 = b - g * (b - a);
-        let mut x2 = a + g * (b - a);
-        let (mut f1, mut f2) = (f(x1), f(x2));
-        while b - a > 1e-10 {
-            if f1 < f2 {
-                b = x2;
-                x2 = x1;
-                f2 = f1;
-                x1 = b - g * (b - a);
-                f1 = f(x1);
-            } else {
-                a = x1;
-                x1 = x2;
-                f1 = f2;
-                x2 = a + g * (b - a);
-                f2 = f(x2);
-            }
-        }
+        // the bracket shrinks by the golden ratio each step: 200 steps are far more than 1e-10 needs
+        let found = crate::search::golden_min(i as f64 * h - h, i as f64 * h + h, 200, |x| Ok(f(x)), |a, b, _, _| !(b - a > 1e-10));
+        let Ok([(_, f1), (_, f2)]) = found else { continue };
         best = best.min(f1).min(f2);
     }
     best
@@ -182,29 +165,10 @@ fn first_crossing<F: Fn(f64) -> Result<f64>>(speeds: &[f64], g: &[f64], f: F) ->
             return bisect(speeds[i - 1], speeds[i]).map(Some);
         }
         if i + 1 < g.len() && g[i] <= g[i - 1] && g[i] <= g[i + 1] {
-            let (mut a, mut b) = (speeds[i - 1], speeds[i + 1]);
-            let r = 0.5 * (5f64.sqrt() - 1.0);
-            let mut x1 = b - r * (b - a);
-            let mut x2 = a + r * (b - a);
-            let (mut f1, mut f2) = (f(x1)?, f(x2)?);
-            for _ in 0..60 {
-                if f1 <= 0.0 || f2 <= 0.0 || b - a <= 1e-10 * b {
-                    break;
-                }
-                if f1 < f2 {
-                    b = x2;
-                    x2 = x1;
-                    f2 = f1;
-                    x1 = b - r * (b - a);
-                    f1 = f(x1)?;
-                } else {
-                    a = x1;
-                    x1 = x2;
-                    f1 = f2;
-                    x2 = a + r * (b - a);
-                    f2 = f(x2)?;
-                }
-            }
+            let [(x1, f1), (x2, f2)] =
+                crate::search::golden_min(speeds[i - 1], speeds[i + 1], 60, &f, |a, b, f1, f2| {
+                    f1 <= 0.0 || f2 <= 0.0 || b - a <= 1e-10 * b
+                })?;
             let below = if f1 <= 0.0 { Some(x1) } else if f2 <= 0.0 { Some(x2) } else { None };
             if let Some(x) = below {
                 return bisect(speeds[i - 1], x).map(Some);
@@ -220,29 +184,7 @@ fn refined_min<F: Fn(f64) -> Result<f64>>(speeds: &[f64], g: &[f64], f: F) -> Re
     let mut best = g.iter().copied().fold(f64::INFINITY, f64::min);
     for i in 1..g.len().saturating_sub(1) {
         if g[i] <= g[i - 1] && g[i] <= g[i + 1] {
-            let (mut a, mut b) = (speeds[i - 1], speeds[i + 1]);
-            let r = 0.5 * (5f64.sqrt() - 1.0);
-            let mut x1 = b - r * (b - a);
-            let mut x2 = a + r * (b - a);
-            let (mut f1, mut f2) = (f(x1)?, f(x2)?);
-            for _ in 0..60 {
-                if b - a <= 1e-10 * b {
-                    break;
-                }
-                if f1 < f2 {
-                    b = x2;
-                    x2 = x1;
-                    f2 = f1;
-                    x1 = b - r * (b - a);
-                    f1 = f(x1)?;
-                } else {
-                    a = x1;
-                    x1 = x2;
-                    f1 = f2;
-                    x2 = a + r * (b - a);
-                    f2 = f(x2)?;
-                }
-            }
+            let [(_, f1), (_, f2)] = crate::search::golden_min(speeds[i - 1], speeds[i + 1], 60, &f, |a, b, _, _| b - a <= 1e-10 * b)?;
             best = best.min(f1).min(f2);
         }
     }
