@@ -140,21 +140,10 @@ def undamped_critical_speeds(machine, harmonic: float = 1.0) -> np.ndarray:
 
 
 def campbell(machine, w: np.ndarray, hs: list, cross_check: bool):
-    from .modal import Campbell, CriticalSpeed, _dominant, whirl_label
+    from .modal import campbell_from_core
 
-    d = _core.cabinet_campbell(machine._native, w, hs)
-    c = d["critical"]
-    crit = [CriticalSpeed(float(c["speed"][i]), float(c["harmonic"][i]), int(c["branch"][i]), complex(c["eigenvalues"][i]),
-                          whirl_label(c["whirl_index"][i]), float(c["whirl_index"][i]), _dominant(c["energy"][:, i]),
-                          c["shapes"][:, i])
-            for i in range(len(c["speed"]))]
-    und = {}
-    if cross_check:
-        for h in hs:
-            ws = undamped_critical_speeds(machine, h)
-            und[h] = ws[ws <= w[-1]]
-    return Campbell(machine.name, d["speeds"], d["eigenvalues"], d["whirl_index"], d["energy"], d["tracking_mac"],
-                    crit, tuple(hs), und)
+    return campbell_from_core(machine, _core.cabinet_campbell(machine._native, w, hs), w, hs, cross_check,
+                              undamped=undamped_critical_speeds)
 
 
 # ----------------------------------------------------------------------------- steady state

@@ -626,6 +626,16 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
         return out
     with Reporter(progress if len(w) >= 4096 else False, len(w), "campbell", "speed") as cb:
         d = _core.campbell(machine._native, w, hs, _solver(solver), progress=cb)
+    out = campbell_from_core(machine, d, w, hs, cross_check)
+    object.__setattr__(out, "friction", state)  # the friction dampers' state it was computed in
+    return out
+
+
+def campbell_from_core(machine, d: dict, w: np.ndarray, hs, cross_check: bool, undamped=None) -> "Campbell":
+    """A :class:`Campbell` from a ``_core`` Campbell dict (the tub's or the cabinet machine's),
+    with the undamped critical speeds of every harmonic up to the last speed when
+    ``cross_check`` (by ``undamped(machine, h)``, default this module's)."""
+    undamped = undamped or undamped_critical_speeds
     c = d["critical"]
     crit = [CriticalSpeed(float(c["speed"][i]), float(c["harmonic"][i]), int(c["branch"][i]), complex(c["eigenvalues"][i]),
                           whirl_label(c["whirl_index"][i]), float(c["whirl_index"][i]), _dominant(c["energy"][:, i]),
@@ -634,12 +644,10 @@ def campbell(machine, speeds, harmonics: Sequence[float] = (1.0,), solver: str =
     und = {}
     if cross_check:
         for h in hs:
-            ws = undamped_critical_speeds(machine, h)
+            ws = undamped(machine, h)
             und[h] = ws[ws <= w[-1]]
-    out = Campbell(machine.name, d["speeds"], d["eigenvalues"], d["whirl_index"], d["energy"], d["tracking_mac"],
-                   crit, tuple(hs), und)
-    object.__setattr__(out, "friction", state)  # the friction dampers' state it was computed in
-    return out
+    return Campbell(machine.name, d["speeds"], d["eigenvalues"], d["whirl_index"], d["energy"], d["tracking_mac"],
+                    crit, tuple(hs), und)
 
 
 def undamped_critical_speeds(machine, harmonic: float = 1.0) -> np.ndarray:

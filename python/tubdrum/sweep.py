@@ -491,11 +491,12 @@ def monte_carlo(machine, samples, distributions, speeds, output="front edge top"
                             samples=values_by_path, seed=seed)
 
 
-class _GridVariants(Sequence):
-    """The variants of a grid as dicts, built on access (first path slowest, as itertools.product)."""
+class _Variants(Sequence):
+    """Variants as dicts, built on access (10⁵ dicts are not built unless asked): ``variant(i)``
+    makes the i-th of ``n``."""
 
-    def __init__(self, paths, grid, n):
-        self._paths, self._grid, self._n = paths, grid, n
+    def __init__(self, n):
+        self._n = n
 
     def __len__(self):
         return self._n
@@ -507,26 +508,32 @@ class _GridVariants(Sequence):
             i += self._n
         if not 0 <= i < self._n:
             raise IndexError(i)
+        return self.variant(i)
+
+    def variant(self, i: int) -> dict:
+        raise NotImplementedError
+
+
+class _GridVariants(_Variants):
+    """The variants of a grid (first path slowest, as itertools.product)."""
+
+    def __init__(self, paths, grid, n):
+        super().__init__(n)
+        self._paths, self._grid = paths, grid
+
+    def variant(self, i):
         idx = np.unravel_index(i, [len(g) for g in self._grid])
         return {p: g[int(k)] for p, g, k in zip(self._paths, self._grid, idx)}
 
 
-class _LazyVariants(Sequence):
-    """The drawn variants as dicts, built on access (10⁵ dicts are not built unless asked)."""
+class _LazyVariants(_Variants):
+    """The drawn variants of a Monte Carlo run."""
 
     def __init__(self, paths, values, n):
-        self._paths, self._values, self._n = paths, values, n
+        super().__init__(n)
+        self._paths, self._values = paths, values
 
-    def __len__(self):
-        return self._n
-
-    def __getitem__(self, i):
-        if isinstance(i, slice):
-            return [self[j] for j in range(*i.indices(self._n))]
-        if i < 0:
-            i += self._n
-        if not 0 <= i < self._n:
-            raise IndexError(i)
+    def variant(self, i):
         return {p: _plain(self._values[p][i]) for p in self._paths}
 
 
