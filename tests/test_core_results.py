@@ -152,6 +152,8 @@ CALLS = {
     "harmonic_balance_batch": lambda: _core.harmonic_balance_batch([FRIC], SPEEDS),
     "sweep": lambda: _core.sweep(REF, ["drum.center"], SPEEDS, grid=[[0.0, 0.05]]),
     "transient_simulate": lambda: _core.transient_simulate(REF, "linear", _RAMP, 0.5),
+    "transient_linear_outputs": lambda: _core.transient_linear_outputs(
+        REF, *(lambda d: (d["q"], d["qdot"]))(_core.transient_simulate(REF, "linear", _RAMP, 0.5))),
     "clearance_margins": lambda: _core.clearance_margins(STOPS, SPEEDS, np.zeros((len(SPEEDS), 1, 3), complex)),
     "clearance_linear": lambda: _core.clearance_linear(STOPS, SPEEDS),
     "balancer_devices": lambda: _core.balancer_devices(BALLS),

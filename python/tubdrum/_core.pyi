@@ -184,27 +184,31 @@ class SweepDict(TypedDict, total=False):
     full: ComplexArray  # (variants, k, dim)
 
 class TransientDict(TypedDict):
+    """A run's history. A nonlinear run's dict also holds TransientOutputsDict's keys (computed
+    during the run); a linear run's are computed on demand by transient_linear_outputs."""
     method: str
     model: str
-    pose: FloatArray  # (k, 6) from the drawn configuration
     t: FloatArray  # (k,) s
     q: FloatArray  # (k, 6)
     qdot: FloatArray  # (k, 6)
     theta: FloatArray
     speed: FloatArray
     accel: FloatArray
-    support_forces: FloatArray  # (k, e, 3) N
-    damper_forces: FloatArray  # (k, n_dampers) N
-    stop_forces: FloatArray  # (k, n_stops) N
     n_dampers: int
     n_stops: int
-    stop_impacts: list[int]
-    stop_peak_forces: list[float]
-    stop_min_gaps: list[float]
     step: Optional[float]
     n_steps: int
     n_rejected: int
     n_rhs: int
+
+class TransientOutputsDict(TypedDict):
+    pose: FloatArray  # (k, 6) from the drawn configuration
+    support_forces: FloatArray  # (k, e, 3) N
+    damper_forces: FloatArray  # (k, n_dampers) N
+    stop_forces: FloatArray  # (k, n_stops) N
+    stop_impacts: list[int]
+    stop_peak_forces: list[float]
+    stop_min_gaps: list[float]
 
 class ClearanceDict(TypedDict):
     speeds: FloatArray  # (k,) rad/s
@@ -214,7 +218,7 @@ class ClearanceDict(TypedDict):
     clearance: list[float]  # (n_stops,) m
     first_contact_speed: list[Optional[float]]  # rad/s or None per stop
 
-class BalancerTransientDict(TransientDict):
+class BalancerTransientDict(TransientDict, TransientOutputsDict):
     balancer_angles: FloatArray  # (k, n_balls) rad on the drum
     balancer_rates: FloatArray
     static_pose: FloatArray
@@ -425,6 +429,7 @@ def transient_simulate(machine: Machine, kind: str, points: Sequence[tuple[float
 def clearance_margins(machine: Machine, speeds: FloatArray, orbits: ComplexArray) -> ClearanceDict: ...
 def clearance_linear(machine: Machine, speeds: FloatArray) -> ClearanceDict: ...
 def transient_steady_state(machine: Machine, speeds: FloatArray) -> ComplexArray: ...
+def transient_linear_outputs(machine: Machine, q: FloatArray, qdot: FloatArray) -> TransientOutputsDict: ...
 def balancer_devices(machine: Machine) -> list[BalancerDeviceDict]: ...
 def balancer_steady_state(machine: Machine, speed: float) -> BalancerSteadyStateDict: ...
 def balancer_stability_boundary(machine: Machine, lo: float, hi: float, n_scan: int = 16) -> Optional[float]: ...

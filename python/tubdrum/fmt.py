@@ -70,6 +70,7 @@ def short_repr(obj) -> str:
     fields = [f.name for f in dataclasses.fields(obj) if f.repr] if dataclasses.is_dataclass(obj) else list(vars(obj))
     if dataclasses.is_dataclass(obj) and getattr(obj, "__dict__", {}).get("friction") is not None:
         fields.append("friction")  # the friction dampers' state a linear result was computed in
+    fields += list(getattr(type(obj), "_repr_properties", ()))  # attributes computed on first read
     for name in fields:
         if name.startswith("_"):
             continue

@@ -336,7 +336,6 @@ class TransientResult:
     theta: np.ndarray
     speed: np.ndarray
     accel: np.ndarray
-    support_forces: np.ndarray
     support_names: list
     step: float | None
     n_steps: int
@@ -345,16 +344,72 @@ class TransientResult:
     profile: Profile
     _machine: object = field(repr=False, default=None)
     linearity_ratio: float = 0.0
-    warnings: list = field(default_factory=list)
     model: str = "linear"
-    pose: np.ndarray = None
     balancer_angles: np.ndarray = None
-    damper_forces: np.ndarray = None
-    stop_forces: np.ndarray = None
-    stop_impacts: np.ndarray = None
-    stop_peak_forces: np.ndarray = None
-    stop_min_gaps: np.ndarray = None
     stop_names: list = field(default_factory=list)
+    # the run's dict: pose, support forces, damper and stop arrays and the warnings are read from
+    # it, and a linear run (which keeps only the history of q and q̇) computes them there on first
+    # read, in one Rust call for all samples (_derived)
+    _d: dict = field(repr=False, default=None)
+
+    # shown by repr after the fields (short_repr), though computed on first read
+    _repr_properties = ("warnings", "pose", "support_forces", "damper_forces", "stop_forces", "stop_impacts",
+                        "stop_peak_forces", "stop_min_gaps")
+
+    def _derived(self) -> dict:
+        d = self._d
+        if "support_forces" not in d:
+            d.update(_core.transient_linear_outputs(self._machine._native, self.q, self.qdot))
+        return d
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(k, 6) float: the pose from the drawn configuration, q_s + q (m, rad)."""
+        return self._derived()["pose"]
+
+    @property
+    def support_forces(self) -> np.ndarray:
+        """(k, n_supports, 3) float, N: springs Kᵢ·T(rᵢ)·q then dampers Hᵢ·T(rᵢ)·q̇ (linear model)."""
+        return self._derived()["support_forces"]
+
+    def _contact(self) -> dict:
+        d = self._d
+        if "_contact" not in d:
+            d["_contact"] = _contact_outputs(self._machine, self._derived())
+        return d["_contact"]
+
+    @property
+    def damper_forces(self) -> np.ndarray:
+        """(k, n_dampers) float, N: each damper's axial force, positive in tension."""
+        return self._contact()["damper_forces"]
+
+    @property
+    def stop_forces(self) -> np.ndarray:
+        """(k, n_stops) float, N: each stop's contact force."""
+        return self._contact()["stop_forces"]
+
+    @property
+    def stop_impacts(self) -> np.ndarray:
+        """(n_stops,) int: contacts begun per stop."""
+        return self._contact()["stop_impacts"]
+
+    @property
+    def stop_peak_forces(self) -> np.ndarray:
+        """(n_stops,) float, N: the largest contact force per stop."""
+        return self._contact()["stop_peak_forces"]
+
+    @property
+    def stop_min_gaps(self) -> np.ndarray:
+        """(n_stops,) float, m: the smallest gap per stop over the samples."""
+        return self._contact()["stop_min_gaps"]
+
+    @property
+    def warnings(self) -> list:
+        """The run's warnings (:func:`_linearity`), built on first read."""
+        d = self._d
+        if "_warnings" not in d:
+            d["_warnings"] = _linearity(self._machine, self.accel, d, self.profile, d["model"])["warnings"]
+        return d["_warnings"]
 
     @property
     def speed_rpm(self) -> np.ndarray:
@@ -636,7 +691,6 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         machine_name=machine.name,
         method=d["method"],
         model=d["model"],
-        pose=d["pose"],
         t=d["t"],
         q=d["q"],
         qdot=d["qdot"],
@@ -644,7 +698,6 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         theta=d["theta"],
         speed=d["speed"],
         accel=d["accel"],
-        support_forces=d["support_forces"],
         support_names=machine.support_names,
         step=d["step"],
         n_steps=int(d["n_steps"]),
@@ -652,9 +705,10 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         n_rhs=int(d["n_rhs"]),
         profile=profile,
         _machine=machine,
-        **_linearity(machine, d["accel"], d, profile, d["model"]),
+        linearity_ratio=linearity_ratio(machine, d["accel"]),
         balancer_angles=d.get("balancer_angles", np.zeros((len(d["t"]), 0))),
-        **_contact_outputs(machine, d),
+        stop_names=machine.stop_names,
+        _d=d,
     )
 
 
@@ -671,7 +725,6 @@ def _contact_outputs(machine, d) -> dict:
         "stop_impacts": np.asarray(d.get("stop_impacts", []), dtype=np.int64),
         "stop_peak_forces": np.asarray(d.get("stop_peak_forces", []), dtype=float),
         "stop_min_gaps": np.asarray(d.get("stop_min_gaps", []), dtype=float),
-        "stop_names": machine.stop_names,
     }
 
 
@@ -679,15 +732,26 @@ def _contact_outputs(machine, d) -> dict:
 LINEARITY_WARNING = 0.1
 
 
-def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
-    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (docs/theory.md, "Equations of motion"), and the
-    other warnings of a run-up (:mod:`tubdrum.diagnostics`): rigid-body motion, lightly damped
-    modes crossed, an under-resolved fixed step, amplitudes beyond the linear range."""
+def _linearity_terms(machine, accel) -> tuple[float, float, float, float]:
+    """(J_p, min(a₄₄, a₆₆), max|ω̇|, J_p·max|ω̇| / min(a₄₄, a₆₆))."""
     mat = machine.matrices()
     jp = machine.drum_polar_inertia
     tilt = float(min(mat.A[3, 3], mat.A[5, 5]))
     wdot = float(np.max(np.abs(accel))) if np.size(accel) else 0.0
     ratio = jp * wdot / tilt if tilt > 0 else (np.inf if jp * wdot > 0 else 0.0)
+    return jp, tilt, wdot, float(ratio)
+
+
+def linearity_ratio(machine, accel) -> float:
+    """J_p·max|ω̇| / min(a₄₄, a₆₆): the run-up term K_ω̇ against the tilt stiffness (dimensionless)."""
+    return _linearity_terms(machine, accel)[3]
+
+
+def _linearity(machine, accel, d=None, profile=None, model="linear") -> dict:
+    """J_p·max|ω̇| against the tilt stiffness min(a₄₄, a₆₆) (docs/theory.md, "Equations of motion"), and the
+    other warnings of a run-up (:mod:`tubdrum.diagnostics`): rigid-body motion, lightly damped
+    modes crossed, an under-resolved fixed step, amplitudes beyond the linear range."""
+    jp, tilt, wdot, ratio = _linearity_terms(machine, accel)
     warnings = []
     if model == "nonlinear":
         # the exact model makes no small-motion assumption: only the machine's own warnings apply

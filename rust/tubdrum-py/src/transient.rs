@@ -5,7 +5,7 @@ use crate::machine::PyMachine;
 use crate::{run, run_cancellable};
 use num_complex::Complex64;
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tubdrum::core::profile::{Interpolation, Profile};
@@ -131,19 +131,21 @@ fn transient_simulate<'py>(
             qdot0: six("qdot0", qdot0)?,
             accelerations,
         };
-        transient::simulate_with(&m, &p, t_end, &opts, cancel)
+        transient::simulate_history_with(&m, &p, t_end, &opts, cancel)
     })?;
     transient_dict(py, r)
 }
 
-/// A time history as the dict `tubdrum.transient` reads: t, q, qdot, [qddot], pose, theta, speed,
-/// accel, support_forces (k, n, 3), the model and method used, step and work counters.
+/// A time history as the dict `tubdrum.transient` reads: t, q, qdot, [qddot], theta, speed,
+/// accel, the model and method used, step and work counters; when the run computed them (the
+/// nonlinear model) also pose, support_forces (k, n, 3) and the friction-damper and stop arrays,
+/// which a linear run leaves to [`transient_linear_outputs`]. Every array is handed to NumPy
+/// without a copy (it owns the Rust buffer).
 pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     let k = r.t.len();
     d.set_item("method", r.method.name())?;
     d.set_item("model", r.model_name())?;
-    d.set_item("pose", rows(py, r.pose, 6)?)?;
     d.set_item("t", Array1::from_vec(r.t).into_pyarray(py))?;
     d.set_item("q", rows(py, r.q, 6)?)?;
     d.set_item("qdot", rows(py, r.qdot, 6)?)?;
@@ -153,17 +155,12 @@ pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResul
     d.set_item("theta", Array1::from_vec(r.theta).into_pyarray(py))?;
     d.set_item("speed", Array1::from_vec(r.speed).into_pyarray(py))?;
     d.set_item("accel", Array1::from_vec(r.accel).into_pyarray(py))?;
-    let sf = Array3::from_shape_vec((k, r.n_supports, 3), r.support_forces)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    d.set_item("support_forces", sf.into_pyarray(py))?;
-    let c = r.contact;
-    d.set_item("damper_forces", rows(py, c.damper_forces, c.n_dampers.max(1))?)?;
-    d.set_item("stop_forces", rows(py, c.stop_forces, c.n_stops.max(1))?)?;
-    d.set_item("n_dampers", c.n_dampers)?;
-    d.set_item("n_stops", c.n_stops)?;
-    d.set_item("stop_impacts", c.stop_impacts)?;
-    d.set_item("stop_peak_forces", c.stop_peak_forces)?;
-    d.set_item("stop_min_gaps", c.stop_min_gaps)?;
+    d.set_item("n_dampers", r.contact.n_dampers)?;
+    d.set_item("n_stops", r.contact.n_stops)?;
+    if r.outputs {
+        let o = transient::LinearOutputs { pose: r.pose, support_forces: r.support_forces, contact: r.contact };
+        put_outputs(py, &d, o, k, r.n_supports)?;
+    }
     d.set_item("step", r.step)?;
     d.set_item("n_steps", r.stats.n_steps)?;
     d.set_item("n_rejected", r.stats.n_rejected)?;
@@ -171,8 +168,59 @@ pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResul
     Ok(d)
 }
 
+/// pose (k, 6), support_forces (k, n, 3), damper_forces (k, n_dampers), stop_forces (k, n_stops)
+/// and the per-stop impacts, peak forces and smallest gaps, into `d`.
+fn put_outputs(py: Python<'_>, d: &Bound<'_, PyDict>, o: transient::LinearOutputs, k: usize, n_supports: usize) -> PyResult<()> {
+    d.set_item("pose", rows(py, o.pose, 6)?)?;
+    let sf = Array3::from_shape_vec((k, n_supports, 3), o.support_forces)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    d.set_item("support_forces", sf.into_pyarray(py))?;
+    let c = o.contact;
+    d.set_item("damper_forces", rows(py, c.damper_forces, c.n_dampers.max(1))?)?;
+    d.set_item("stop_forces", rows(py, c.stop_forces, c.n_stops.max(1))?)?;
+    d.set_item("stop_impacts", c.stop_impacts)?;
+    d.set_item("stop_peak_forces", c.stop_peak_forces)?;
+    d.set_item("stop_min_gaps", c.stop_min_gaps)?;
+    Ok(())
+}
+
+/// The outputs a linear run derives from its history, for all samples in one call: q and qdot
+/// (k, 6; m, rad and m/s, rad/s) of `transient_simulate` give the pose q_s + q (k, 6), the support
+/// forces Kᵢ·T(rᵢ)·q, Hᵢ·T(rᵢ)·q̇ (k, n, 3; N), each damper's dashpot force along its axis
+/// (k, n_dampers; N), the stops' contact forces (zero) and their smallest gaps (m): the same values,
+/// bit for bit, as a run that computed them eagerly.
+#[pyfunction]
+fn transient_linear_outputs<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    q: PyReadonlyArray2<'py, f64>,
+    qdot: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (qa, va) = (q.as_array(), qdot.as_array());
+    if qa.ncols() != 6 || va.shape() != qa.shape() {
+        let e = tubdrum::Error::argument("q", format!("q and qdot must both be (k, 6), got {:?} and {:?}", qa.shape(), va.shape()));
+        return Err(crate::to_py_err(py, e));
+    }
+    let k = qa.nrows();
+    // C-contiguous arrays (the run's own) are read in place; others are copied once
+    fn flat<'a>(a: &numpy::ndarray::ArrayView2<'a, f64>) -> std::borrow::Cow<'a, [f64]> {
+        match a.to_slice() {
+            Some(s) => std::borrow::Cow::Borrowed(s),
+            None => std::borrow::Cow::Owned(a.iter().copied().collect()),
+        }
+    }
+    let (qs, vs) = (flat(&qa), flat(&va));
+    let m = &machine.inner;
+    let n_supports = m.model.springs().len() + m.model.dampers().len();
+    let o = run(py, || Ok(transient::linear_outputs(m, &qs, &vs)))?;
+    let d = PyDict::new(py);
+    put_outputs(py, &d, o, k, n_supports)?;
+    Ok(d)
+}
+
 /// Registers this module's functions on `tubdrum._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(transient_linear_outputs, m)?)?;
     m.add_function(wrap_pyfunction!(transient_profile_eval, m)?)?;
     m.add_function(wrap_pyfunction!(transient_profile_check, m)?)?;
     m.add_function(wrap_pyfunction!(transient_steady_state, m)?)?;

@@ -321,6 +321,7 @@ pub fn simulate(
             step: opts.step,
             stats,
             contact: Default::default(),
+            outputs: true,
         },
         angles,
         rates,

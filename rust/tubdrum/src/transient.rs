@@ -270,6 +270,10 @@ pub struct Transient {
     pub stats: Stats,
     /// Friction dampers' and stops' outputs.
     pub contact: ContactOutputs,
+    /// Whether `pose`, `support_forces` and the per-sample `contact` arrays are filled: always
+    /// after [`simulate_with`]; after [`simulate_history_with`] only for the nonlinear model (a
+    /// linear run keeps the history of q and q̇ and [`linear_outputs`] computes the rest on demand).
+    pub outputs: bool,
 }
 
 impl Transient {
@@ -382,6 +386,20 @@ pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Op
 /// [`simulate`] that stops with [`Error::Interrupted`] when `cancel` is set (checked every
 /// [`CANCEL_EVERY`] steps or output samples).
 pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options, cancel: Cancel<'_>) -> Result<Transient> {
+    simulate_impl(machine, profile, t_end, opts, cancel, true)
+}
+
+/// [`simulate_with`] that keeps, for the linear model, only the history (t, q, q̇, [q̈], θ, ω, ω̇):
+/// `pose`, `support_forces` and the per-sample friction-damper and stop arrays stay empty
+/// (`outputs` false) until [`linear_outputs`] computes them from q and q̇, bit for bit what
+/// [`simulate_with`] returns. About a third of a run-up's time with one output sample per
+/// millisecond goes into those outputs. The nonlinear model fills them during the run (they
+/// depend on the friction sliders' states, which are not part of q).
+pub fn simulate_history_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options, cancel: Cancel<'_>) -> Result<Transient> {
+    simulate_impl(machine, profile, t_end, opts, cancel, false)
+}
+
+fn simulate_impl(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options, cancel: Cancel<'_>, outputs: bool) -> Result<Transient> {
     // --- arguments
     finite("t_end", t_end)?;
     if !(t_end > 0.0) {
@@ -554,12 +572,8 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     } else {
         None
     };
-    let support_forces = support_forces(machine, &out_q, &out_v);
-    let pose = match &machine.model.equilibrium {
-        Some(eq) => out_q.chunks_exact(6).flat_map(|q| (0..6).map(move |j| q[j] + eq.pose[j])).collect(),
-        None => out_q.clone(),
-    };
-    let contact = linear_contact_outputs(machine, &out_q, &out_v);
+    let LinearOutputs { pose, support_forces, contact } =
+        if outputs { linear_outputs(machine, &out_q, &out_v) } else { LinearOutputs::empty(machine) };
     Ok(Transient {
         model: Model::Linear,
         method,
@@ -576,7 +590,40 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
         step: step_used,
         stats,
         contact,
+        outputs,
     })
+}
+
+/// What a linear run derives from its history of q and q̇ at every output sample.
+#[derive(Clone, Debug)]
+pub struct LinearOutputs {
+    /// The pose from the drawn configuration (k, 6), m and rad: q_s + q (q itself without a static load).
+    pub pose: Vec<f64>,
+    /// Support forces (k, n_supports, 3), N: [`support_forces`].
+    pub support_forces: Vec<f64>,
+    /// The friction dampers' forces and the stops' gaps (the linear model has no contact force).
+    pub contact: ContactOutputs,
+}
+
+impl LinearOutputs {
+    /// No samples: the counts and the friction state of `machine`, every array empty.
+    fn empty(machine: &Machine) -> Self {
+        let contact = linear_contact_outputs(machine, &[], &[]);
+        let contact = ContactOutputs { stop_impacts: Vec::new(), stop_peak_forces: Vec::new(), stop_min_gaps: Vec::new(), ..contact };
+        LinearOutputs { pose: Vec::new(), support_forces: Vec::new(), contact }
+    }
+}
+
+/// The outputs a linear run derives from q (k, 6; m, rad) and q̇ (k, 6; m/s, rad/s), row-major:
+/// the pose q_s + q, the support forces Kᵢ·T(rᵢ)·q and Hᵢ·T(rᵢ)·q̇ (N), each damper's dashpot
+/// force along its axis and each stop's smallest gap (m). One pass over the samples; the same
+/// values as the eager outputs of [`simulate_with`], bit for bit.
+pub fn linear_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> LinearOutputs {
+    let pose = match &machine.model.equilibrium {
+        Some(eq) => q.chunks_exact(6).flat_map(|q| (0..6).map(move |j| q[j] + eq.pose[j])).collect(),
+        None => q.to_vec(),
+    };
+    LinearOutputs { pose, support_forces: support_forces(machine, q, qdot), contact: linear_contact_outputs(machine, q, qdot) }
 }
 
 /// θ, ω, ω̇ of the profile at the output times (rad, rad/s, rad/s²).

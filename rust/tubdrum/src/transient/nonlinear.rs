@@ -189,6 +189,7 @@ pub(super) fn simulate_nonlinear(
         n_supports: n_sup,
         step: step_used,
         stats,
+        outputs: true,
     })
 }
 
