@@ -184,22 +184,25 @@ class SweepDict(TypedDict, total=False):
     full: ComplexArray  # (variants, k, dim)
 
 class TransientDict(TypedDict):
-    """A run's history. A nonlinear run's dict also holds TransientOutputsDict's keys (computed
-    during the run); a linear run's are computed on demand by transient_linear_outputs."""
+    """A run's history. A nonlinear run's dict also holds DrumStatesDict's and
+    TransientOutputsDict's keys (computed during the run); a linear run's are computed on demand
+    (transient_profile_eval, transient_linear_outputs)."""
     method: str
     model: str
     t: FloatArray  # (k,) s
     q: FloatArray  # (k, 6)
     qdot: FloatArray  # (k, 6)
-    theta: FloatArray
-    speed: FloatArray
-    accel: FloatArray
     n_dampers: int
     n_stops: int
     step: Optional[float]
     n_steps: int
     n_rejected: int
     n_rhs: int
+
+class DrumStatesDict(TypedDict):
+    theta: FloatArray  # (k,) rad
+    speed: FloatArray  # (k,) rad/s
+    accel: FloatArray  # (k,) rad/s²
 
 class TransientOutputsDict(TypedDict):
     pose: FloatArray  # (k, 6) from the drawn configuration
@@ -218,7 +221,7 @@ class ClearanceDict(TypedDict):
     clearance: list[float]  # (n_stops,) m
     first_contact_speed: list[Optional[float]]  # rad/s or None per stop
 
-class BalancerTransientDict(TransientDict, TransientOutputsDict):
+class BalancerTransientDict(TransientDict, DrumStatesDict, TransientOutputsDict):
     balancer_angles: FloatArray  # (k, n_balls) rad on the drum
     balancer_rates: FloatArray
     static_pose: FloatArray

@@ -333,9 +333,6 @@ class TransientResult:
     q: np.ndarray
     qdot: np.ndarray
     qddot: np.ndarray | None
-    theta: np.ndarray
-    speed: np.ndarray
-    accel: np.ndarray
     support_names: list
     step: float | None
     n_steps: int
@@ -343,18 +340,46 @@ class TransientResult:
     n_rhs: int
     profile: Profile
     _machine: object = field(repr=False, default=None)
-    linearity_ratio: float = 0.0
     model: str = "linear"
     balancer_angles: np.ndarray = None
     stop_names: list = field(default_factory=list)
-    # the run's dict: pose, support forces, damper and stop arrays and the warnings are read from
-    # it, and a linear run (which keeps only the history of q and q̇) computes them there on first
-    # read, in one Rust call for all samples (_derived)
+    # the run's dict: the drum states, pose, support forces, damper and stop arrays and the
+    # warnings are read from it, and a linear run (which keeps only the history of q and q̇)
+    # computes them there on first read, each in one Rust call for all samples
     _d: dict = field(repr=False, default=None)
 
     # shown by repr after the fields (short_repr), though computed on first read
-    _repr_properties = ("warnings", "pose", "support_forces", "damper_forces", "stop_forces", "stop_impacts",
-                        "stop_peak_forces", "stop_min_gaps")
+    _repr_properties = ("theta", "speed", "accel", "linearity_ratio", "warnings", "pose", "support_forces",
+                        "damper_forces", "stop_forces", "stop_impacts", "stop_peak_forces", "stop_min_gaps")
+
+    def _drum(self, key: str) -> np.ndarray:
+        d = self._d
+        if key not in d:
+            d["theta"], d["speed"], d["accel"] = self.profile._eval(self.t)
+        return d[key]
+
+    @property
+    def theta(self) -> np.ndarray:
+        """(k,) float, rad: the drum angle θ at the output times."""
+        return self._drum("theta")
+
+    @property
+    def speed(self) -> np.ndarray:
+        """(k,) float, rad/s: the drum speed ω at the output times."""
+        return self._drum("speed")
+
+    @property
+    def accel(self) -> np.ndarray:
+        """(k,) float, rad/s²: the drum acceleration ω̇ at the output times."""
+        return self._drum("accel")
+
+    @property
+    def linearity_ratio(self) -> float:
+        """J_p·max|ω̇| / min(a₄₄, a₆₆) over the output times (see the class attributes)."""
+        d = self._d
+        if "_linearity_ratio" not in d:
+            d["_linearity_ratio"] = linearity_ratio(self._machine, self.accel)
+        return d["_linearity_ratio"]
 
     def _derived(self) -> dict:
         d = self._d
@@ -408,6 +433,7 @@ class TransientResult:
         """The run's warnings (:func:`_linearity`), built on first read."""
         d = self._d
         if "_warnings" not in d:
+            self._drum("speed")  # the top speed is read from d
             d["_warnings"] = _linearity(self._machine, self.accel, d, self.profile, d["model"])["warnings"]
         return d["_warnings"]
 
@@ -695,9 +721,6 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         q=d["q"],
         qdot=d["qdot"],
         qddot=d.get("qddot"),
-        theta=d["theta"],
-        speed=d["speed"],
-        accel=d["accel"],
         support_names=machine.support_names,
         step=d["step"],
         n_steps=int(d["n_steps"]),
@@ -705,7 +728,6 @@ def simulate(machine, profile, t_end, t_eval=None, method: str = "auto", rtol: f
         n_rhs=int(d["n_rhs"]),
         profile=profile,
         _machine=machine,
-        linearity_ratio=linearity_ratio(machine, d["accel"]),
         balancer_angles=d.get("balancer_angles", np.zeros((len(d["t"]), 0))),
         stop_names=machine.stop_names,
         _d=d,

@@ -109,21 +109,30 @@ fn transient_simulate<'py>(
     model: String,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = machine.inner.clone();
-    let te: Option<Vec<f64>> = t_eval.map(|a| a.as_array().iter().copied().collect());
+    // the output times read in place (a non-contiguous array is copied once)
+    let te_owned: Option<Vec<f64>> = match &t_eval {
+        Some(a) if a.as_slice().is_err() => Some(a.as_array().iter().copied().collect()),
+        _ => None,
+    };
+    let te: Option<&[f64]> = match (&te_owned, &t_eval) {
+        (Some(v), _) => Some(v.as_slice()),
+        (None, Some(a)) => a.as_slice().ok(),
+        (None, None) => None,
+    };
     // Worth a worker thread (Ctrl-C polling) only when the run is long: more than 5000 cycles of
     // the drum (or of 10 Hz, for slow profiles), 10⁶ fixed steps or 10⁶ output samples. The
     // reference run-up (400 revolutions, ~3 ms) stays on the calling thread.
     let w_max = points.iter().fold(0.0f64, |a, p| a.max(p.1));
     let cycles = t_end * w_max.max(2.0 * std::f64::consts::PI * 10.0) / (2.0 * std::f64::consts::PI);
     let fixed_steps = step.map_or(0.0, |h| t_end / h);
-    let samples = te.as_ref().map_or(0, |v| v.len());
+    let samples = te.map_or(0, |v| v.len());
     let long = cycles > 5000.0 || fixed_steps > 1e6 || samples > 1_000_000;
     let r = run_cancellable(py, long, move |cancel| {
         let p = profile(&kind, &points)?;
         let opts = Options {
             model: transient::Model::parse_for(&model, &m)?,
             method: Method::parse(&method, rho_inf)?,
-            t_eval: te,
+            t_eval: None,
             rtol,
             atol,
             step,
@@ -131,15 +140,15 @@ fn transient_simulate<'py>(
             qdot0: six("qdot0", qdot0)?,
             accelerations,
         };
-        transient::simulate_history_with(&m, &p, t_end, &opts, cancel)
+        transient::simulate_history_with(&m, &p, t_end, &opts, te, cancel)
     })?;
     transient_dict(py, r)
 }
 
-/// A time history as the dict `tubdrum.transient` reads: t, q, qdot, [qddot], theta, speed,
-/// accel, the model and method used, step and work counters; when the run computed them (the
-/// nonlinear model) also pose, support_forces (k, n, 3) and the friction-damper and stop arrays,
-/// which a linear run leaves to [`transient_linear_outputs`]. Every array is handed to NumPy
+/// A time history as the dict `tubdrum.transient` reads: t, q, qdot, [qddot], the model and
+/// method used, step and work counters; when the run computed them (the nonlinear model) also
+/// theta, speed, accel, pose, support_forces (k, n, 3) and the friction-damper and stop arrays,
+/// which a linear run leaves to [`transient_linear_outputs`] and `transient_profile_eval`. Every array is handed to NumPy
 /// without a copy (it owns the Rust buffer).
 pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
@@ -152,12 +161,12 @@ pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResul
     if let Some(a) = r.qddot {
         d.set_item("qddot", rows(py, a, 6)?)?;
     }
-    d.set_item("theta", Array1::from_vec(r.theta).into_pyarray(py))?;
-    d.set_item("speed", Array1::from_vec(r.speed).into_pyarray(py))?;
-    d.set_item("accel", Array1::from_vec(r.accel).into_pyarray(py))?;
     d.set_item("n_dampers", r.contact.n_dampers)?;
     d.set_item("n_stops", r.contact.n_stops)?;
     if r.outputs {
+        d.set_item("theta", Array1::from_vec(r.theta).into_pyarray(py))?;
+        d.set_item("speed", Array1::from_vec(r.speed).into_pyarray(py))?;
+        d.set_item("accel", Array1::from_vec(r.accel).into_pyarray(py))?;
         let o = transient::LinearOutputs { pose: r.pose, support_forces: r.support_forces, contact: r.contact };
         put_outputs(py, &d, o, k, r.n_supports)?;
     }

@@ -270,9 +270,10 @@ pub struct Transient {
     pub stats: Stats,
     /// Friction dampers' and stops' outputs.
     pub contact: ContactOutputs,
-    /// Whether `pose`, `support_forces` and the per-sample `contact` arrays are filled: always
-    /// after [`simulate_with`]; after [`simulate_history_with`] only for the nonlinear model (a
-    /// linear run keeps the history of q and q̇ and [`linear_outputs`] computes the rest on demand).
+    /// Whether `pose`, `theta`, `speed`, `accel`, `support_forces` and the per-sample `contact`
+    /// arrays are filled: always after [`simulate_with`]; after [`simulate_history_with`] only for
+    /// the nonlinear model (a linear run keeps the history of q and q̇; [`linear_outputs`] and
+    /// the profile give the rest on demand).
     pub outputs: bool,
 }
 
@@ -386,20 +387,39 @@ pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Op
 /// [`simulate`] that stops with [`Error::Interrupted`] when `cancel` is set (checked every
 /// [`CANCEL_EVERY`] steps or output samples).
 pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options, cancel: Cancel<'_>) -> Result<Transient> {
-    simulate_impl(machine, profile, t_end, opts, cancel, true)
+    simulate_impl(machine, profile, t_end, opts, opts.t_eval.as_deref(), cancel, true)
 }
 
-/// [`simulate_with`] that keeps, for the linear model, only the history (t, q, q̇, [q̈], θ, ω, ω̇):
-/// `pose`, `support_forces` and the per-sample friction-damper and stop arrays stay empty
-/// (`outputs` false) until [`linear_outputs`] computes them from q and q̇, bit for bit what
-/// [`simulate_with`] returns. About a third of a run-up's time with one output sample per
-/// millisecond goes into those outputs. The nonlinear model fills them during the run (they
-/// depend on the friction sliders' states, which are not part of q).
-pub fn simulate_history_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options, cancel: Cancel<'_>) -> Result<Transient> {
-    simulate_impl(machine, profile, t_end, opts, cancel, false)
+/// [`simulate_with`] that keeps, for the linear model, only the history (t, q, q̇, [q̈]): `pose`,
+/// θ, ω, ω̇, `support_forces` and the per-sample friction-damper and stop arrays stay empty
+/// (`outputs` false) until [`linear_outputs`] (and the profile, for θ, ω, ω̇) computes them from
+/// q and q̇, bit for bit what [`simulate_with`] returns. With one output sample per millisecond
+/// those outputs took about half of a run-up's time (their arithmetic, and the page faults of
+/// the fresh memory they fill). The nonlinear model fills them during the run (they depend on
+/// the friction sliders' states, which are not part of q).
+///
+/// `t_eval` is read in place of `opts.t_eval` (the binding passes NumPy's buffer, so the output
+/// times are copied once, into the result's `t`).
+pub fn simulate_history_with(
+    machine: &Machine,
+    profile: &Profile<f64>,
+    t_end: f64,
+    opts: &Options,
+    t_eval: Option<&[f64]>,
+    cancel: Cancel<'_>,
+) -> Result<Transient> {
+    simulate_impl(machine, profile, t_end, opts, t_eval, cancel, false)
 }
 
-fn simulate_impl(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options, cancel: Cancel<'_>, outputs: bool) -> Result<Transient> {
+fn simulate_impl(
+    machine: &Machine,
+    profile: &Profile<f64>,
+    t_end: f64,
+    opts: &Options,
+    t_eval: Option<&[f64]>,
+    cancel: Cancel<'_>,
+    outputs: bool,
+) -> Result<Transient> {
     // --- arguments
     finite("t_end", t_end)?;
     if !(t_end > 0.0) {
@@ -426,7 +446,7 @@ fn simulate_impl(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &O
     let wc = characteristic_speed(machine, profile)?;
     let n_sup = machine.model.springs().len() + machine.model.dampers().len();
     let bytes_per_point = 8.0 * (1.0 + 12.0 + 3.0 + 3.0 * n_sup as f64 + if opts.accelerations { 6.0 } else { 0.0 });
-    let t_eval: Vec<f64> = match &opts.t_eval {
+    let t_eval: Vec<f64> = match t_eval {
         Some(te) => {
             if te.is_empty() {
                 return Err(Error::argument("t_eval", "must hold at least one time"));
@@ -450,7 +470,7 @@ fn simulate_impl(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &O
                     return Err(Error::argument("t_eval", format!("must be sorted ascending (t_eval[{i}] = {t} < {})", te[i - 1])));
                 }
             }
-            te.clone()
+            te.to_vec()
         }
         None => {
             let dt = 2.0 * std::f64::consts::PI / wc / SAMPLES_PER_PERIOD;
@@ -523,7 +543,7 @@ fn simulate_impl(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &O
                         dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                     }
                 };
-                stats = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
+                stats = with_best_isa(|| dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel))?;
             }
             Method::Dop853 => {
                 let rhs = rhs::Rhs::new(&machine.model, profile)?;
@@ -539,7 +559,7 @@ fn simulate_impl(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &O
                         dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                     }
                 };
-                stats = dop853::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
+                stats = with_best_isa(|| dop853::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel))?;
             }
             Method::Newmark | Method::GeneralizedAlpha(_) => {
                 let scheme = match method {
@@ -559,7 +579,7 @@ fn simulate_impl(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &O
     }
 
     // --- derived outputs
-    let (theta, speed, accel) = drum_states(profile, &t_eval);
+    let (theta, speed, accel) = if outputs { drum_states(profile, &t_eval) } else { Default::default() };
     let qddot = if opts.accelerations {
         let rhs = rhs::Rhs::new(&machine.model, profile)?;
         let mut a = vec![0.0; 6 * k];
@@ -624,6 +644,24 @@ pub fn linear_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> LinearOutpu
         None => q.to_vec(),
     };
     LinearOutputs { pose, support_forces: support_forces(machine, q, qdot), contact: linear_contact_outputs(machine, q, qdot) }
+}
+
+/// Runs `f` compiled for the best instruction set the CPU offers (AVX2 where present, detected
+/// once by `pulp`), for the explicit integrators: their 12-vector stage sums, 6×6 products and
+/// dense output, inlined into `f`, then use 256-bit registers. The arithmetic is the same IEEE
+/// operations in the same order either way (no FMA contraction), so the results are bitwise
+/// identical on every CPU (as [`crate::harmonic::with_best_simd`] does for the steady state).
+#[inline(always)]
+fn with_best_isa<R, F: FnOnce() -> R>(f: F) -> R {
+    struct Op<F>(F);
+    impl<R, F: FnOnce() -> R> pulp::WithSimd for Op<F> {
+        type Output = R;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) -> R {
+            (self.0)()
+        }
+    }
+    pulp::Arch::new().dispatch(Op(f))
 }
 
 /// θ, ω, ω̇ of the profile at the output times (rad, rad/s, rad/s²).

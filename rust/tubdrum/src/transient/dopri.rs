@@ -77,7 +77,7 @@ pub enum Control {
 
 /// ż at t; `left`: the left limit of ω̇ at a knot (every stage but the first of a step lies in
 /// (t₀, t₁], inside the step's own segment).
-#[inline]
+#[inline(always)]
 fn f<R: SecondOrder>(rhs: &R, t: f64, z: &Z, left: bool) -> Z {
     let q: Vec6<f64> = z.fixed_rows::<6>(0).into_owned();
     let v: Vec6<f64> = z.fixed_rows::<6>(6).into_owned();
@@ -101,6 +101,7 @@ pub trait Events {
 
 /// Integrates from (0, z0) to `t_end` and calls `emit(t, z)` at every `t_eval` (sorted, in [0, t_end]).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn integrate<R: SecondOrder>(
     rhs: &R,
     z0: Z,
@@ -119,6 +120,7 @@ pub fn integrate<R: SecondOrder>(
 /// the outputs up to it come from the dense output, and the integration restarts there (the
 /// first-same-as-last stage recomputed on the new branch), so no step straddles a switch.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn integrate_with_events<R: SecondOrder>(
     rhs: &R,
     events: Option<&dyn Events>,

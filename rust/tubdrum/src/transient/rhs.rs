@@ -75,7 +75,7 @@ impl<'a> Rhs<'a> {
     }
 
     /// M⁻¹·Q(θ, ω, ω̇).
-    #[inline]
+    #[inline(always)]
     pub fn minv_forcing(&self, s: &SpeedState<f64>) -> Vec6<f64> {
         let (sn, cs) = s.theta.sin_cos();
         let (w2, wd) = (s.omega * s.omega, s.omegadot);
@@ -88,7 +88,7 @@ impl<'a> Rhs<'a> {
     }
 
     /// q̈ at speed state `s`, displacement q and velocity v.
-    #[inline]
+    #[inline(always)]
     pub fn accel_at(&self, s: &SpeedState<f64>, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         if let Some((minv_g1, minv_k)) = &self.general {
             // about a static equilibrium G and K_ω̇ are full matrices (Eᵀ·G_b·E, J_p·∂(Eᵀe_y)/∂q)
@@ -102,13 +102,13 @@ impl<'a> Rhs<'a> {
     }
 
     /// q̈ at time t (right limit of ω̇ at a knot).
-    #[inline]
+    #[inline(always)]
     pub fn accel(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         self.accel_at(&self.profile.state(t), q, v)
     }
 
     /// q̈ at time t with the left limit of ω̇ at a knot (stages that end a segment).
-    #[inline]
+    #[inline(always)]
     pub fn accel_left(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         self.accel_at(&self.profile.state_left(t), q, v)
     }
@@ -123,11 +123,11 @@ pub trait SecondOrder {
 }
 
 impl SecondOrder for Rhs<'_> {
-    #[inline]
+    #[inline(always)]
     fn accel(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         Rhs::accel(self, t, q, v)
     }
-    #[inline]
+    #[inline(always)]
     fn accel_left(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         Rhs::accel_left(self, t, q, v)
     }
@@ -161,11 +161,11 @@ impl NonlinearRhs<'_> {
 }
 
 impl SecondOrder for NonlinearRhs<'_> {
-    #[inline]
+    #[inline(always)]
     fn accel(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         self.eval(&self.profile.state(t), q, v)
     }
-    #[inline]
+    #[inline(always)]
     fn accel_left(&self, t: f64, q: &Vec6<f64>, v: &Vec6<f64>) -> Vec6<f64> {
         self.eval(&self.profile.state_left(t), q, v)
     }
