@@ -47,7 +47,10 @@ def as_speeds(speeds, name: str = "speeds") -> np.ndarray:
         raise ArgumentError(f"{name}: expected a 1-D array of speeds, got shape {w.shape}")
     if w.size == 0:
         raise ArgumentError(f"{name}: must hold at least one speed (rad/s)")
-    check_speeds(w, name)
+    # the common case in two reductions (NaN fails both comparisons, ±inf one of them);
+    # check_speeds names the entry at fault otherwise
+    if not (w.min() >= 0.0 and w.max() <= _core.MAX_SPEED):
+        check_speeds(w, name)
     return np.array(w, dtype=float, order="C")  # a copy: the result never aliases the caller's array
 
 

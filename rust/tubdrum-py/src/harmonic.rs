@@ -40,9 +40,10 @@ fn unbalance_response<'py>(
     });
     let long = speeds.len() >= 1 << 16;
     if !supports {
-        // q only: solved straight into the array returned (no intermediate copy), GIL released
+        // q only: solved straight into the array returned (no intermediate copy), GIL released;
+        // the array is not zeroed first (every entry is written), which saved a pass over it
         let k = speeds.len();
-        let q = PyArray2::<Complex64>::zeros(py, [k, 6], false);
+        let q = empty_q(py, k)?;
         {
             let mut qw = q.readwrite();
             let out = qw.as_slice_mut().map_err(|_| crate::to_py_err(py, shape_err("q")))?;
@@ -65,6 +66,13 @@ fn unbalance_response<'py>(
         put_supports(py, &d, s)?;
     }
     Ok(d)
+}
+
+/// A (k, 6) complex128 NumPy array as `numpy.empty` gives it: for an output the call writes in
+/// full, so its memory is written once instead of zeroed and then written.
+fn empty_q(py: Python<'_>, k: usize) -> PyResult<Bound<'_, PyArray2<Complex64>>> {
+    let a = py.import("numpy")?.getattr("empty")?.call1(((k, 6), "complex128"))?;
+    Ok(a.cast_into::<PyArray2<Complex64>>()?)
 }
 
 type SupportArrays = (Array3<Complex64>, Array2<Complex64>, Array2<Complex64>, usize);
