@@ -124,6 +124,9 @@ def bench_unbalance(m, repeat, n_speeds):
     print(f"unbalance response, reference machine, {n_speeds} speeds:")
     w = np.linspace(0.0, W_TOP, n_speeds)
     mdl = Model(m)
+    # sub-millisecond calls: more runs (as the run-up's), so a compile on the other core or one
+    # cold call moves the median less; every row of the section gets the same count
+    repeat = 3 * repeat
     t_td, r = median_time(lambda: m.unbalance_response(w), repeat)
     X = r.q
     base = row("unbalance", "tubdrum unbalance_response (all cores)", t_td, t_td, 0.0, "q", repeat,
@@ -131,8 +134,10 @@ def bench_unbalance(m, repeat, n_speeds):
     t_sf, _ = median_time(lambda: m.unbalance_response(w).support_forces, repeat)
     row("unbalance", "tubdrum unbalance_response + .support_forces (all cores)", t_sf, t_td, None,
         "q, support forces, totals", repeat, "what the NumPy/numba rows do not compute")
+    # in a fresh interpreter the first calls are cold (the thread pool starting, first-touch page
+    # faults of the first result arrays): three warm-up calls before the timed ones
     code = ("import json,time,statistics,numpy as np,tubdrum;m=tubdrum.reference_machine();"
-            f"w=np.linspace(0,{W_TOP!r},{n_speeds});m.unbalance_response(w);ts=[]\n"
+            f"w=np.linspace(0,{W_TOP!r},{n_speeds});[m.unbalance_response(w) for _ in range(3)];ts=[]\n"
             f"for _ in range({repeat}):\n t=time.perf_counter();m.unbalance_response(w);ts.append(time.perf_counter()-t)\n"
             "print(json.dumps({'t':statistics.median(ts)}))")
     t1 = child(code, 1)["t"]
