@@ -543,7 +543,7 @@ fn simulate_impl(
                         dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                     }
                 };
-                stats = with_best_isa(|| dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel))?;
+                stats = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
             }
             Method::Dop853 => {
                 let rhs = rhs::Rhs::new(&machine.model, profile)?;
@@ -559,7 +559,7 @@ fn simulate_impl(
                         dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                     }
                 };
-                stats = with_best_isa(|| dop853::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel))?;
+                stats = dop853::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
             }
             Method::Newmark | Method::GeneralizedAlpha(_) => {
                 let scheme = match method {
@@ -644,24 +644,6 @@ pub fn linear_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> LinearOutpu
         None => q.to_vec(),
     };
     LinearOutputs { pose, support_forces: support_forces(machine, q, qdot), contact: linear_contact_outputs(machine, q, qdot) }
-}
-
-/// Runs `f` compiled for the best instruction set the CPU offers (AVX2 where present, detected
-/// once by `pulp`), for the explicit integrators: their 12-vector stage sums, 6×6 products and
-/// dense output, inlined into `f`, then use 256-bit registers. The arithmetic is the same IEEE
-/// operations in the same order either way (no FMA contraction), so the results are bitwise
-/// identical on every CPU (as [`crate::harmonic::with_best_simd`] does for the steady state).
-#[inline(always)]
-fn with_best_isa<R, F: FnOnce() -> R>(f: F) -> R {
-    struct Op<F>(F);
-    impl<R, F: FnOnce() -> R> pulp::WithSimd for Op<F> {
-        type Output = R;
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> R {
-            (self.0)()
-        }
-    }
-    pulp::Arch::new().dispatch(Op(f))
 }
 
 /// θ, ω, ω̇ of the profile at the output times (rad, rad/s, rad/s²).

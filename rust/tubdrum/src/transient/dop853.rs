@@ -199,7 +199,6 @@ fn f<R: SecondOrder>(rhs: &R, t: f64, z: &Z, left: bool) -> Z {
 /// Integrates from (0, z0) to `t_end` and calls `emit(i, t, z)` at every `t_eval` (sorted, in
 /// [0, t_end]); `breaks` are the profile's knots (step boundaries).
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
 pub fn integrate<R: SecondOrder>(
     rhs: &R,
     z0: Z,

@@ -101,7 +101,6 @@ pub trait Events {
 
 /// Integrates from (0, z0) to `t_end` and calls `emit(t, z)` at every `t_eval` (sorted, in [0, t_end]).
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
 pub fn integrate<R: SecondOrder>(
     rhs: &R,
     z0: Z,
@@ -120,7 +119,6 @@ pub fn integrate<R: SecondOrder>(
 /// the outputs up to it come from the dense output, and the integration restarts there (the
 /// first-same-as-last stage recomputed on the new branch), so no step straddles a switch.
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
 pub fn integrate_with_events<R: SecondOrder>(
     rhs: &R,
     events: Option<&dyn Events>,
