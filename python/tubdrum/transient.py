@@ -381,26 +381,28 @@ class TransientResult:
             d["_linearity_ratio"] = linearity_ratio(self._machine, self.accel)
         return d["_linearity_ratio"]
 
-    def _derived(self) -> dict:
+    def _derived(self, key: str, part: str) -> dict:
+        """The run's dict with ``key`` in it: a linear run computes its ``part`` of the outputs
+        (transient_linear_outputs: "pose", "support_forces" or "contact") on first read."""
         d = self._d
-        if "support_forces" not in d:
-            d.update(_core.transient_linear_outputs(self._machine._native, self.q, self.qdot))
+        if key not in d:
+            d.update(_core.transient_linear_outputs(self._machine._native, self.q, self.qdot, [part]))
         return d
 
     @property
     def pose(self) -> np.ndarray:
         """(k, 6) float: the pose from the drawn configuration, q_s + q (m, rad)."""
-        return self._derived()["pose"]
+        return self._derived("pose", "pose")["pose"]
 
     @property
     def support_forces(self) -> np.ndarray:
         """(k, n_supports, 3) float, N: springs Kᵢ·T(rᵢ)·q then dampers Hᵢ·T(rᵢ)·q̇ (linear model)."""
-        return self._derived()["support_forces"]
+        return self._derived("support_forces", "support_forces")["support_forces"]
 
     def _contact(self) -> dict:
         d = self._d
         if "_contact" not in d:
-            d["_contact"] = _contact_outputs(self._machine, self._derived())
+            d["_contact"] = _contact_outputs(self._machine, self._derived("damper_forces", "contact"))
         return d["_contact"]
 
     @property

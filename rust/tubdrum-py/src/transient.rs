@@ -167,8 +167,7 @@ pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResul
         d.set_item("theta", Array1::from_vec(r.theta).into_pyarray(py))?;
         d.set_item("speed", Array1::from_vec(r.speed).into_pyarray(py))?;
         d.set_item("accel", Array1::from_vec(r.accel).into_pyarray(py))?;
-        let o = transient::LinearOutputs { pose: r.pose, support_forces: r.support_forces, contact: r.contact };
-        put_outputs(py, &d, o, k, r.n_supports)?;
+        put_outputs(py, &d, Some(r.pose), Some(r.support_forces), Some(r.contact), k, r.n_supports)?;
     }
     d.set_item("step", r.step)?;
     d.set_item("n_steps", r.stats.n_steps)?;
@@ -178,38 +177,62 @@ pub(crate) fn transient_dict(py: Python<'_>, r: transient::Transient) -> PyResul
 }
 
 /// pose (k, 6), support_forces (k, n, 3), damper_forces (k, n_dampers), stop_forces (k, n_stops)
-/// and the per-stop impacts, peak forces and smallest gaps, into `d`.
-fn put_outputs(py: Python<'_>, d: &Bound<'_, PyDict>, o: transient::LinearOutputs, k: usize, n_supports: usize) -> PyResult<()> {
-    d.set_item("pose", rows(py, o.pose, 6)?)?;
-    let sf = Array3::from_shape_vec((k, n_supports, 3), o.support_forces)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    d.set_item("support_forces", sf.into_pyarray(py))?;
-    let c = o.contact;
-    d.set_item("damper_forces", rows(py, c.damper_forces, c.n_dampers.max(1))?)?;
-    d.set_item("stop_forces", rows(py, c.stop_forces, c.n_stops.max(1))?)?;
-    d.set_item("stop_impacts", c.stop_impacts)?;
-    d.set_item("stop_peak_forces", c.stop_peak_forces)?;
-    d.set_item("stop_min_gaps", c.stop_min_gaps)?;
+/// and the per-stop impacts, peak forces and smallest gaps, into `d` (the parts given).
+fn put_outputs(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    pose: Option<Vec<f64>>,
+    support_forces: Option<Vec<f64>>,
+    contact: Option<transient::ContactOutputs>,
+    k: usize,
+    n_supports: usize,
+) -> PyResult<()> {
+    if let Some(p) = pose {
+        d.set_item("pose", rows(py, p, 6)?)?;
+    }
+    if let Some(f) = support_forces {
+        let sf = Array3::from_shape_vec((k, n_supports, 3), f).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        d.set_item("support_forces", sf.into_pyarray(py))?;
+    }
+    if let Some(c) = contact {
+        d.set_item("damper_forces", rows(py, c.damper_forces, c.n_dampers.max(1))?)?;
+        d.set_item("stop_forces", rows(py, c.stop_forces, c.n_stops.max(1))?)?;
+        d.set_item("stop_impacts", c.stop_impacts)?;
+        d.set_item("stop_peak_forces", c.stop_peak_forces)?;
+        d.set_item("stop_min_gaps", c.stop_min_gaps)?;
+    }
     Ok(())
 }
 
-/// The outputs a linear run derives from its history, for all samples in one call: q and qdot
-/// (k, 6; m, rad and m/s, rad/s) of `transient_simulate` give the pose q_s + q (k, 6), the support
-/// forces Kᵢ·T(rᵢ)·q, Hᵢ·T(rᵢ)·q̇ (k, n, 3; N), each damper's dashpot force along its axis
-/// (k, n_dampers; N), the stops' contact forces (zero) and their smallest gaps (m): the same values,
-/// bit for bit, as a run that computed them eagerly.
+/// The outputs a linear run derives from its history, each for all samples in one call: q and
+/// qdot (k, 6; m, rad and m/s, rad/s) of `transient_simulate` give `parts` of
+/// - "pose": the pose q_s + q (k, 6);
+/// - "support_forces": Kᵢ·T(rᵢ)·q, Hᵢ·T(rᵢ)·q̇ (k, n, 3; N);
+/// - "contact": each damper's dashpot force along its axis (k, n_dampers; N), the stops'
+///   contact forces (zero), impacts, peak forces and smallest gaps (m);
+///
+/// (default all three), the same values, bit for bit, as a run that computed them eagerly.
 #[pyfunction]
+#[pyo3(signature = (machine, q, qdot, parts=None))]
 fn transient_linear_outputs<'py>(
     py: Python<'py>,
     machine: &PyMachine,
     q: PyReadonlyArray2<'py, f64>,
     qdot: PyReadonlyArray2<'py, f64>,
+    parts: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (qa, va) = (q.as_array(), qdot.as_array());
     if qa.ncols() != 6 || va.shape() != qa.shape() {
         let e = tubdrum::Error::argument("q", format!("q and qdot must both be (k, 6), got {:?} and {:?}", qa.shape(), va.shape()));
         return Err(crate::to_py_err(py, e));
     }
+    const PARTS: [&str; 3] = ["pose", "support_forces", "contact"];
+    if let Some(bad) = parts.iter().flatten().find(|p| !PARTS.contains(&p.as_str())) {
+        let e = tubdrum::Error::argument("parts", format!("unknown part {bad:?}; use \"pose\", \"support_forces\" or \"contact\""));
+        return Err(crate::to_py_err(py, e));
+    }
+    let want = |p: &str| parts.as_ref().is_none_or(|v| v.iter().any(|x| x == p));
+    let (w_pose, w_forces, w_contact) = (want("pose"), want("support_forces"), want("contact"));
     let k = qa.nrows();
     // C-contiguous arrays (the run's own) are read in place; others are copied once
     fn flat<'a>(a: &numpy::ndarray::ArrayView2<'a, f64>) -> std::borrow::Cow<'a, [f64]> {
@@ -221,9 +244,15 @@ fn transient_linear_outputs<'py>(
     let (qs, vs) = (flat(&qa), flat(&va));
     let m = &machine.inner;
     let n_supports = m.model.springs().len() + m.model.dampers().len();
-    let o = run(py, || Ok(transient::linear_outputs(m, &qs, &vs)))?;
+    let (pose, forces, contact) = run(py, || {
+        Ok((
+            w_pose.then(|| transient::linear_pose(m, &qs)),
+            w_forces.then(|| transient::support_forces(m, &qs, &vs)),
+            w_contact.then(|| transient::linear_contact(m, &qs, &vs)),
+        ))
+    })?;
     let d = PyDict::new(py);
-    put_outputs(py, &d, o, k, n_supports)?;
+    put_outputs(py, &d, pose, forces, contact, k, n_supports)?;
     Ok(d)
 }
 

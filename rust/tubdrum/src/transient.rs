@@ -639,11 +639,23 @@ impl LinearOutputs {
 /// force along its axis and each stop's smallest gap (m). One pass over the samples; the same
 /// values as the eager outputs of [`simulate_with`], bit for bit.
 pub fn linear_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> LinearOutputs {
-    let pose = match &machine.model.equilibrium {
+    LinearOutputs { pose: linear_pose(machine, q), support_forces: support_forces(machine, q, qdot), contact: linear_contact(machine, q, qdot) }
+}
+
+/// The pose from the drawn configuration of a linear run's q (k, 6), row-major: q_s + q (m, rad),
+/// q itself without a static load.
+pub fn linear_pose(machine: &Machine, q: &[f64]) -> Vec<f64> {
+    match &machine.model.equilibrium {
         Some(eq) => q.chunks_exact(6).flat_map(|q| (0..6).map(move |j| q[j] + eq.pose[j])).collect(),
         None => q.to_vec(),
-    };
-    LinearOutputs { pose, support_forces: support_forces(machine, q, qdot), contact: linear_contact_outputs(machine, q, qdot) }
+    }
+}
+
+/// A linear run's friction-damper and stop outputs from q and q̇ (k, 6), row-major: each
+/// damper's dashpot force along its drawn axis (N; with the sliders stuck also the mount's),
+/// zero contact forces, and each stop's smallest gap (m) from the linearised motion.
+pub fn linear_contact(machine: &Machine, q: &[f64], qdot: &[f64]) -> ContactOutputs {
+    linear_contact_outputs(machine, q, qdot)
 }
 
 /// θ, ω, ω̇ of the profile at the output times (rad, rad/s, rad/s²).
