@@ -174,3 +174,38 @@ fn scenario_profile_is_the_reference_run_up() {
     assert!((p.speed(20.0) - tubdrum::rpm(1200.0)).abs() < 1e-12);
     assert!((p.theta(20.0) - 0.5 * 20.0 * tubdrum::rpm(1200.0)).abs() < 1e-9);
 }
+
+#[test]
+fn outputs_on_demand_are_the_eager_outputs_bit_for_bit() {
+    // the reference machine, the hanging one (a static pose: pose = q_s + q) and the friction one
+    // (dampers on axes, taken slipping by the linear model), each through a run-up
+    let machines = [
+        reference(),
+        Machine::from_toml_str(include_str!("../../../python/tubdrum/machines/hanging.toml")).unwrap(),
+        Machine::from_toml_str(include_str!("../../../python/tubdrum/machines/friction.toml")).unwrap(),
+    ];
+    let p = Profile::table(&[(0.0, 0.0), (2.0, 80.0)], Interpolation::Linear).unwrap();
+    let t_eval: Vec<f64> = (0..=400).map(|i| 2.0 * i as f64 / 400.0).collect();
+    for m in &machines {
+        let opts = Options { model: transient::Model::Linear, t_eval: Some(t_eval.clone()), ..Options::default() };
+        let eager = transient::simulate(m, &p, 2.0, &opts).unwrap();
+        let hist = transient::simulate_history_with(m, &p, 2.0, &opts, Some(&t_eval), tubdrum::Cancel::NEVER).unwrap();
+        assert!(eager.outputs && !hist.outputs);
+        assert!(hist.support_forces.is_empty() && hist.pose.is_empty() && hist.theta.is_empty());
+        assert_eq!(eager.t, hist.t);
+        assert_eq!(eager.q, hist.q);
+        assert_eq!(eager.qdot, hist.qdot);
+        assert_eq!(eager.model_name(), hist.model_name());
+        let o = transient::linear_outputs(m, &hist.q, &hist.qdot);
+        // bit patterns: a damper given by components has NaN for its axial force
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        assert_eq!(bits(&o.pose), bits(&eager.pose));
+        assert_eq!(bits(&o.support_forces), bits(&eager.support_forces));
+        let (a, b) = (&o.contact, &eager.contact);
+        assert_eq!(bits(&a.damper_forces), bits(&b.damper_forces));
+        assert_eq!(bits(&a.stop_forces), bits(&b.stop_forces));
+        assert_eq!(bits(&a.stop_min_gaps), bits(&b.stop_min_gaps));
+        assert_eq!((a.n_dampers, a.n_stops, &a.stop_impacts, a.friction_state), (b.n_dampers, b.n_stops, &b.stop_impacts, b.friction_state));
+        assert!(a.n_dampers > 0);
+    }
+}
