@@ -116,22 +116,24 @@ pub fn solve_speeds_flat_with(kernel: &SteadyStateKernel<f64>, speeds: &[f64], o
             speeds.len()
         )));
     }
-    let results: Vec<Result<()>> = speeds
-        .par_chunks(SPEED_CHUNK)
-        .zip(out.par_chunks_mut(6 * SPEED_CHUNK))
-        .map(|(w, o)| {
-            cancel.check()?;
-            struct Solve<'a>(&'a SteadyStateKernel<f64>, &'a [f64], &'a mut [Complex<f64>]);
-            impl LanesOp for Solve<'_> {
-                type Output = std::result::Result<(), ModelError>;
-                #[inline(always)]
-                fn run<const L: usize>(self) -> Self::Output {
-                    self.0.solve_into_flat_lanes::<L>(self.1, self.2)
-                }
+    let chunk = |(w, o): (&[f64], &mut [Complex<f64>])| -> Result<()> {
+        cancel.check()?;
+        struct Solve<'a>(&'a SteadyStateKernel<f64>, &'a [f64], &'a mut [Complex<f64>]);
+        impl LanesOp for Solve<'_> {
+            type Output = std::result::Result<(), ModelError>;
+            #[inline(always)]
+            fn run<const L: usize>(self) -> Self::Output {
+                self.0.solve_into_flat_lanes::<L>(self.1, self.2)
             }
-            with_best_simd(Solve(kernel, w, o)).map_err(solve_error)
-        })
-        .collect();
+        }
+        with_best_simd(Solve(kernel, w, o)).map_err(solve_error)
+    };
+    if rayon::current_num_threads() == 1 {
+        // one worker: the chunks on the calling thread, in order (the same values), so the call
+        // does not wait for the pool's thread to be scheduled
+        return speeds.chunks(SPEED_CHUNK).zip(out.chunks_mut(6 * SPEED_CHUNK)).try_for_each(chunk);
+    }
+    let results: Vec<Result<()>> = speeds.par_chunks(SPEED_CHUNK).zip(out.par_chunks_mut(6 * SPEED_CHUNK)).map(chunk).collect();
     for r in results {
         r?;
     }
