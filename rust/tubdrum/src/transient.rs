@@ -270,6 +270,11 @@ pub struct Transient {
     pub stats: Stats,
     /// Friction dampers' and stops' outputs.
     pub contact: ContactOutputs,
+    /// Whether `pose`, `theta`, `speed`, `accel`, `support_forces` and the per-sample `contact`
+    /// arrays are filled: always after [`simulate_with`]; after [`simulate_history_with`] only for
+    /// the nonlinear model (a linear run keeps the history of q and q̇; [`linear_outputs`] and
+    /// the profile give the rest on demand).
+    pub outputs: bool,
 }
 
 impl Transient {
@@ -382,6 +387,39 @@ pub fn simulate(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Op
 /// [`simulate`] that stops with [`Error::Interrupted`] when `cancel` is set (checked every
 /// [`CANCEL_EVERY`] steps or output samples).
 pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts: &Options, cancel: Cancel<'_>) -> Result<Transient> {
+    simulate_impl(machine, profile, t_end, opts, opts.t_eval.as_deref(), cancel, true)
+}
+
+/// [`simulate_with`] that keeps, for the linear model, only the history (t, q, q̇, [q̈]): `pose`,
+/// θ, ω, ω̇, `support_forces` and the per-sample friction-damper and stop arrays stay empty
+/// (`outputs` false) until [`linear_outputs`] (and the profile, for θ, ω, ω̇) computes them from
+/// q and q̇, bit for bit what [`simulate_with`] returns. With one output sample per millisecond
+/// those outputs took about half of a run-up's time (their arithmetic, and the page faults of
+/// the fresh memory they fill). The nonlinear model fills them during the run (they depend on
+/// the friction sliders' states, which are not part of q).
+///
+/// `t_eval` is read in place of `opts.t_eval` (the binding passes NumPy's buffer, so the output
+/// times are copied once, into the result's `t`).
+pub fn simulate_history_with(
+    machine: &Machine,
+    profile: &Profile<f64>,
+    t_end: f64,
+    opts: &Options,
+    t_eval: Option<&[f64]>,
+    cancel: Cancel<'_>,
+) -> Result<Transient> {
+    simulate_impl(machine, profile, t_end, opts, t_eval, cancel, false)
+}
+
+fn simulate_impl(
+    machine: &Machine,
+    profile: &Profile<f64>,
+    t_end: f64,
+    opts: &Options,
+    t_eval: Option<&[f64]>,
+    cancel: Cancel<'_>,
+    outputs: bool,
+) -> Result<Transient> {
     // --- arguments
     finite("t_end", t_end)?;
     if !(t_end > 0.0) {
@@ -408,7 +446,7 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     let wc = characteristic_speed(machine, profile)?;
     let n_sup = machine.model.springs().len() + machine.model.dampers().len();
     let bytes_per_point = 8.0 * (1.0 + 12.0 + 3.0 + 3.0 * n_sup as f64 + if opts.accelerations { 6.0 } else { 0.0 });
-    let t_eval: Vec<f64> = match &opts.t_eval {
+    let t_eval: Vec<f64> = match t_eval {
         Some(te) => {
             if te.is_empty() {
                 return Err(Error::argument("t_eval", "must hold at least one time"));
@@ -432,7 +470,7 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
                     return Err(Error::argument("t_eval", format!("must be sorted ascending (t_eval[{i}] = {t} < {})", te[i - 1])));
                 }
             }
-            te.clone()
+            te.to_vec()
         }
         None => {
             let dt = 2.0 * std::f64::consts::PI / wc / SAMPLES_PER_PERIOD;
@@ -541,7 +579,7 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     }
 
     // --- derived outputs
-    let (theta, speed, accel) = drum_states(profile, &t_eval);
+    let (theta, speed, accel) = if outputs { drum_states(profile, &t_eval) } else { Default::default() };
     let qddot = if opts.accelerations {
         let rhs = rhs::Rhs::new(&machine.model, profile)?;
         let mut a = vec![0.0; 6 * k];
@@ -554,12 +592,8 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
     } else {
         None
     };
-    let support_forces = support_forces(machine, &out_q, &out_v);
-    let pose = match &machine.model.equilibrium {
-        Some(eq) => out_q.chunks_exact(6).flat_map(|q| (0..6).map(move |j| q[j] + eq.pose[j])).collect(),
-        None => out_q.clone(),
-    };
-    let contact = linear_contact_outputs(machine, &out_q, &out_v);
+    let LinearOutputs { pose, support_forces, contact } =
+        if outputs { linear_outputs(machine, &out_q, &out_v) } else { LinearOutputs::empty(machine) };
     Ok(Transient {
         model: Model::Linear,
         method,
@@ -576,7 +610,52 @@ pub fn simulate_with(machine: &Machine, profile: &Profile<f64>, t_end: f64, opts
         step: step_used,
         stats,
         contact,
+        outputs,
     })
+}
+
+/// What a linear run derives from its history of q and q̇ at every output sample.
+#[derive(Clone, Debug)]
+pub struct LinearOutputs {
+    /// The pose from the drawn configuration (k, 6), m and rad: q_s + q (q itself without a static load).
+    pub pose: Vec<f64>,
+    /// Support forces (k, n_supports, 3), N: [`support_forces`].
+    pub support_forces: Vec<f64>,
+    /// The friction dampers' forces and the stops' gaps (the linear model has no contact force).
+    pub contact: ContactOutputs,
+}
+
+impl LinearOutputs {
+    /// No samples: the counts and the friction state of `machine`, every array empty.
+    fn empty(machine: &Machine) -> Self {
+        let contact = linear_contact_outputs(machine, &[], &[]);
+        let contact = ContactOutputs { stop_impacts: Vec::new(), stop_peak_forces: Vec::new(), stop_min_gaps: Vec::new(), ..contact };
+        LinearOutputs { pose: Vec::new(), support_forces: Vec::new(), contact }
+    }
+}
+
+/// The outputs a linear run derives from q (k, 6; m, rad) and q̇ (k, 6; m/s, rad/s), row-major:
+/// the pose q_s + q, the support forces Kᵢ·T(rᵢ)·q and Hᵢ·T(rᵢ)·q̇ (N), each damper's dashpot
+/// force along its axis and each stop's smallest gap (m). One pass over the samples; the same
+/// values as the eager outputs of [`simulate_with`], bit for bit.
+pub fn linear_outputs(machine: &Machine, q: &[f64], qdot: &[f64]) -> LinearOutputs {
+    LinearOutputs { pose: linear_pose(machine, q), support_forces: support_forces(machine, q, qdot), contact: linear_contact(machine, q, qdot) }
+}
+
+/// The pose from the drawn configuration of a linear run's q (k, 6), row-major: q_s + q (m, rad),
+/// q itself without a static load.
+pub fn linear_pose(machine: &Machine, q: &[f64]) -> Vec<f64> {
+    match &machine.model.equilibrium {
+        Some(eq) => q.chunks_exact(6).flat_map(|q| (0..6).map(move |j| q[j] + eq.pose[j])).collect(),
+        None => q.to_vec(),
+    }
+}
+
+/// A linear run's friction-damper and stop outputs from q and q̇ (k, 6), row-major: each
+/// damper's dashpot force along its drawn axis (N; with the sliders stuck also the mount's),
+/// zero contact forces, and each stop's smallest gap (m) from the linearised motion.
+pub fn linear_contact(machine: &Machine, q: &[f64], qdot: &[f64]) -> ContactOutputs {
+    linear_contact_outputs(machine, q, qdot)
 }
 
 /// θ, ω, ω̇ of the profile at the output times (rad, rad/s, rad/s²).

@@ -77,7 +77,7 @@ pub enum Control {
 
 /// ż at t; `left`: the left limit of ω̇ at a knot (every stage but the first of a step lies in
 /// (t₀, t₁], inside the step's own segment).
-#[inline]
+#[inline(always)]
 fn f<R: SecondOrder>(rhs: &R, t: f64, z: &Z, left: bool) -> Z {
     let q: Vec6<f64> = z.fixed_rows::<6>(0).into_owned();
     let v: Vec6<f64> = z.fixed_rows::<6>(6).into_owned();
