@@ -274,7 +274,8 @@ def test_multi_harmonic_outputs_are_consistent():
 
 @pytest.mark.parametrize("kw, field", [
     ({"harmonics": 0}, "harmonics"), ({"harmonics": 16}, "harmonics"), ({"harmonics": 2.5}, "harmonics"),
-    ({"harmonics": True}, "harmonics"), ({"harmonics": "3"}, "harmonics"),
+    ({"harmonics": True}, "harmonics"), ({"harmonics": "3"}, "harmonics"), ({"harmonics": -1}, "harmonics"),
+    ({"harmonics": 2 ** 40}, "harmonics"), ({"harmonics": None}, "harmonics"),
     ({"harmonics": 3, "samples": 5}, "samples"), ({"harmonics": 3, "samples": 3.0}, "samples"),
     ({"harmonics": 1, "samples": 64}, "samples"), ({"harmonics": 3, "samples": 10 ** 6}, "samples"),
 ])

@@ -733,16 +733,17 @@ class HarmonicBalanceResponse(UnbalanceResponse):
 
 
 def _check_harmonics(harmonics, samples) -> int:
-    """``harmonics`` as an int in 1..15 and ``samples`` None or an int ≥ 4·harmonics + 2, or
-    ArgumentError naming the argument."""
-    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or not 1 <= int(harmonics) <= 15:
-        raise ArgumentError(f"harmonics: must be an integer from 1 to 15 (got {harmonics!r}); 1 is the first-harmonic "
-                            "balance, more the multi-harmonic balance of the large-motion model")
-    h = int(harmonics)
+    """``harmonics`` and ``samples`` converted to ints (their ranges are the core's to check:
+    harmonics 1 to 15, samples 4·harmonics + 2 to 16384), or ArgumentError naming the argument."""
+    def whole(value, name):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= int(value) < 2 ** 31:
+            raise ArgumentError(f"{name}: must be a whole number (got {value!r}); harmonics from 1 to 15, samples per "
+                                "revolution from 4·harmonics + 2 to 16384")
+        return int(value)
+
+    h = whole(harmonics, "harmonics")
     if samples is not None:
-        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 4 * h + 2 <= int(samples) <= 16384:
-            raise ArgumentError(f"samples: must be an integer from 4·harmonics + 2 = {4 * h + 2} to 16384 per revolution "
-                                f"(got {samples!r}), or None for the default")
+        whole(samples, "samples")
         if h == 1:
             raise ArgumentError("samples: the first-harmonic balance (harmonics=1) is solved in closed form and takes no samples")
     return h
