@@ -236,7 +236,6 @@ impl MultiHarmonic {
     /// (gimbal lock).
     pub fn residual(&self, x: &[f64], w: f64, out: &mut [f64]) {
         out.iter_mut().for_each(|v| *v = 0.0);
-        let n = self.samples as f64;
         let mut failed = false;
         self.walk(x, w, |j, s, cf| {
             let drive = Drive { theta: s.theta, omega: w, omegadot: 0.0 };
@@ -247,26 +246,7 @@ impl MultiHarmonic {
                     return;
                 }
             };
-            let r = s.qddot - f;
-            for i in 0..6 {
-                if let Some(o) = out.get_mut(i) {
-                    *o += r[i] / n;
-                }
-            }
-            let base = j * self.harmonics;
-            for h in 1..=self.harmonics {
-                let c = self.cos.get(base + h - 1).copied().unwrap_or(0.0) * 2.0 / n;
-                let sn = self.sin.get(base + h - 1).copied().unwrap_or(0.0) * 2.0 / n;
-                let (ia, ib) = (6 * (2 * h - 1), 6 * (2 * h));
-                for i in 0..6 {
-                    if let Some(o) = out.get_mut(ia + i) {
-                        *o += r[i] * c;
-                    }
-                    if let Some(o) = out.get_mut(ib + i) {
-                        *o += r[i] * sn;
-                    }
-                }
-            }
+            self.accumulate(j, &(s.qddot - f), out);
         });
         if failed {
             out.iter_mut().for_each(|v| *v = f64::NAN);
@@ -507,27 +487,35 @@ impl MultiHarmonic {
     /// The series x of a sampled period: `poses[j]` the pose at θ_j = 2π·j/N (N = [`Self::samples`]).
     pub fn series_of(&self, poses: &[Vec6<f64>]) -> Vec<f64> {
         let mut x = vec![0.0; self.unknowns()];
-        let n = self.samples as f64;
         for (j, p) in poses.iter().enumerate().take(self.samples) {
-            let u = p - self.q_s;
-            let base = j * self.harmonics;
+            self.accumulate(j, &(p - self.q_s), &mut x);
+        }
+        x
+    }
+
+    /// Adds sample j of a periodic 6-vector signal y to its series coefficients `out` (the layout
+    /// of x): y/N to the mean, 2·y·cos hθ_j/N and 2·y·sin hθ_j/N to harmonic h.
+    fn accumulate(&self, j: usize, y: &Vec6<f64>, out: &mut [f64]) {
+        let n = self.samples as f64;
+        let base = j * self.harmonics;
+        for i in 0..6 {
+            if let Some(o) = out.get_mut(i) {
+                *o += y[i] / n;
+            }
+        }
+        for h in 1..=self.harmonics {
+            let c = self.cos.get(base + h - 1).copied().unwrap_or(0.0) * 2.0 / n;
+            let sn = self.sin.get(base + h - 1).copied().unwrap_or(0.0) * 2.0 / n;
+            let (ia, ib) = (6 * (2 * h - 1), 6 * (2 * h));
             for i in 0..6 {
-                if let Some(v) = x.get_mut(i) {
-                    *v += u[i] / n;
+                if let Some(o) = out.get_mut(ia + i) {
+                    *o += y[i] * c;
                 }
-                for h in 1..=self.harmonics {
-                    let c = self.cos.get(base + h - 1).copied().unwrap_or(0.0);
-                    let sn = self.sin.get(base + h - 1).copied().unwrap_or(0.0);
-                    if let Some(v) = x.get_mut(6 * (2 * h - 1) + i) {
-                        *v += 2.0 * u[i] * c / n;
-                    }
-                    if let Some(v) = x.get_mut(6 * (2 * h) + i) {
-                        *v += 2.0 * u[i] * sn / n;
-                    }
+                if let Some(o) = out.get_mut(ib + i) {
+                    *o += y[i] * sn;
                 }
             }
         }
-        x
     }
 
     /// The state at speed w by Newton from `from`, or through the midpoint speed when that fails
