@@ -270,6 +270,10 @@ def test_multi_harmonic_outputs_are_consistent():
     assert np.max(np.abs(ph[:, 1, :] - lin)) < 0.05 * np.max(np.abs(lin))
     hb1 = m.unbalance_response(w, model="harmonic-balance")
     np.testing.assert_allclose(np.abs(r.total_force), np.abs(hb1.total_force), rtol=0.1, atol=1.0)
+    # clearance from it says what it measured
+    c = m.clearance(response=r)
+    assert "large-motion model, 3 harmonics" in c.model and "first harmonic" in c.model
+    assert m.clearance(response=hb1).model == "harmonic-balance"
 
 
 @pytest.mark.parametrize("kw, field", [

@@ -104,6 +104,10 @@ def _model_name(response) -> str:
     state = getattr(response, "friction", None) or getattr(response, "friction_state", None)
     if model == "linear" and isinstance(state, str):
         return f"linear (friction {state})"
+    if getattr(response, "harmonics", 1) > 1:
+        # the margins measure the first harmonic of the exact orbit (its mean offset and higher
+        # harmonics are not part of the excursion)
+        return f"{model} ({response.structure}; margins from the orbit's first harmonic)"
     return str(model)
 
 
