@@ -164,6 +164,7 @@ fuzz: build
 	TUBDRUM_FUZZ_CASES=$(FUZZ_CASES) cargo test --release --quiet -p tubdrum-fuzz --test smoke
 	TUBDRUM_FUZZ_CASES=$(FUZZ_CASES) cargo test --release --quiet -p tubdrum --test fuzz_scenario
 	TUBDRUM_FUZZ_CASES=$$(( $(FUZZ_CASES) / 10 )) cargo test --release --quiet -p tubdrum-core --test assembly
+	TUBDRUM_FUZZ_CASES=$(FUZZ_CASES) cargo test --release --quiet -p tubdrum-core --test firmware_errors
 	TUBDRUM_FUZZ_SCALE=$(FUZZ_SCALE) $(PY) -m pytest -q tests/test_fuzz_scenarios.py
 
 # Coverage-guided campaigns with libFuzzer through cargo-fuzz (installed from crates.io into

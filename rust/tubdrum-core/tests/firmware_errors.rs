@@ -27,6 +27,11 @@ fn wild() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// Cases per property: 200, or `TUBDRUM_FUZZ_CASES` for a longer local search.
+fn cases() -> u32 {
+    std::env::var("TUBDRUM_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(200)
+}
+
 fn machine() -> Machine<f64> {
     reference_machine::<f64>(0.185, 0.02, 10.0).unwrap()
 }
@@ -36,7 +41,7 @@ fn sensor() -> Sensor<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn sensor_new(p in prop::array::uniform3(wild()), d in prop::array::uniform3(wild())) {
@@ -167,5 +172,8 @@ fn errors_name_the_argument() {
     let p = Profile::ramp(1.0, 0.0, 50.0).unwrap();
     let pt = Vec3::from(FRONT_EDGE_TOP);
     let r = ramp_peak(&m, &shape, &p, Scheme::newmark_average(), 1e-9, 1e3, &pt);
+    assert_eq!(r.unwrap_err().field, "t_end");
+    // one step longer than the run, so long that θ = ½·α·t² overflows: t_end out of range too
+    let r = ramp_peak(&m, &shape, &p, Scheme::newmark_average(), 4.4996411694177377e306, 1e300, &pt);
     assert_eq!(r.unwrap_err().field, "t_end");
 }

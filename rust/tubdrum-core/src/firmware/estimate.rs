@@ -340,8 +340,10 @@ impl<T: Real> Qr2<T> {
 /// Estimates the static and couple unbalance from measured 1× amplitudes (module docs).
 ///
 /// Errors: `measurements` Missing (empty); `measurements.speed` NonFinite/NonPositive;
-/// `measurements.amplitude` NonFinite; `measurements.sigma` NonFinite/Negative, or OutOfRange
-/// when some but not all σⱼ are 0; `planes` NonFinite, or OutOfRange when y_a = y_b;
+/// `measurements.amplitude` NonFinite, or OutOfRange when the amplitudes are so large that the
+/// estimate overflows; `measurements.sigma` NonFinite/Negative, or OutOfRange
+/// when some but not all σⱼ are 0; `planes` NonFinite, LengthTooLarge beyond ±MAX_LENGTH m, or
+/// OutOfRange when y_a = y_b;
 /// `max_condition`, `max_sensitivity`, `min_snr`, `max_residual` NonFinite/NonPositive; and the steady-state
 /// solver's `Singular` at a measurement speed that hits an undamped resonance exactly.
 pub fn estimate_unbalance<T: Real>(
@@ -356,6 +358,11 @@ pub fn estimate_unbalance<T: Real>(
     let [ya, yb] = cfg.planes;
     finite_arg("planes", ya)?;
     finite_arg("planes", yb)?;
+    for y in [ya, yb] {
+        if !(to_f64(y).abs() <= crate::error::MAX_LENGTH) {
+            return Err(arg("planes", ErrorKind::LengthTooLarge, to_f64(y)));
+        }
+    }
     if ya == yb {
         return Err(arg("planes", ErrorKind::OutOfRange, to_f64(ya)));
     }
@@ -484,6 +491,14 @@ pub fn estimate_unbalance<T: Real>(
     let relative_residual = if qr.yy > T::zero() { (ss / qr.yy).sqrt() } else { T::zero() };
     let fit_ratio = if weighted && dof > 0 { (ss / c::<T>(dof as f64)).sqrt() } else { T::zero() };
     flags.poor_fit = relative_residual > cfg.max_residual && (!weighted || fit_ratio > c::<T>(MAX_FIT_RATIO));
+    // Amplitudes near the top of the floating-point range (|Y|² overflows) leave no finite
+    // estimate; that is an error of the measurements, never a NaN result.
+    let finite = [amount, phase, axial, amount_sigma, axial_sigma, ua.re, ua.im, ub.re, ub.im]
+        .iter()
+        .all(|v| v.is_finite());
+    if !finite {
+        return Err(arg("measurements.amplitude", ErrorKind::OutOfRange, to_f64(amount)));
+    }
     Ok(UnbalanceEstimate {
         planes: cfg.planes,
         plane_amounts: [ua, ub],

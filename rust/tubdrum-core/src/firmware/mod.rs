@@ -92,11 +92,14 @@ impl<T: Real> Sensor<T> {
         let d = Vec3::new(direction[0], direction[1], direction[2]);
         check_finite_vec("sensor.point", &p)?;
         check_finite_vec("sensor.direction", &d)?;
-        let n = d.norm();
-        if !(n > T::zero()) || !n.is_finite() {
-            return Err(arg("sensor.direction", ErrorKind::ZeroLength, to_f64(n)));
+        // scaled by the largest component first, so that tiny (|d|² subnormal) and huge (|d|²
+        // overflowing) directions still normalise to unit length
+        let scale = d.amax();
+        if !(scale > T::zero()) || !scale.is_finite() {
+            return Err(arg("sensor.direction", ErrorKind::ZeroLength, to_f64(scale)));
         }
-        Ok(Sensor { point: p, direction: d / n, quantity })
+        let d = d / scale;
+        Ok(Sensor { point: p, direction: d / d.norm(), quantity })
     }
 
     /// The sensor's steady-state amplitude Y = (iω)ᵏ·nᵀ·T(r)·X (signal units) for a response X.

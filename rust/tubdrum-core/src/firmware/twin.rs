@@ -171,7 +171,9 @@ pub struct RampPeak<T> {
 /// returns the largest excursion of `point` and the largest resultant support force.
 ///
 /// Errors: those of [`Twin::new`]; `t_end` NonFinite / NonPositive; `t_end` OutOfRange when more
-/// than [`MAX_STEPS`] steps would be needed; `point` NonFinite; those of [`Twin::step`].
+/// than [`MAX_STEPS`] steps would be needed or when the profile's θ, ω or ω̇ is not finite at the
+/// last step's time (a run so long that the drum angle overflows); `point` NonFinite; those of
+/// [`Twin::step`].
 pub fn ramp_peak<T: Real>(
     machine: &Machine<T>,
     shape: &CVec6<T>,
@@ -189,6 +191,12 @@ pub fn ramp_peak<T: Real>(
         return Err(arg("t_end", ErrorKind::OutOfRange, to_f64(t_end)));
     }
     let steps: u64 = to_f64(steps_f) as u64;
+    // The profile is evaluated up to the last step's time h·steps ≥ t_end; a run so long that the
+    // drum angle θ(t) overflows is a t_end out of range, not a bad speed state.
+    let last = profile.state(h * steps_f);
+    if !(last.theta.is_finite() && last.omega.is_finite() && last.omegadot.is_finite()) {
+        return Err(arg("t_end", ErrorKind::OutOfRange, to_f64(t_end)));
+    }
     let t_point = machine.point_map(point);
     // resultant support force = Σ Kᵢ·T(rᵢ)·q + Σ Hᵢ·T(rᵢ)·q̇
     let mut fk = Matrix3x6::<T>::zeros();
