@@ -34,7 +34,14 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
+# NumPy's OpenBLAS keeps its idle worker threads spinning for about a second after every BLAS
+# call; on a 2-core machine they take the second core from whichever timed call follows (measured:
+# tubdrum's all-cores unbalance response 0.58 ms right after a numpy.linalg.inv, 0.33 ms without).
+# Every NumPy baseline here is small-matrix LAPACK (6×6, 12×12), which does not thread, so BLAS runs
+# on one thread for all rows alike. Set before NumPy is imported; child processes inherit it.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -696,6 +703,9 @@ def write_markdown(path, crit_log, wall):
           f"- date: {R['date']}", f"- `nproc`: {R['nproc']}; Python {platform.python_version()}; {platform.platform()}",
           *[f"- {l}" for l in cpu.splitlines()],
           f"- load (`uptime`) before: `{R['uptime_before']}`", f"- load after: `{R['uptime_after']}`",
+          f"- NumPy's BLAS threads: `OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}` (idle OpenBLAS workers "
+          "spin after each call and would take the second core from the next timed call; the NumPy baselines are "
+          "small-matrix LAPACK that does not thread)",
           "- absolute times carry whatever load the figures above record (ratios within a section are measured "
           "back to back and are steadier).",
           f"- versions: {R['versions']}", f"- wall time of `benches/compare.py`: {wall:.0f} s", ""]

@@ -6,8 +6,9 @@
 //! - support force of spring i: Kᵢ·T(rᵢ)·X, of damper i: iω·Hᵢ·T(rᵢ)·X (N), the force the element
 //!   transmits to the cabinet; the totals are ΣFᵢ (N) and the moment Σ rᵢ × Fᵢ about O (N·m).
 //!
-//! One call solves every speed: the speeds are split into chunks solved in parallel (rayon), each
-//! by the batched core kernel [`tubdrum_core::harmonic::SteadyStateKernel`], with no allocation
+//! One call solves every speed: the speeds are split into chunks solved in parallel by the caller
+//! and the rayon pool ([`crate::parallel::map_chunks`]), each by the batched core kernel
+//! [`tubdrum_core::harmonic::SteadyStateKernel`], with no allocation
 //! inside the loop over speeds.
 
 use crate::cancel::Cancel;
@@ -83,22 +84,19 @@ pub fn solve_speeds(kernel: &SteadyStateKernel<f64>, speeds: &[f64]) -> Result<V
 pub fn solve_speeds_with(kernel: &SteadyStateKernel<f64>, speeds: &[f64], cancel: Cancel<'_>) -> Result<Vec<CVec6<f64>>> {
     let zero = CVec6::from_element(Complex::new(0.0, 0.0));
     let mut out = vec![zero; speeds.len()];
-    let results: Vec<Result<()>> = speeds
-        .par_chunks(SPEED_CHUNK)
-        .zip(out.par_chunks_mut(SPEED_CHUNK))
-        .map(|(w, o)| {
-            cancel.check()?;
-            struct Solve<'a>(&'a SteadyStateKernel<f64>, &'a [f64], &'a mut [CVec6<f64>]);
-            impl LanesOp for Solve<'_> {
-                type Output = std::result::Result<(), ModelError>;
-                #[inline(always)]
-                fn run<const L: usize>(self) -> Self::Output {
-                    self.0.solve_into_lanes::<L>(self.1, self.2)
-                }
+    let chunks: Vec<_> = speeds.chunks(SPEED_CHUNK).zip(out.chunks_mut(SPEED_CHUNK)).collect();
+    let results = crate::parallel::map_chunks(chunks, |(w, o): (&[f64], &mut [CVec6<f64>])| {
+        cancel.check()?;
+        struct Solve<'a>(&'a SteadyStateKernel<f64>, &'a [f64], &'a mut [CVec6<f64>]);
+        impl LanesOp for Solve<'_> {
+            type Output = std::result::Result<(), ModelError>;
+            #[inline(always)]
+            fn run<const L: usize>(self) -> Self::Output {
+                self.0.solve_into_lanes::<L>(self.1, self.2)
             }
-            with_best_simd(Solve(kernel, w, o)).map_err(solve_error)
-        })
-        .collect();
+        }
+        with_best_simd(Solve(kernel, w, o)).map_err(solve_error)
+    });
     for r in results {
         r?;
     }
@@ -128,13 +126,8 @@ pub fn solve_speeds_flat_with(kernel: &SteadyStateKernel<f64>, speeds: &[f64], o
         }
         with_best_simd(Solve(kernel, w, o)).map_err(solve_error)
     };
-    if rayon::current_num_threads() == 1 {
-        // one worker: the chunks on the calling thread, in order (the same values), so the call
-        // does not wait for the pool's thread to be scheduled
-        return speeds.chunks(SPEED_CHUNK).zip(out.chunks_mut(6 * SPEED_CHUNK)).try_for_each(chunk);
-    }
-    let results: Vec<Result<()>> = speeds.par_chunks(SPEED_CHUNK).zip(out.par_chunks_mut(6 * SPEED_CHUNK)).map(chunk).collect();
-    for r in results {
+    let chunks: Vec<_> = speeds.chunks(SPEED_CHUNK).zip(out.chunks_mut(6 * SPEED_CHUNK)).collect();
+    for r in crate::parallel::map_chunks(chunks, chunk) {
         r?;
     }
     Ok(())

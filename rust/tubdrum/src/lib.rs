@@ -76,6 +76,7 @@ pub mod harmonic;
 pub mod harmonic_balance;
 pub mod machine;
 pub mod modal;
+pub mod parallel;
 pub mod scenario;
 pub mod search;
 pub mod speeds;
