@@ -7,6 +7,15 @@
 
 use pyo3::prelude::*;
 
+/// The extension's own heap: mimalloc, as polars does in its wheel. Every array the core fills
+/// (a run-up's t, q, q̇: 2.1 MB for 20001 samples) is a fresh allocation handed to NumPy and freed
+/// when the array goes; with glibc's malloc that memory went back to the system between calls
+/// (a heap trim or munmap) and each call paid ~500 first-touch page faults, 0.2–1.2 ms of a 2 ms
+/// run-up depending on the heap's state. mimalloc keeps freed pages for reuse, so repeated calls
+/// write into memory already mapped.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 pub mod audit;
 pub mod balancer;
 pub mod cabinet;
