@@ -29,6 +29,7 @@
 //! Outputs: q, q̇ (m, rad; m/s, rad/s), optionally q̈, the drum angle, speed and acceleration, and
 //! the support forces Fᵢ = Kᵢ·T(rᵢ)·q (springs) and Hᵢ·T(rᵢ)·q̇ (dampers), N.
 
+pub mod dense;
 pub mod dop853;
 pub mod dopri;
 pub mod exact;

@@ -310,11 +310,11 @@ pub fn integrate<R: SecondOrder>(
                 while next < t_eval.len() && t_eval[next] <= t1 {
                     let te = t_eval[next];
                     let th = ((te - t) / hs).clamp(0.0, 1.0);
-                    let th1 = 1.0 - th;
+                    // z + (f0 + (f1 + (f2 + (f3 + (f4 + (f5 + f6·θ)·θ₁)·θ)·θ₁)·θ)·θ₁)·θ
                     let ze = if te == t1 {
                         z1
                     } else {
-                        z + (f0 + (f1 + (f2 + (f3 + (f4 + (f5 + f6 * th) * th1) * th) * th1) * th) * th1) * th
+                        super::dense::evaluate(&z, &[&f0, &f1, &f2, &f3, &f4, &f5, &f6], th)
                     };
                     emit(next, te, &ze);
                     next += 1;

@@ -219,11 +219,10 @@ pub fn integrate_with_events<R: SecondOrder>(
                 let (t0, z0s) = (t, z);
                 let dense = |te: f64| {
                     let th = ((te - t0) / hs).clamp(0.0, 1.0);
-                    let th1 = 1.0 - th;
                     if te >= t1 {
                         z1
                     } else {
-                        z0s + (ydiff + (bspl + (r4 + r5 * th1) * th) * th1) * th
+                        super::dense::evaluate(&z0s, &[&ydiff, &bspl, &r4, &r5], th)
                     }
                 };
                 if let Some(ts) = ev.locate(t0, t1, &dense) {
@@ -254,8 +253,8 @@ pub fn integrate_with_events<R: SecondOrder>(
                 while next < t_eval.len() && t_eval[next] <= t1 {
                     let te = t_eval[next];
                     let th = ((te - t) / hs).clamp(0.0, 1.0);
-                    let th1 = 1.0 - th;
-                    let ze = if te == t1 { z1 } else { z + (ydiff + (bspl + (r4 + r5 * th1) * th) * th1) * th };
+                    // z + (ydiff + (bspl + (r4 + r5·θ₁)·θ)·θ₁)·θ
+                    let ze = if te == t1 { z1 } else { super::dense::evaluate(&z, &[&ydiff, &bspl, &r4, &r5], th) };
                     emit(next, te, &ze);
                     next += 1;
                 }
