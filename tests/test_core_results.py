@@ -156,6 +156,7 @@ CALLS = {
     "transient_linear_outputs": lambda: _core.transient_linear_outputs(
         REF, *(lambda d: (d["q"], d["qdot"]))(_core.transient_simulate(REF, "linear", _RAMP, 0.5))),
     "clearance_margins": lambda: _core.clearance_margins(STOPS, SPEEDS, np.zeros((len(SPEEDS), 1, 3), complex)),
+    "clearance_periodic": lambda: _core.clearance_periodic(STOPS, SPEEDS, np.zeros((len(SPEEDS), 1, 3, 3), complex)),
     "clearance_linear": lambda: _core.clearance_linear(STOPS, SPEEDS),
     "balancer_devices": lambda: _core.balancer_devices(BALLS),
     "balancer_steady_state": lambda: _core.balancer_steady_state(BALLS, 120.0),

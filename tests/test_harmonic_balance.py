@@ -272,8 +272,53 @@ def test_multi_harmonic_outputs_are_consistent():
     np.testing.assert_allclose(np.abs(r.total_force), np.abs(hb1.total_force), rtol=0.1, atol=1.0)
     # clearance from it says what it measured
     c = m.clearance(response=r)
-    assert "large-motion model, 3 harmonics" in c.model and "first harmonic" in c.model
+    assert "large-motion model, 3 harmonics" in c.model and "whole periodic orbit" in c.model
     assert m.clearance(response=hb1).model == "harmonic-balance"
+
+
+def _static_offset(m, a):
+    """p(q_s, a) − a by the Cardan convention R = Rx(α)·Ry(β)·Rz(γ), in NumPy (independent of
+    the core's kinematics)."""
+    q = np.asarray(m.static_equilibrium().q, float)
+    (ca, sa), (cb, sb), (cg, sg) = [(np.cos(t), np.sin(t)) for t in q[3:]]
+    rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
+    a = np.asarray(a, float)
+    return q[:3] + rx @ ry @ rz @ a - a
+
+
+def test_multi_harmonic_clearance_measures_the_whole_orbit():
+    """The margins of a multi-harmonic response take the largest approach over the revolution of
+    s + u(θ), u(θ) = u₀ + Σ Re(u_h·e^{ihθ}) (the static offset, the mean offset and every
+    harmonic), against an independent dense sampling of the same orbit in NumPy (8192 phases):
+    radial and along a direction, to 1e-9 m. (Measured on this case: at 88.7 rpm the side stop's
+    excursion is 15.53 mm over the whole orbit against 16.28 mm from its first harmonic alone: the
+    mean offset and the higher harmonics move it by 5 %, either way.)"""
+    d = tubdrum.shipped_machine("friction").to_dict()
+    d["stop"] = [
+        {"name": "ring", "attach": [0.0, 0.175, 0.3], "clearance": 0.025, "direction": "radial", "stiffness": 2e5},
+        {"name": "side", "attach": [0.2, 0.0, -0.1], "clearance": 0.02, "direction": [0.6, 0.0, 0.8],
+         "stiffness": 2e5},
+    ]
+    m = tubdrum.Machine.from_dict(d)
+    w = tubdrum.rpm(np.array([70.0, 85.0, 88.7, 120.0]))
+    r = m.unbalance_response(w, model="harmonic-balance", harmonics=5)
+    c = m.clearance(response=r)
+    assert "whole periodic orbit" in c.model
+    th = np.linspace(0.0, 2 * np.pi, 8192, endpoint=False)
+    e = np.exp(1j * np.outer(np.arange(1, r.harmonics + 1), th))  # (H, phases)
+    for j, stop in enumerate(m.stops):
+        ph = r.point_harmonics(stop["attach"])  # (k, H + 1, 3)
+        s = _static_offset(m, stop["attach"])
+        x = s[None, :, None] + ph[:, 0, :].real[:, :, None] + np.einsum("khr,hp->krp", ph[:, 1:, :], e).real
+        if stop["direction"] is None:
+            approach = np.max(np.hypot(x[:, 0], x[:, 2]), axis=1)
+        else:
+            n = np.asarray(stop["direction"], float)
+            n = n / np.linalg.norm(n)
+            approach = np.max(np.einsum("r,krp->kp", n, x), axis=1)
+        np.testing.assert_allclose(c.margin[:, j], c.clearance[j] - approach, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("kw, field", [
@@ -537,3 +582,20 @@ def test_a_fold_is_followed_both_ways_and_time_runs_jump_there():
     assert n_roots(w_out) == 1 and x_out < 0.5 * abs(r.q[i_up, 0])
     a_jump = settle(w_out, r.q[i_up])
     assert abs(a_jump / x_out - 1) < 0.05, (a_jump, x_out)
+
+
+def test_periodic_clearance_rejects_bad_orbits():
+    """The core's periodic-orbit margins name the argument at fault: a wrong shape, too many
+    harmonics, a non-finite orbit."""
+    from tubdrum import _core
+
+    m = tubdrum.shipped_machine("friction")
+    w = np.array([5.0, 6.0])
+    for bad, field in [(np.zeros((2, 1, 1, 3), complex), "orbits"), (np.zeros((2, 1, 3, 2), complex), "orbits"),
+                       (np.zeros((2, 2, 3, 3), complex), "orbits"), (np.zeros((2, 1, 17, 3), complex), "harmonics")]:
+        with pytest.raises(tubdrum.ArgumentError, match=field):
+            _core.clearance_periodic(m._native, w, bad)
+    nan = np.zeros((2, 1, 3, 3), complex)
+    nan[1, 0, 2, 1] = np.nan
+    with pytest.raises(tubdrum.NumericalError, match="not finite"):
+        _core.clearance_periodic(m._native, w, nan)

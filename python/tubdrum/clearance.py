@@ -105,9 +105,7 @@ def _model_name(response) -> str:
     if model == "linear" and isinstance(state, str):
         return f"linear (friction {state})"
     if getattr(response, "harmonics", 1) > 1:
-        # the margins measure the first harmonic of the exact orbit (its mean offset and higher
-        # harmonics are not part of the excursion)
-        return f"{model} ({response.structure}; margins from the orbit's first harmonic)"
+        return f"{model} ({response.structure}; margins over the whole periodic orbit)"
     return str(model)
 
 
@@ -123,7 +121,8 @@ def clearance(machine, speeds=None, model: str = "auto", response=None, friction
         :meth:`Machine.unbalance_response` chooses: the harmonic-balance path for a machine with
         friction dampers, else the linear steady state)
     response : a result of :meth:`Machine.unbalance_response` to measure instead (its ``.at()`` at
-        the stop points, along its ``path_speeds`` or ``speeds``)
+        the stop points, along its ``path_speeds`` or ``speeds``; for a multi-harmonic balance
+        the whole periodic orbit from ``.point_harmonics``: mean offset and every harmonic)
     friction : "stuck" | "slipping" — how a linear response takes friction dampers
 
     Returns
@@ -149,14 +148,21 @@ def clearance(machine, speeds=None, model: str = "auto", response=None, friction
         response = machine.unbalance_response(speeds, model=model, **kw)
     w = np.asarray(getattr(response, "path_speeds", None) if getattr(response, "path_speeds", None) is not None
                    else response.speeds, dtype=float)
-    if not names:
+    if getattr(response, "harmonics", 1) > 1:
+        # the exact orbit over a revolution: its mean offset and every harmonic (k, n, H + 1, 3)
+        orbits = np.zeros((len(w), len(names), response.harmonics + 1, 3), dtype=complex)
+        for j, s in enumerate(machine.stops):
+            orbits[:, j] = response.point_harmonics(s["attach"])
+        d = _core.clearance_periodic(machine._native, np.ascontiguousarray(w), orbits)
+    elif not names:
         orbits = np.zeros((len(w), 0, 3), dtype=complex)
     else:
         # with a cabinet the gap is to the cabinet: the tub point's orbit relative to the cabinet's
         # point there (the static approach is the tub's, relative to the cabinet as drawn)
         at = getattr(response, "relative_at", response.at)
         orbits = np.stack([np.asarray(at(s["attach"]), dtype=complex) for s in machine.stops], axis=1)
-    d = _core.clearance_margins(machine._native, np.ascontiguousarray(w), np.ascontiguousarray(orbits))
+    if getattr(response, "harmonics", 1) == 1:
+        d = _core.clearance_margins(machine._native, np.ascontiguousarray(w), np.ascontiguousarray(orbits))
     stable = getattr(response, "stable", None)
     return ClearanceResult(
         machine_name=machine.name,

@@ -4,7 +4,7 @@ use crate::machine::PyMachine;
 use crate::run;
 use num_complex::Complex64;
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray3};
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray3, PyReadonlyArray4, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tubdrum::clearance::{self, Clearance};
@@ -38,6 +38,31 @@ fn clearance_margins<'py>(
     clearance_dict(py, c)
 }
 
+/// Margins (k, n_stops) from the stop points' periodic orbits: `orbits` (k, n_stops, H + 1, 3)
+/// complex, slot 0 the mean displacement from the static position (real part) and slots 1…H the
+/// harmonics' 0-peak amplitudes (m), at `speeds` (rad/s).
+#[pyfunction]
+fn clearance_periodic<'py>(
+    py: Python<'py>,
+    machine: &PyMachine,
+    speeds: PyReadonlyArray1<'py, f64>,
+    orbits: PyReadonlyArray4<'py, Complex64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = machine.inner.clone();
+    let w: Vec<f64> = speeds.as_array().iter().copied().collect();
+    let shape = orbits.shape().to_vec();
+    let harmonics = shape.get(2).copied().unwrap_or(0).saturating_sub(1);
+    if shape.get(3) != Some(&3) || harmonics == 0 {
+        return Err(crate::to_py_err(
+            py,
+            tubdrum::Error::argument("orbits", format!("expected shape (k, n_stops, H + 1, 3) with H ≥ 1, got {shape:?}")),
+        ));
+    }
+    let o: Vec<Complex64> = orbits.as_array().iter().copied().collect();
+    let c = run(py, move || clearance::margins_periodic(&m, &w, &o, harmonics))?;
+    clearance_dict(py, c)
+}
+
 /// Margins of the linear steady state at `speeds` (rad/s).
 #[pyfunction]
 fn clearance_linear<'py>(py: Python<'py>, machine: &PyMachine, speeds: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
@@ -50,6 +75,7 @@ fn clearance_linear<'py>(py: Python<'py>, machine: &PyMachine, speeds: PyReadonl
 /// Registers this module's functions on `tubdrum._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(clearance_margins, m)?)?;
+    m.add_function(wrap_pyfunction!(clearance_periodic, m)?)?;
     m.add_function(wrap_pyfunction!(clearance_linear, m)?)?;
     Ok(())
 }
