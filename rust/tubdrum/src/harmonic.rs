@@ -42,34 +42,7 @@ pub fn solve_error(e: ModelError) -> Error {
     }
 }
 
-/// Runs `f` compiled for the best instruction set the CPU offers (AVX2 + FMA where present,
-/// detected once by `pulp`), passing the lane count that suits its registers (8 with 256-bit f64
-/// vectors, else 4). The kernel's arithmetic is the same IEEE operations either way (no FMA
-/// contraction), so the results are bitwise identical on every CPU.
-#[inline(always)]
-pub fn with_best_simd<R, F: LanesOp<Output = R>>(f: F) -> R {
-    struct Op<F>(F);
-    impl<F: LanesOp> pulp::WithSimd for Op<F> {
-        type Output = F::Output;
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-            if S::F64_LANES >= 4 {
-                self.0.run::<8>()
-            } else {
-                self.0.run::<4>()
-            }
-        }
-    }
-    pulp::Arch::new().dispatch(Op(f))
-}
-
-/// Work generic over the kernel's lane count (see [`with_best_simd`]).
-pub trait LanesOp {
-    /// What the work returns.
-    type Output;
-    /// Runs with `L` speeds per kernel batch.
-    fn run<const L: usize>(self) -> Self::Output;
-}
+pub use crate::simd::{with_best_simd, LanesOp};
 
 /// Solves X(ω) at every speed with the kernel, in parallel over chunks of speeds.
 ///

@@ -79,6 +79,7 @@ pub mod modal;
 pub mod parallel;
 pub mod scenario;
 pub mod search;
+pub mod simd;
 pub mod speeds;
 pub mod sweep;
 pub mod transient;

@@ -57,6 +57,35 @@ use tubdrum_core::friction::Sliders;
 
 use tubdrum_core::{CVec6, Vec6};
 
+/// One explicit Runge–Kutta integration of the linear model (dopri5, or dop853 with
+/// `eighth_order`), run through [`crate::simd::with_best_isa`] so that the integrator, the
+/// right-hand side and the dense output are compiled for the CPU's best instruction set (the same
+/// values bit for bit).
+struct ExplicitRun<'a, E: FnMut(usize, f64, &SVector<f64, 12>)> {
+    rhs: &'a rhs::Rhs<'a>,
+    eighth_order: bool,
+    z0: SVector<f64, 12>,
+    t_end: f64,
+    breaks: &'a [f64],
+    t_eval: &'a [f64],
+    control: dopri::Control,
+    emit: &'a mut E,
+    cancel: Cancel<'a>,
+}
+
+impl<E: FnMut(usize, f64, &SVector<f64, 12>)> crate::simd::IsaOp for ExplicitRun<'_, E> {
+    type Output = Result<Stats>;
+    #[inline(always)]
+    fn run(self) -> Result<Stats> {
+        let ExplicitRun { rhs, eighth_order, z0, t_end, breaks, t_eval, control, emit, cancel } = self;
+        if eighth_order {
+            dop853::integrate(rhs, z0, t_end, breaks, t_eval, control, MAX_STEPS, emit, cancel)
+        } else {
+            dopri::integrate(rhs, z0, t_end, breaks, t_eval, control, MAX_STEPS, emit, cancel)
+        }
+    }
+}
+
 /// Largest output the host builds, bytes (a bigger request is refused up front).
 pub const MAX_OUTPUT_BYTES: f64 = 2.0 * 1024.0 * 1024.0 * 1024.0;
 /// Default output samples per period of the fastest motion (max(ω_max, ω_n,max)).
@@ -544,7 +573,7 @@ fn simulate_impl(
                         dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                     }
                 };
-                stats = dopri::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
+                stats = crate::simd::with_best_isa(ExplicitRun { rhs: &rhs, eighth_order: false, z0, t_end, breaks: profile.times(), t_eval: &t_eval, control, emit: &mut emit, cancel })?;
             }
             Method::Dop853 => {
                 let rhs = rhs::Rhs::new(&machine.model, profile)?;
@@ -560,7 +589,7 @@ fn simulate_impl(
                         dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                     }
                 };
-                stats = dop853::integrate(&rhs, z0, t_end, profile.times(), &t_eval, control, MAX_STEPS, &mut emit, cancel)?;
+                stats = crate::simd::with_best_isa(ExplicitRun { rhs: &rhs, eighth_order: true, z0, t_end, breaks: profile.times(), t_eval: &t_eval, control, emit: &mut emit, cancel })?;
             }
             Method::Newmark | Method::GeneralizedAlpha(_) => {
                 let scheme = match method {

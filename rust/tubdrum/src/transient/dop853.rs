@@ -199,7 +199,8 @@ fn f<R: SecondOrder>(rhs: &R, t: f64, z: &Z, left: bool) -> Z {
 /// Integrates from (0, z0) to `t_end` and calls `emit(i, t, z)` at every `t_eval` (sorted, in
 /// [0, t_end]); `breaks` are the profile's knots (step boundaries).
 #[allow(clippy::too_many_arguments)]
-pub fn integrate<R: SecondOrder>(
+#[inline(always)]
+pub fn integrate<R: SecondOrder, E: FnMut(usize, f64, &Z)>(
     rhs: &R,
     z0: Z,
     t_end: f64,
@@ -207,7 +208,7 @@ pub fn integrate<R: SecondOrder>(
     t_eval: &[f64],
     control: Control,
     max_steps: u64,
-    emit: &mut dyn FnMut(usize, f64, &Z),
+    emit: &mut E,
     cancel: crate::Cancel<'_>,
 ) -> Result<Stats> {
     let mut stats = Stats::default();

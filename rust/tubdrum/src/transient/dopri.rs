@@ -101,7 +101,8 @@ pub trait Events {
 
 /// Integrates from (0, z0) to `t_end` and calls `emit(t, z)` at every `t_eval` (sorted, in [0, t_end]).
 #[allow(clippy::too_many_arguments)]
-pub fn integrate<R: SecondOrder>(
+#[inline(always)]
+pub fn integrate<R: SecondOrder, E: FnMut(usize, f64, &Z)>(
     rhs: &R,
     z0: Z,
     t_end: f64,
@@ -109,7 +110,7 @@ pub fn integrate<R: SecondOrder>(
     t_eval: &[f64],
     control: Control,
     max_steps: u64,
-    emit: &mut dyn FnMut(usize, f64, &Z),
+    emit: &mut E,
     cancel: crate::Cancel<'_>,
 ) -> Result<Stats> {
     integrate_with_events(rhs, None, z0, t_end, breaks, t_eval, control, max_steps, emit, cancel)
@@ -119,7 +120,8 @@ pub fn integrate<R: SecondOrder>(
 /// the outputs up to it come from the dense output, and the integration restarts there (the
 /// first-same-as-last stage recomputed on the new branch), so no step straddles a switch.
 #[allow(clippy::too_many_arguments)]
-pub fn integrate_with_events<R: SecondOrder>(
+#[inline(always)]
+pub fn integrate_with_events<R: SecondOrder, E: FnMut(usize, f64, &Z)>(
     rhs: &R,
     events: Option<&dyn Events>,
     z0: Z,
@@ -128,7 +130,7 @@ pub fn integrate_with_events<R: SecondOrder>(
     t_eval: &[f64],
     control: Control,
     max_steps: u64,
-    emit: &mut dyn FnMut(usize, f64, &Z),
+    emit: &mut E,
     cancel: crate::Cancel<'_>,
 ) -> Result<Stats> {
     let mut stats = Stats::default();
