@@ -54,20 +54,9 @@ pub fn largest_radius(s: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
         let z = s[1] + a[1] * cs - b[1] * sn;
         x * x + z * z
     };
-    let step = 2.0 * std::f64::consts::PI / PHASE_GRID as f64;
-    let (mut best, mut th0) = (f64::NEG_INFINITY, 0.0);
-    for i in 0..PHASE_GRID {
-        let th = step * i as f64;
-        let v = r2(th);
-        if v > best {
-            best = v;
-            th0 = th;
-        }
-    }
-    // golden section on [th0 − step, th0 + step] (one maximum inside: the two of a degree-2
-    // trigonometric polynomial are at least a grid step apart)
-    let (_, top) = crate::search::golden_max(th0 - step, th0 + step, 80, |x| Ok(r2(x)), |_, _| false).unwrap_or((th0, best));
-    best.max(top).sqrt()
+    // one maximum per grid step: the two of a degree-2 trigonometric polynomial are at least a
+    // grid step apart
+    largest_over_revolution(1, r2).sqrt()
 }
 
 /// The static displacement p(q_s, a) − a of each stop point (m, world axes; zero without a
