@@ -97,7 +97,15 @@ def whirl_label(index) -> str:
 
 def _box(machine) -> np.ndarray:
     """Half sizes (hx, hy, hz) of a box standing for the tub: it encloses the attachment points,
-    the probes and the drum (radius, length) of the scenario."""
+    the probes and the drum (radius, length) of the scenario. Kept with the (immutable) machine:
+    every modes result carries it for its plots."""
+    box = machine._cache.get("box")
+    if box is None:
+        box = machine._cache["box"] = _tub_box(machine)
+    return box.copy()
+
+
+def _tub_box(machine) -> np.ndarray:
     d = machine.to_dict()
     pts = [np.asarray(e["attach"], float) for k in ("spring", "damper") for e in d.get(k, [])]
     pts += [np.asarray(p["point"], float) for p in d.get("probe", [])]

@@ -68,6 +68,12 @@ def check_speeds(speeds, name: str = "speeds", unit: str = "rad/s", factor: floa
     ``name`` (the argument or option the user wrote, e.g. ``--speeds``) and the entry at fault;
     returns the speeds in rad/s as a float array (or float for a scalar).
     """
+    if isinstance(speeds, (float, int)):
+        # the common scalar case without NumPy (a 1-element array's reductions cost ~20 µs);
+        # anything outside the range (NaN included) takes the checks below for their messages
+        w = float(speeds) * factor
+        if 0.0 <= w <= MAX_SPEED:
+            return w
     from .errors import ArgumentError
 
     try:
