@@ -559,7 +559,7 @@ fn simulate_impl(
                 stats.n_rhs = cs.run(&q0, &v0, &t_eval, &mut emit, cancel)?;
                 stats.n_steps = k as u64;
             }
-            Method::Dopri5 => {
+            Method::Dopri5 | Method::Dop853 => {
                 let rhs = rhs::Rhs::new(&machine.model, profile)?;
                 let period = 2.0 * std::f64::consts::PI / wc;
                 let control = match opts.step {
@@ -573,23 +573,9 @@ fn simulate_impl(
                         dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
                     }
                 };
-                stats = crate::simd::with_best_isa(ExplicitRun { rhs: &rhs, eighth_order: false, z0, t_end, breaks: profile.times(), t_eval: &t_eval, control, emit: &mut emit, cancel })?;
-            }
-            Method::Dop853 => {
-                let rhs = rhs::Rhs::new(&machine.model, profile)?;
-                let period = 2.0 * std::f64::consts::PI / wc;
-                let control = match opts.step {
-                    Some(h) => {
-                        check_steps(t_end, h)?;
-                        step_used = Some(h);
-                        dopri::Control::Fixed(h)
-                    }
-                    None => {
-                        let atol_q = opts.atol.unwrap_or(opts.rtol * response_scale(machine, profile, wc, opts));
-                        dopri::Control::Adaptive { rtol: opts.rtol, atol_q, atol_v: atol_q * wc, h0: period * 1e-3 }
-                    }
-                };
-                stats = crate::simd::with_best_isa(ExplicitRun { rhs: &rhs, eighth_order: true, z0, t_end, breaks: profile.times(), t_eval: &t_eval, control, emit: &mut emit, cancel })?;
+                let eighth_order = matches!(method, Method::Dop853);
+                let run = ExplicitRun { rhs: &rhs, eighth_order, z0, t_end, breaks: profile.times(), t_eval: &t_eval, control, emit: &mut emit, cancel };
+                stats = crate::simd::with_best_isa(run)?;
             }
             Method::Newmark | Method::GeneralizedAlpha(_) => {
                 let scheme = match method {
