@@ -207,6 +207,14 @@ def test_frf_multi_harmonic_balance_names_its_model_and_matches_the_api():
     np.testing.assert_allclose(d["path"]["amplitude_mm"], np.abs(r.at("front edge top")) * 1e3, rtol=1e-12)
     rc, _, err = run("frf", "reference", "--model", "linear", "--balance-harmonics", "3")
     assert rc != 0 and "--balance-harmonics" in err and "Traceback" not in err
+    # the text says the amplitudes' size in the large-motion model's own words, with no advice to
+    # switch to the model that produced them; the first-harmonic balance points to it
+    rc, out, err = run("frf", "friction", "--balance-harmonics", "3", "--speeds", "85:95:3")
+    assert rc == 0, err
+    assert "large-motion model: element strain" in out and "use the nonlinear model" not in out
+    rc, out, err = run("frf", "friction", "--speeds", "85:95:3")
+    assert rc == 0, err
+    assert "linear model: element strain" in out and "--balance-harmonics 7" in out
 
 
 def test_demo_and_audit_name_their_measures():

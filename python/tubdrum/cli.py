@@ -394,7 +394,17 @@ def cmd_frf(args) -> int:
             print(f"\n  end stops (clearance margin = clearance - static approach - orbit excursion; {clear.model}):")
             for row in out["stops"]:
                 print(_clearance_line(row, units))
-        print(f"\n  {validity}")
+        if getattr(r, "harmonics", 1) > 1:
+            # the response is the large-motion model's own: its size is reported, not a remedy
+            where = f" ({validity.element})" if validity.element else ""
+            reach = {"linear": "within the linear model's range", "approximate": "where the linear model is approximate",
+                     "outside": "beyond the linear model's range"}[validity.verdict]
+            print(f"\n  large-motion model: element strain ε = {validity.strain:.2%}{where}, rotations up to "
+                  f"{validity.rotation:.3g} rad, {reach}; this balance keeps the exact geometry there.")
+        else:
+            hint = (" For the steady state with the exact geometry: --balance-harmonics 7."
+                    if hb and validity.verdict != "linear" else "")
+            print(f"\n  {validity}{hint}")
         _print_warnings(out["warnings"])
     else:
         _emit_json(out)
