@@ -148,21 +148,20 @@ def clearance(machine, speeds=None, model: str = "auto", response=None, friction
         response = machine.unbalance_response(speeds, model=model, **kw)
     w = np.asarray(getattr(response, "path_speeds", None) if getattr(response, "path_speeds", None) is not None
                    else response.speeds, dtype=float)
+    w = np.ascontiguousarray(w)
     if getattr(response, "harmonics", 1) > 1:
         # the exact orbit over a revolution: its mean offset and every harmonic (k, n, H + 1, 3)
         orbits = np.zeros((len(w), len(names), response.harmonics + 1, 3), dtype=complex)
         for j, s in enumerate(machine.stops):
             orbits[:, j] = response.point_harmonics(s["attach"])
-        d = _core.clearance_periodic(machine._native, np.ascontiguousarray(w), orbits)
-    elif not names:
-        orbits = np.zeros((len(w), 0, 3), dtype=complex)
+        d = _core.clearance_periodic(machine._native, w, orbits)
     else:
         # with a cabinet the gap is to the cabinet: the tub point's orbit relative to the cabinet's
         # point there (the static approach is the tub's, relative to the cabinet as drawn)
         at = getattr(response, "relative_at", response.at)
-        orbits = np.stack([np.asarray(at(s["attach"]), dtype=complex) for s in machine.stops], axis=1)
-    if getattr(response, "harmonics", 1) == 1:
-        d = _core.clearance_margins(machine._native, np.ascontiguousarray(w), np.ascontiguousarray(orbits))
+        orbits = np.zeros((len(w), 0, 3), dtype=complex) if not names else \
+            np.stack([np.asarray(at(s["attach"]), dtype=complex) for s in machine.stops], axis=1)
+        d = _core.clearance_margins(machine._native, w, np.ascontiguousarray(orbits))
     stable = getattr(response, "stable", None)
     return ClearanceResult(
         machine_name=machine.name,
